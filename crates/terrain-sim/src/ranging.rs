@@ -1,0 +1,476 @@
+//! Ranging: where each beam meets the terrain (SPEC section 5).
+//!
+//! - [`Ranging::March`]: the listing's 1-inch march with its 0.5-in back-up
+//!   and the row warm start; ranges are always an integer minus 0.5.
+//! - [`Ranging::Exact`]: the first intersection with the blocky surface (cell
+//!   tops and walls), found by walking the cells the ray crosses.
+//! - [`Ranging::ExactBilinear`]: the first intersection with the bilinear
+//!   surface through cell centres, one quadratic per patch crossed.
+//!
+//! A beam that leaves the map, reaches a hole or passes the maximum range
+//! is a dropout (`None`).
+
+use crate::geometry::{BodyFrame, Pose, Ray};
+use crate::noise::RangeNoise;
+use crate::pattern::ScanPattern;
+use crate::terrain::Terrain;
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+/// The ERIM scanner's maximum range, 32 ft.
+pub const DEFAULT_MAX_RANGE_IN: f64 = 384.0;
+
+/// How a beam's range is found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Ranging {
+    /// The listing's 1-in march (quantized, warm-started per row).
+    #[default]
+    March,
+    /// First intersection with the blocky (cell-constant) surface.
+    Exact,
+    /// First intersection with the bilinear surface through cell centres.
+    ExactBilinear,
+}
+
+/// Names `--ranging` accepts.
+pub const RANGING_NAMES: &[&str] = &["march", "exact", "exact-bilinear"];
+
+impl Ranging {
+    /// Parses `march`, `exact` or `exact-bilinear`.
+    pub fn parse(text: &str) -> Result<Self, String> {
+        match text {
+            "march" => Ok(Ranging::March),
+            "exact" => Ok(Ranging::Exact),
+            "exact-bilinear" => Ok(Ranging::ExactBilinear),
+            _ => Err(format!("unknown ranging `{text}`; valid ranging methods: {}", RANGING_NAMES.join(", "))),
+        }
+    }
+
+    /// The name `parse` accepts.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Ranging::March => "march",
+            Ranging::Exact => "exact",
+            Ranging::ExactBilinear => "exact-bilinear",
+        }
+    }
+}
+
+/// A scanner: which beams, how they are ranged and how far they reach.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scanner {
+    /// The scan pattern.
+    pub pattern: ScanPattern,
+    /// The ranging method.
+    pub ranging: Ranging,
+    /// Maximum range, inches (default 384).
+    pub max_range_in: f64,
+}
+
+impl Scanner {
+    /// A scanner with the default maximum range.
+    pub fn new(pattern: ScanPattern, ranging: Ranging) -> Self {
+        Scanner { pattern, ranging, max_range_in: DEFAULT_MAX_RANGE_IN }
+    }
+
+    /// Precomputes the beams for a body attitude, relative to the vehicle
+    /// position, so that ranging at many positions costs no trigonometry.
+    pub fn prepare(&self, attitude: &Pose) -> PreparedScan {
+        let frame = BodyFrame::new(attitude);
+        PreparedScan {
+            rays: self.pattern.beams().iter().map(|b| frame.beam(b.elevation_deg, b.azimuth_deg)).collect(),
+            row_len: self.pattern.row_len(),
+            ranging: self.ranging,
+            max_range_in: self.max_range_in,
+        }
+    }
+
+    /// Noise-free ranges from a pose, one per beam in pattern order.
+    pub fn ranges(&self, terrain: &Terrain, pose: &Pose) -> Vec<Option<f64>> {
+        self.prepare(pose).ranges(terrain, pose.position())
+    }
+
+    /// A measured frame: ranges from the true `pose` with frame
+    /// `frame_index`'s noise (see [`RangeNoise::apply`]).
+    pub fn measure(&self, terrain: &Terrain, pose: &Pose, noise: &RangeNoise, seed: u64, frame_index: u64) -> Vec<Option<f64>> {
+        let mut r = self.ranges(terrain, pose);
+        noise.apply(&mut r, seed, frame_index);
+        r
+    }
+}
+
+/// Beams of a pattern for a fixed attitude, ready to range from any position.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PreparedScan {
+    rays: Vec<Ray>,
+    row_len: usize,
+    ranging: Ranging,
+    max_range_in: f64,
+}
+
+impl PreparedScan {
+    /// Number of beams.
+    pub fn len(&self) -> usize {
+        self.rays.len()
+    }
+
+    /// Whether there are no beams.
+    pub fn is_empty(&self) -> bool {
+        self.rays.is_empty()
+    }
+
+    /// Beam `i` relative to the vehicle position.
+    pub fn ray(&self, i: usize) -> &Ray {
+        &self.rays[i]
+    }
+
+    /// All beams relative to the vehicle position.
+    pub fn rays(&self) -> &[Ray] {
+        &self.rays
+    }
+
+    /// The ranging method.
+    pub fn ranging(&self) -> Ranging {
+        self.ranging
+    }
+
+    /// Maximum range, inches.
+    pub fn max_range_in(&self) -> f64 {
+        self.max_range_in
+    }
+
+    /// The beam tip at range `range_in` from `position`.
+    pub fn tip(&self, i: usize, position: Vector3<f64>, range_in: f64) -> Vector3<f64> {
+        position + self.rays[i].at(range_in)
+    }
+
+    /// Noise-free ranges from `position`, one per beam.
+    pub fn ranges(&self, terrain: &Terrain, position: Vector3<f64>) -> Vec<Option<f64>> {
+        let mut out = vec![None; self.rays.len()];
+        self.ranges_into(terrain, position, &mut out);
+        out
+    }
+
+    /// Noise-free ranges from `position` into `out` (length = number of beams).
+    pub fn ranges_into(&self, terrain: &Terrain, position: Vector3<f64>, out: &mut [Option<f64>]) {
+        assert_eq!(out.len(), self.rays.len(), "output length must equal the number of beams");
+        match self.ranging {
+            Ranging::March => {
+                let mut warm: Option<i64> = None;
+                for (i, (ray, slot)) in self.rays.iter().zip(out.iter_mut()).enumerate() {
+                    if i % self.row_len == 0 {
+                        warm = None;
+                    }
+                    let world = Ray { origin: ray.origin + position, direction: ray.direction };
+                    let length = march(terrain, &world, warm, self.max_range_in);
+                    warm = length;
+                    *slot = length.map(|l| l as f64 - 0.5).filter(|&r| r <= self.max_range_in);
+                }
+            }
+            Ranging::Exact | Ranging::ExactBilinear => {
+                for (ray, slot) in self.rays.iter().zip(out.iter_mut()) {
+                    let world = Ray { origin: ray.origin + position, direction: ray.direction };
+                    *slot = if self.ranging == Ranging::Exact {
+                        exact_blocky(terrain, &world, self.max_range_in)
+                    } else {
+                        exact_bilinear(terrain, &world, self.max_range_in)
+                    };
+                }
+            }
+        }
+    }
+}
+
+/// Where the listing's march stands at an integer length.
+enum MarchTip {
+    /// Tip above the cell under it.
+    Above,
+    /// Tip at or below the cell under it.
+    AtOrBelow,
+    /// Off the map or over a hole.
+    NoReturn,
+}
+
+#[inline]
+fn march_tip(terrain: &Terrain, ray: &Ray, length: i64) -> MarchTip {
+    let tip = ray.at(length as f64);
+    match terrain.cell_at_listing(tip.x, tip.y) {
+        None => MarchTip::NoReturn,
+        Some((k, l)) => {
+            let melev = terrain.cell_altitude_raw(k, l);
+            if melev.is_nan() {
+                MarchTip::NoReturn
+            } else if -tip.z > melev {
+                MarchTip::Above
+            } else {
+                MarchTip::AtOrBelow
+            }
+        }
+    }
+}
+
+/// The listing's march for one beam. Returns the first integer length whose
+/// tip is at or below the terrain (the caller subtracts 0.5), `None` for a
+/// dropout. With `warm = Some(L)` (the previous beam of the row) it first
+/// steps back from L while the tip is at or below the terrain, then forward
+/// until it is again, exactly as lines 1310-1330 do; the first step in each
+/// direction is always taken.
+pub fn march(terrain: &Terrain, ray: &Ray, warm: Option<i64>, max_range_in: f64) -> Option<i64> {
+    let limit = max_range_in.ceil() as i64 + 1;
+    let mut length = match warm {
+        None => 0,
+        Some(l) => {
+            let mut length = l;
+            loop {
+                length -= 1;
+                if length <= 0 || !matches!(march_tip(terrain, ray, length), MarchTip::AtOrBelow) {
+                    break;
+                }
+            }
+            length.max(0)
+        }
+    };
+    loop {
+        length += 1;
+        if length > limit {
+            return None;
+        }
+        match march_tip(terrain, ray, length) {
+            MarchTip::Above => {}
+            MarchTip::AtOrBelow => return Some(length),
+            MarchTip::NoReturn => return None,
+        }
+    }
+}
+
+/// The part `[t_in, t_out]` of `[0, t_max]` during which the ray's ground
+/// track lies inside `[lo_x, hi_x) x [lo_y, hi_y)` (grid units, `g(t) = g0 + t dg`).
+fn clip(g0: (f64, f64), dg: (f64, f64), lo: (f64, f64), hi: (f64, f64), t_max: f64) -> Option<(f64, f64)> {
+    let (mut t0, mut t1) = (0.0f64, t_max);
+    for (g, d, l, h) in [(g0.0, dg.0, lo.0, hi.0), (g0.1, dg.1, lo.1, hi.1)] {
+        if d == 0.0 {
+            if g < l || g >= h {
+                return None;
+            }
+        } else {
+            let (a, b) = ((l - g) / d, (h - g) / d);
+            let (a, b) = if a < b { (a, b) } else { (b, a) };
+            t0 = t0.max(a);
+            t1 = t1.min(b);
+        }
+    }
+    (t0 <= t1).then_some((t0, t1))
+}
+
+/// Walks the unit cells of a grid crossed by `g(t) = g0 + t dg` for t in
+/// `[t0, t1]`, calling `visit(ix, iy, t_enter, t_exit)` in order until it
+/// returns `Some`. Indices are clamped to `0..nx`, `0..ny`.
+fn walk_cells<R>(
+    g0: (f64, f64),
+    dg: (f64, f64),
+    (t0, t1): (f64, f64),
+    (nx, ny): (usize, usize),
+    mut visit: impl FnMut(usize, usize, f64, f64) -> Option<R>,
+) -> Option<R> {
+    let start = (g0.0 + t0 * dg.0, g0.1 + t0 * dg.1);
+    let mut ix = (start.0.floor() as i64).clamp(0, nx as i64 - 1);
+    let mut iy = (start.1.floor() as i64).clamp(0, ny as i64 - 1);
+    let step_x: i64 = if dg.0 > 0.0 { 1 } else { -1 };
+    let step_y: i64 = if dg.1 > 0.0 { 1 } else { -1 };
+    let next_boundary = |i: i64, step: i64, g: f64, d: f64| -> f64 {
+        if d == 0.0 {
+            f64::INFINITY
+        } else {
+            let edge = if step > 0 { (i + 1) as f64 } else { i as f64 };
+            (edge - g) / d
+        }
+    };
+    let mut tx = next_boundary(ix, step_x, g0.0, dg.0);
+    let mut ty = next_boundary(iy, step_y, g0.1, dg.1);
+    let dtx = if dg.0 == 0.0 { f64::INFINITY } else { 1.0 / dg.0.abs() };
+    let dty = if dg.1 == 0.0 { f64::INFINITY } else { 1.0 / dg.1.abs() };
+    let mut t = t0;
+    loop {
+        let t_exit = tx.min(ty).min(t1);
+        if let Some(r) = visit(ix as usize, iy as usize, t, t_exit) {
+            return Some(r);
+        }
+        if t_exit >= t1 {
+            return None;
+        }
+        if tx < ty {
+            ix += step_x;
+            t = tx;
+            tx += dtx;
+        } else {
+            iy += step_y;
+            t = ty;
+            ty += dty;
+        }
+        if ix < 0 || iy < 0 || ix >= nx as i64 || iy >= ny as i64 {
+            return None;
+        }
+    }
+}
+
+/// The ray's ground track in grid coordinates: start and per-inch direction.
+fn grid_track(terrain: &Terrain, ray: &Ray) -> ((f64, f64), (f64, f64)) {
+    let c = terrain.cell_in();
+    let g0 = terrain.grid_coords(ray.origin.x, ray.origin.y);
+    (g0, (ray.direction.x / c, -ray.direction.y / c))
+}
+
+/// First intersection of a ray with the blocky surface, `None` for a dropout.
+pub fn exact_blocky(terrain: &Terrain, ray: &Ray, max_range_in: f64) -> Option<f64> {
+    let (g0, dg) = grid_track(terrain, ray);
+    let (nx, ny) = (terrain.cols(), terrain.rows());
+    let span = clip(g0, dg, (0.0, 0.0), (nx as f64, ny as f64), max_range_in)?;
+    let (a0, da) = (-ray.origin.z, -ray.direction.z);
+    walk_cells(g0, dg, span, (nx, ny), |l, k, ta, tb| {
+        let h = terrain.cell_altitude_raw(k, l);
+        if h.is_nan() {
+            return Some(None);
+        }
+        if a0 + da * ta <= h {
+            return Some(Some(ta));
+        }
+        if da < 0.0 {
+            let t = (h - a0) / da;
+            if t <= tb {
+                return Some(Some(t.max(ta)));
+            }
+        }
+        None
+    })
+    .flatten()
+}
+
+/// First intersection of a ray with the bilinear surface through cell
+/// centres (clamped in the border half-cells, as
+/// [`Terrain::altitude_bilinear`]), `None` for a dropout.
+pub fn exact_bilinear(terrain: &Terrain, ray: &Ray, max_range_in: f64) -> Option<f64> {
+    let (g0, dg) = grid_track(terrain, ray);
+    let (nx, ny) = (terrain.cols(), terrain.rows());
+    let span = clip(g0, dg, (0.0, 0.0), (nx as f64, ny as f64), max_range_in)?;
+    // Patch p spans centre coordinates [p - 1, p]: shift by half a cell.
+    let p0 = (g0.0 + 0.5, g0.1 + 0.5);
+    let (a0, da) = (-ray.origin.z, -ray.direction.z);
+    walk_cells(p0, dg, span, (nx + 1, ny + 1), |p, q, ta, tb| {
+        let i0 = p.saturating_sub(1).min(nx - 1);
+        let i1 = p.min(nx - 1);
+        let j0 = q.saturating_sub(1).min(ny - 1);
+        let j1 = q.min(ny - 1);
+        let h00 = terrain.cell_altitude_raw(j0, i0);
+        let h10 = terrain.cell_altitude_raw(j0, i1);
+        let h01 = terrain.cell_altitude_raw(j1, i0);
+        let h11 = terrain.cell_altitude_raw(j1, i1);
+        if h00.is_nan() || h10.is_nan() || h01.is_nan() || h11.is_nan() {
+            return Some(None);
+        }
+        // Local coordinates move only where the patch is interior on that axis.
+        let (u0, du) = if i0 == i1 { (0.0, 0.0) } else { (p0.0 - p as f64, dg.0) };
+        let (v0, dv) = if j0 == j1 { (0.0, 0.0) } else { (p0.1 - q as f64, dg.1) };
+        let (hx, hy, e) = (h10 - h00, h01 - h00, h00 - h10 - h01 + h11);
+        let c0 = a0 - (h00 + hx * u0 + hy * v0 + e * u0 * v0);
+        let c1 = da - (hx * du + hy * dv + e * (u0 * dv + v0 * du));
+        let c2 = -(e * du * dv);
+        let f = |t: f64| c0 + t * (c1 + t * c2);
+        if f(ta) <= 0.0 {
+            return Some(Some(ta));
+        }
+        if f(tb) > 0.0 && c2 <= 0.0 {
+            // Concave or linear in t and positive at both ends: no crossing.
+            return None;
+        }
+        first_root(c0, c1, c2, ta, tb).map(|t| Some(Some(t))).unwrap_or(None)
+    })
+    .flatten()
+}
+
+/// Smallest t in `(ta, tb]` where `c0 + c1 t + c2 t^2` falls to zero, given
+/// it is positive at `ta`.
+fn first_root(c0: f64, c1: f64, c2: f64, ta: f64, tb: f64) -> Option<f64> {
+    let mut roots = [f64::NAN; 2];
+    if c2.abs() < 1e-12 * (c1.abs() + c0.abs()).max(1e-300) {
+        if c1 != 0.0 {
+            roots[0] = -c0 / c1;
+        }
+    } else {
+        let disc = c1 * c1 - 4.0 * c2 * c0;
+        if disc < 0.0 {
+            return None;
+        }
+        let sq = disc.sqrt();
+        let q = -0.5 * (c1 + c1.signum() * sq);
+        roots = [q / c2, if q != 0.0 { c0 / q } else { f64::NAN }];
+    }
+    roots.into_iter().filter(|t| t.is_finite() && *t > ta && *t <= tb).fold(None, |m: Option<f64>, t| Some(m.map_or(t, |m| m.min(t))))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::generators::{FlatTerrain, PlaneTerrain, ThesisTerrain};
+
+    fn level_ray(x: f64, y: f64, z: f64, el: f64, az: f64) -> Ray {
+        let p = Pose::level(x, y, z);
+        BodyFrame::new(&p).world_beam(&p, el, az)
+    }
+
+    #[test]
+    fn exact_on_flat_ground_is_height_over_sine() {
+        let t = FlatTerrain::default().generate().unwrap();
+        let ray = level_ray(150.0, -303.125, -120.0, -30.0, 0.0);
+        let r = exact_blocky(&t, &ray, 384.0).unwrap();
+        let tip = ray.at(r);
+        assert!(tip.z.abs() < 1e-9, "tip altitude {}", -tip.z);
+        let rb = exact_bilinear(&t, &ray, 384.0).unwrap();
+        assert!((r - rb).abs() < 1e-9);
+    }
+
+    #[test]
+    fn exact_bilinear_lands_on_a_plane() {
+        let t = PlaneTerrain::default().generate().unwrap();
+        let ray = level_ray(150.0, -303.125, -120.0, -40.0, 3.0);
+        let r = exact_bilinear(&t, &ray, 384.0).unwrap();
+        let tip = ray.at(r);
+        let h = t.altitude_bilinear(tip.x, tip.y).unwrap();
+        assert!((-tip.z - h).abs() < 1e-9, "tip {} surface {}", -tip.z, h);
+    }
+
+    #[test]
+    fn beams_that_leave_the_map_or_pass_max_range_are_dropouts() {
+        let t = FlatTerrain { rows: 10, cols: 10, ..Default::default() }.generate().unwrap();
+        // Looking forward from near the east edge: leaves the map.
+        assert_eq!(exact_blocky(&t, &level_ray(50.0, -30.0, -120.0, -20.0, 0.0), 384.0), None);
+        assert_eq!(march(&t, &level_ray(50.0, -30.0, -120.0, -20.0, 0.0), None, 384.0), None);
+        // Ground 120 in below at -10 degrees is 690 in away: beyond 384.
+        let big = FlatTerrain { rows: 200, cols: 200, ..Default::default() }.generate().unwrap();
+        assert_eq!(exact_blocky(&big, &level_ray(10.0, -600.0, -120.0, -10.0, 0.0), 384.0), None);
+        assert!(exact_blocky(&big, &level_ray(10.0, -600.0, -120.0, -10.0, 0.0), 1000.0).is_some());
+    }
+
+    #[test]
+    fn holes_give_no_return() {
+        let mut alt = vec![0.0; 100 * 100];
+        for a in alt.iter_mut() {
+            *a = f64::NAN;
+        }
+        let t = Terrain::from_rows(100, 100, 6.0, 0.0, 0.0, alt);
+        let ray = level_ray(150.0, -300.0, -120.0, -30.0, 0.0);
+        assert_eq!(exact_blocky(&t, &ray, 384.0), None);
+        assert_eq!(exact_bilinear(&t, &ray, 384.0), None);
+        assert_eq!(march(&t, &ray, None, 384.0), None);
+    }
+
+    #[test]
+    fn march_agrees_with_exact_within_one_inch_at_most_beams() {
+        let t = ThesisTerrain::default().generate().unwrap();
+        let pose = Pose::reference();
+        let march = Scanner::new(ScanPattern::thesis(), Ranging::March).ranges(&t, &pose);
+        let exact = Scanner::new(ScanPattern::thesis(), Ranging::Exact).ranges(&t, &pose);
+        let close = march.iter().zip(&exact).filter(|(m, e)| (m.unwrap() - e.unwrap()).abs() <= 1.0).count();
+        assert!(close > 350, "{close} of 385 within 1 in");
+    }
+}
