@@ -1,1 +1,64 @@
-//! placeholder
+//! # estimators
+//!
+//! Position estimators for INS drift correction after Rickenbach (1987)
+//! (SPEC sections 8-10): a [`Criterion`] built from one measured frame and
+//! the stored map is minimised over the horizontal position `[x, y]`,
+//! starting from the INS position. Units are inches; world x forward, y
+//! right, z down.
+//!
+//! | module | what |
+//! |---|---|
+//! | [`criteria`] | [`RangeCriterion`] (Eq. 3.10, re-ranging) and [`HeightCriterion`] (points vs. bilinear map, analytic gradient) |
+//! | [`grid`] | `thesis-grid` [`ThesisGrid`], `listing-grid` [`ListingGrid`], `grid` [`Grid`], `expanding-grid` [`ExpandingGrid`] |
+//! | [`gradient`] | `thesis-newton` [`ThesisNewton`] (Eqs. 3.19-3.20 as printed), `newton` [`Newton`] (corrected); [`gradient::fit_matrix`] |
+//! | [`exhaustive`] | `exhaustive` [`Exhaustive`]: every point of a window, the global-minimum bound |
+//! | [`argmin_based`] | `nelder-mead`, `lbfgs`, `gauss-newton`, `particle-swarm`, `simulated-annealing` on argmin |
+//! | [`registry`] | [`EstimatorConfig`]: the one list, TOML/CLI name -> params -> boxed [`Estimator`]; [`all_defaults`], [`describe`] |
+//!
+//! Core types: [`Criterion`], [`CriterionKind`], [`DropoutPolicy`],
+//! [`Evaluation`], [`SearchInput`], [`Estimator`], [`Estimate`], [`Status`],
+//! [`TrajectoryPoint`], [`EstimatorError`], [`ParamError`].
+//!
+//! ```
+//! use estimators::{CriterionKind, DropoutPolicy, EstimatorConfig, SearchInput};
+//! use terrain_sim::{Pose, Ranging, ScanPattern, Scanner, TerrainSpec};
+//!
+//! let map = TerrainSpec::default().build().unwrap();
+//! let pose = Pose::reference();
+//! let scan = Scanner::new(ScanPattern::thesis(), Ranging::March).prepare(&pose);
+//! let measured = scan.ranges(&map, pose.position());
+//! let criterion = CriterionKind::Range.build(&map, &scan, &measured, pose.z_in, DropoutPolicy::MeanScaled);
+//! let estimator = EstimatorConfig::parse("thesis-grid").unwrap().build().unwrap();
+//! let start = [pose.x_in + 5.0, pose.y_in - 4.0];
+//! let input = SearchInput { criterion: &*criterion, start, sigma_in: 12.0, seed: 1 };
+//! let estimate = estimator.estimate(&input).unwrap();
+//! assert_eq!(estimate.position, [pose.x_in, pose.y_in]);
+//! ```
+//!
+//! # References
+//!
+//! M. D. Rickenbach, *Correction of Inertial Navigation System Drift Errors
+//! for an Autonomous Land Vehicle Using Optical Radar Terrain Data*, M.S.
+//! thesis, Naval Postgraduate School, 1987: Eqs. (3.10)-(3.25), listing
+//! lines 1365-1575.
+#![warn(missing_docs)]
+
+pub mod argmin_based;
+mod core;
+pub mod criteria;
+pub mod exhaustive;
+pub mod gradient;
+pub mod grid;
+pub mod registry;
+mod search;
+
+pub use crate::core::{
+    Criterion, CriterionKind, DropoutPolicy, Estimate, Estimator, EstimatorError, Evaluation, ParamError, SearchInput, Status,
+    TrajectoryPoint,
+};
+pub use argmin_based::OFF_MAP_COST; // TEMP
+pub use criteria::{HeightCriterion, RangeCriterion};
+pub use exhaustive::{Exhaustive, ExhaustiveParams};
+pub use gradient::{Newton, NewtonParams, QuadraticFit, ThesisNewton, ThesisNewtonParams};
+pub use grid::{ExpandingGrid, ExpandingGridParams, Grid, GridParams, ListingGrid, ListingGridParams, ThesisGrid, ThesisGridParams};
+pub use registry::{all_defaults, describe, names, registry, EstimatorConfig, RegistryEntry};

@@ -1,0 +1,189 @@
+//! The height criterion: measured points against the interpolated map.
+
+use crate::core::{Criterion, Evaluation};
+use std::cell::Cell;
+use terrain_sim::{PreparedScan, Terrain};
+
+/// One measured beam, reduced to what the criterion needs: the horizontal
+/// offset of its tip from the vehicle and the tip's altitude.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct BeamPoint {
+    dx_in: f64,
+    dy_in: f64,
+    altitude_in: f64,
+}
+
+/// Each measured range turned into a point at the hypothesised position,
+/// `tip = (x, y, z_in) + origin_i + R_i direction_i`, compared with the
+/// bilinear map: residual `r_i = -tip_z - h(tip_x, tip_y)`, Phi the sum of
+/// squares over the beams whose tip lies on the map, times
+/// `beams_in_frame / beams_used` (the same mean scaling as the range
+/// criterion's default). Measured dropouts are left out; with no usable beam
+/// Phi is infinite.
+///
+/// Attitude and `z_in` are known, so a tip moves 1:1 with the position and
+/// its altitude does not move at all: the offsets are computed once in
+/// [`new`](HeightCriterion::new) and an evaluation is one bilinear look-up per
+/// beam. The gradient is analytic, `dr_i/dx = -dh/dx` at the tip.
+///
+/// ```
+/// use estimators::{Criterion, HeightCriterion};
+/// use terrain_sim::{Pose, Ranging, ScanPattern, Scanner, TerrainSpec};
+/// let map = TerrainSpec::default().build().unwrap();
+/// let pose = Pose::reference();
+/// let scan = Scanner::new(ScanPattern::thesis(), Ranging::ExactBilinear).prepare(&pose);
+/// let measured = scan.ranges(&map, pose.position());
+/// let phi = HeightCriterion::new(&map, &scan, &measured, pose.z_in);
+/// assert!(phi.value([pose.x_in, pose.y_in]).phi < 1e-12);
+/// assert!(phi.gradient([pose.x_in + 3.0, pose.y_in]).is_some());
+/// ```
+pub struct HeightCriterion<'a> {
+    map: &'a Terrain,
+    beams: Vec<BeamPoint>,
+    beams_in_frame: usize,
+    evaluations: Cell<u64>,
+}
+
+impl<'a> HeightCriterion<'a> {
+    /// The criterion for one measured frame.
+    ///
+    /// # Panics
+    /// If `measured.len()` differs from the number of beams in `scan`.
+    pub fn new(map: &'a Terrain, scan: &PreparedScan, measured: &[Option<f64>], z_in: f64) -> Self {
+        assert_eq!(measured.len(), scan.len(), "one measured range per beam");
+        let beams = scan
+            .rays()
+            .iter()
+            .zip(measured)
+            .map(|(ray, m)| {
+                m.map(|r| {
+                    let offset = ray.at(r);
+                    BeamPoint { dx_in: offset.x, dy_in: offset.y, altitude_in: -(z_in + offset.z) }
+                })
+            })
+            .collect::<Vec<_>>();
+        HeightCriterion { map, beams: beams.into_iter().flatten().collect(), beams_in_frame: scan.len(), evaluations: Cell::new(0) }
+    }
+
+    fn count(&self) {
+        self.evaluations.set(self.evaluations.get() + 1);
+    }
+
+    /// Calls `visit(k, r_k, dh/dx, dh/dy)` for every measured beam `k` whose
+    /// tip lies on the map; returns how many did.
+    #[inline]
+    fn for_each_residual(&self, xy: [f64; 2], mut visit: impl FnMut(usize, f64, f64, f64)) -> usize {
+        let mut used = 0;
+        for (k, b) in self.beams.iter().enumerate() {
+            if let Some((h, gx, gy)) = self.map.altitude_bilinear_with_gradient(xy[0] + b.dx_in, xy[1] + b.dy_in) {
+                visit(k, b.altitude_in - h, gx, gy);
+                used += 1;
+            }
+        }
+        used
+    }
+}
+
+impl Criterion for HeightCriterion<'_> {
+    fn name(&self) -> &'static str {
+        "height"
+    }
+
+    fn value(&self, xy: [f64; 2]) -> Evaluation {
+        self.count();
+        let mut sum = 0.0;
+        let used = self.for_each_residual(xy, |_, r, _, _| sum += r * r);
+        let phi = super::mean_scale(self.beams_in_frame, used).map_or(f64::INFINITY, |s| s * sum);
+        Evaluation { phi, beams: used }
+    }
+
+    /// `dPhi/dx = -2 s sum r_i dh/dx(tip_i)` (and likewise for y), with `s`
+    /// the mean scale; `None` where no beam is usable.
+    fn gradient(&self, xy: [f64; 2]) -> Option<[f64; 2]> {
+        self.count();
+        let (mut gx, mut gy) = (0.0, 0.0);
+        let used = self.for_each_residual(xy, |_, r, hx, hy| {
+            gx -= r * hx;
+            gy -= r * hy;
+        });
+        super::mean_scale(self.beams_in_frame, used).map(|s| [2.0 * s * gx, 2.0 * s * gy])
+    }
+
+    /// One entry per beam of the frame in pattern order would need the
+    /// dropped beams' slots; the entries here are per *measured* beam
+    /// (fixed for a frame), 0 where the tip is off the map.
+    fn residuals(&self, xy: [f64; 2]) -> Vec<f64> {
+        self.count();
+        let mut out = vec![0.0; self.beams.len()];
+        let used = self.for_each_residual(xy, |k, r, _, _| out[k] = r);
+        let root = super::mean_scale(self.beams_in_frame, used).map_or(0.0, f64::sqrt);
+        out.iter_mut().for_each(|r| *r *= root);
+        out
+    }
+
+    fn evaluations(&self) -> u64 {
+        self.evaluations.get()
+    }
+
+    /// False: the bilinear map is continuous.
+    fn is_piecewise_constant(&self) -> bool {
+        false
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use terrain_sim::generators::PlaneTerrain;
+    use terrain_sim::{Pose, Ranging, ScanPattern, Scanner, TerrainSpec};
+
+    fn frame(map: &Terrain) -> (PreparedScan, Vec<Option<f64>>) {
+        let pose = Pose::reference();
+        let scan = Scanner::new(ScanPattern::thesis(), Ranging::ExactBilinear).prepare(&pose);
+        let measured = scan.ranges(map, pose.position());
+        (scan, measured)
+    }
+
+    #[test]
+    fn gradient_matches_central_differences() {
+        let map = TerrainSpec::default().build().unwrap();
+        let (scan, measured) = frame(&map);
+        let c = HeightCriterion::new(&map, &scan, &measured, -120.0);
+        // Off patch edges: y = -303 is a cell centre, where the bilinear gradient jumps.
+        for xy in [[153.3, -301.7], [146.2, -306.9], [150.4, -302.9]] {
+            let g = c.gradient(xy).unwrap();
+            let h = 1e-6;
+            let fx = (c.value([xy[0] + h, xy[1]]).phi - c.value([xy[0] - h, xy[1]]).phi) / (2.0 * h);
+            let fy = (c.value([xy[0], xy[1] + h]).phi - c.value([xy[0], xy[1] - h]).phi) / (2.0 * h);
+            assert!((g[0] - fx).abs() < 1e-4 * (1.0 + fx.abs()), "x {} vs {}", g[0], fx);
+            assert!((g[1] - fy).abs() < 1e-4 * (1.0 + fy.abs()), "y {} vs {}", g[1], fy);
+        }
+        assert_eq!(c.evaluations(), 15);
+    }
+
+    #[test]
+    fn on_a_plane_phi_is_the_squared_height_error_of_the_shift() {
+        let map = PlaneTerrain::default().generate().unwrap();
+        let (scan, measured) = frame(&map);
+        let c = HeightCriterion::new(&map, &scan, &measured, -120.0);
+        let (_, gx, gy) = map.altitude_bilinear_with_gradient(200.0, -300.0).unwrap();
+        let e = c.value([151.0, -303.125]);
+        assert_eq!(e.beams, 385);
+        assert!((e.phi - 385.0 * gx * gx).abs() < 1e-6 * (1.0 + e.phi), "phi {} slope {gx} {gy}", e.phi);
+        let r = c.residuals([151.0, -303.125]);
+        assert!((r.iter().map(|r| r * r).sum::<f64>() - e.phi).abs() < 1e-9 * (1.0 + e.phi));
+    }
+
+    #[test]
+    fn measured_dropouts_are_left_out_and_far_positions_have_no_data() {
+        let map = TerrainSpec::default().build().unwrap();
+        let (scan, mut measured) = frame(&map);
+        measured[0] = None;
+        let c = HeightCriterion::new(&map, &scan, &measured, -120.0);
+        assert_eq!(c.residuals([150.0, -303.125]).len(), 384);
+        assert_eq!(c.value([150.0, -303.125]).beams, 384);
+        assert_eq!(c.value([1e5, 1e5]), Evaluation { phi: f64::INFINITY, beams: 0 });
+        assert_eq!(c.gradient([1e5, 1e5]), None);
+        assert!(!c.is_piecewise_constant());
+    }
+}

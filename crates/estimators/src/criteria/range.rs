@@ -1,0 +1,183 @@
+//! The range criterion, Eq. 3.10.
+
+use crate::core::{Criterion, DropoutPolicy, Evaluation};
+use nalgebra::Vector3;
+use std::cell::{Cell, RefCell};
+use terrain_sim::{PreparedScan, Ranging, Terrain};
+
+/// `Phi(p) = sum_i (R_i - Rhat_i(p))^2` (Eq. 3.10): the stored `map` is
+/// re-ranged from `(x, y, z_in)` with the scan's own ranging method
+/// (`march`, `exact` or `exact-bilinear`), and only beams present in both the
+/// measurement and the prediction count.
+///
+/// Under [`DropoutPolicy::MeanScaled`] the sum is multiplied by
+/// `beams_in_frame / beams_used`; under [`DropoutPolicy::PlainSum`] it is the
+/// thesis's plain sum. With no usable beam Phi is infinite.
+///
+/// ```
+/// use estimators::{Criterion, DropoutPolicy, RangeCriterion};
+/// use terrain_sim::{Pose, Ranging, ScanPattern, Scanner, TerrainSpec};
+/// let map = TerrainSpec::default().build().unwrap();
+/// let pose = Pose::reference();
+/// let scan = Scanner::new(ScanPattern::thesis(), Ranging::March).prepare(&pose);
+/// let measured = scan.ranges(&map, pose.position());
+/// let phi = RangeCriterion::new(&map, &scan, &measured, pose.z_in, DropoutPolicy::MeanScaled);
+/// assert_eq!(phi.value([pose.x_in, pose.y_in]).phi, 0.0);
+/// assert!(phi.value([pose.x_in + 6.0, pose.y_in]).phi > 0.0);
+/// assert_eq!(phi.evaluations(), 2);
+/// ```
+pub struct RangeCriterion<'a> {
+    map: &'a Terrain,
+    scan: &'a PreparedScan,
+    measured: &'a [Option<f64>],
+    z_in: f64,
+    dropouts: DropoutPolicy,
+    predicted: RefCell<Vec<Option<f64>>>,
+    evaluations: Cell<u64>,
+}
+
+impl<'a> RangeCriterion<'a> {
+    /// The criterion for one measured frame.
+    ///
+    /// # Panics
+    /// If `measured.len()` differs from the number of beams in `scan`.
+    pub fn new(map: &'a Terrain, scan: &'a PreparedScan, measured: &'a [Option<f64>], z_in: f64, dropouts: DropoutPolicy) -> Self {
+        assert_eq!(measured.len(), scan.len(), "one measured range per beam");
+        RangeCriterion {
+            map,
+            scan,
+            measured,
+            z_in,
+            dropouts,
+            predicted: RefCell::new(vec![None; scan.len()]),
+            evaluations: Cell::new(0),
+        }
+    }
+
+    /// Re-ranges the map from `xy` and calls `visit(i, R_i - Rhat_i)` for every
+    /// usable beam; returns the number of usable beams.
+    fn for_each_residual(&self, xy: [f64; 2], mut visit: impl FnMut(usize, f64)) -> usize {
+        self.evaluations.set(self.evaluations.get() + 1);
+        let mut predicted = self.predicted.borrow_mut();
+        self.scan.ranges_into(self.map, Vector3::new(xy[0], xy[1], self.z_in), &mut predicted);
+        let mut used = 0;
+        for (i, (m, p)) in self.measured.iter().zip(predicted.iter()).enumerate() {
+            if let (Some(m), Some(p)) = (m, p) {
+                visit(i, m - p);
+                used += 1;
+            }
+        }
+        used
+    }
+
+    fn scale(&self, used: usize) -> Option<f64> {
+        match self.dropouts {
+            DropoutPolicy::MeanScaled => super::mean_scale(self.scan.len(), used),
+            DropoutPolicy::PlainSum => (used > 0).then_some(1.0),
+        }
+    }
+}
+
+impl Criterion for RangeCriterion<'_> {
+    fn name(&self) -> &'static str {
+        "range"
+    }
+
+    fn value(&self, xy: [f64; 2]) -> Evaluation {
+        let mut sum = 0.0;
+        let used = self.for_each_residual(xy, |_, r| sum += r * r);
+        Evaluation { phi: self.scale(used).map_or(f64::INFINITY, |s| s * sum), beams: used }
+    }
+
+    /// No analytic gradient: the re-ranged prediction has none.
+    fn gradient(&self, _xy: [f64; 2]) -> Option<[f64; 2]> {
+        self.evaluations.set(self.evaluations.get() + 1);
+        None
+    }
+
+    fn residuals(&self, xy: [f64; 2]) -> Vec<f64> {
+        let mut out = vec![0.0; self.scan.len()];
+        let used = self.for_each_residual(xy, |i, r| out[i] = r);
+        let root = self.scale(used).map_or(0.0, f64::sqrt);
+        out.iter_mut().for_each(|r| *r *= root);
+        out
+    }
+
+    fn evaluations(&self) -> u64 {
+        self.evaluations.get()
+    }
+
+    /// True for `march` and `exact` ranging on the blocky map, false for
+    /// `exact-bilinear`.
+    fn is_piecewise_constant(&self) -> bool {
+        self.scan.ranging() != Ranging::ExactBilinear
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use terrain_sim::generators::FlatTerrain;
+    use terrain_sim::{Pose, ScanPattern, Scanner, TerrainSpec};
+
+    fn frame(ranging: Ranging) -> (Terrain, PreparedScan, Vec<Option<f64>>) {
+        let map = TerrainSpec::default().build().unwrap();
+        let pose = Pose::reference();
+        let scan = Scanner::new(ScanPattern::thesis(), ranging).prepare(&pose);
+        let measured = scan.ranges(&map, pose.position());
+        (map, scan, measured)
+    }
+
+    #[test]
+    fn phi_is_zero_at_the_truth_and_positive_one_cell_away() {
+        for ranging in [Ranging::March, Ranging::Exact, Ranging::ExactBilinear] {
+            let (map, scan, measured) = frame(ranging);
+            let c = RangeCriterion::new(&map, &scan, &measured, -120.0, DropoutPolicy::MeanScaled);
+            assert_eq!(c.value([150.0, -303.125]), Evaluation { phi: 0.0, beams: 385 });
+            assert!(c.value([156.0, -303.125]).phi > 1.0, "{ranging:?}");
+            assert_eq!(c.is_piecewise_constant(), ranging != Ranging::ExactBilinear);
+        }
+    }
+
+    #[test]
+    fn residuals_square_to_phi_and_have_one_entry_per_beam() {
+        let (map, scan, measured) = frame(Ranging::Exact);
+        let c = RangeCriterion::new(&map, &scan, &measured, -120.0, DropoutPolicy::MeanScaled);
+        let r = c.residuals([153.0, -301.0]);
+        assert_eq!(r.len(), 385);
+        let phi = c.value([153.0, -301.0]).phi;
+        assert!((r.iter().map(|r| r * r).sum::<f64>() - phi).abs() < 1e-9 * phi);
+        assert_eq!(c.evaluations(), 2);
+        assert_eq!(c.gradient([153.0, -301.0]), None);
+        assert_eq!(c.evaluations(), 3);
+    }
+
+    #[test]
+    fn dropouts_are_skipped_and_scaled_under_mean_scaled_only() {
+        let (map, scan, mut measured) = frame(Ranging::March);
+        let xy = [152.0, -305.0];
+        let full = RangeCriterion::new(&map, &scan, &measured, -120.0, DropoutPolicy::PlainSum).value(xy);
+        let r = RangeCriterion::new(&map, &scan, &measured, -120.0, DropoutPolicy::PlainSum).residuals(xy);
+        for m in measured.iter_mut().take(85) {
+            *m = None;
+        }
+        let kept: f64 = r[85..].iter().map(|r| r * r).sum();
+        let plain = RangeCriterion::new(&map, &scan, &measured, -120.0, DropoutPolicy::PlainSum).value(xy);
+        let scaled = RangeCriterion::new(&map, &scan, &measured, -120.0, DropoutPolicy::MeanScaled).value(xy);
+        assert_eq!(full.beams, 385);
+        assert_eq!((plain.beams, scaled.beams), (300, 300));
+        assert!((plain.phi - kept).abs() < 1e-9);
+        assert!((scaled.phi - kept * 385.0 / 300.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn no_usable_beam_gives_infinite_phi() {
+        let map = FlatTerrain { rows: 10, cols: 10, ..Default::default() }.generate().unwrap();
+        let pose = Pose::level(30.0, -30.0, -120.0);
+        let scan = Scanner::new(ScanPattern::thesis(), Ranging::Exact).prepare(&pose);
+        let measured = vec![Some(100.0); scan.len()];
+        let c = RangeCriterion::new(&map, &scan, &measured, -120.0, DropoutPolicy::MeanScaled);
+        assert_eq!(c.value([5000.0, 5000.0]), Evaluation { phi: f64::INFINITY, beams: 0 });
+        assert!(c.residuals([5000.0, 5000.0]).iter().all(|&r| r == 0.0));
+    }
+}

@@ -1,0 +1,126 @@
+//! `exhaustive`: Phi everywhere in a window, the global-minimum bound.
+
+use crate::core::{Estimate, Estimator, EstimatorError, ParamError, SearchInput, Status};
+use crate::search::{in_range, positive, Search};
+use serde::{Deserialize, Serialize};
+
+/// Parameters of [`Exhaustive`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ExhaustiveParams {
+    /// Half-width of the window around the start as a multiple of the input
+    /// sigma (default 3).
+    pub window_scale: f64,
+    /// Spacing of the window's grid, inches (default 1).
+    pub resolution_in: f64,
+    /// Spacing of the local grid around the best window point, inches
+    /// (default 0.25); equal to `resolution_in` for no refinement.
+    pub refine_in: f64,
+    /// Most window points; a wider window is sampled more coarsely so that
+    /// it fits (default 250000).
+    pub max_points: u64,
+}
+
+impl Default for ExhaustiveParams {
+    fn default() -> Self {
+        ExhaustiveParams { window_scale: 3.0, resolution_in: 1.0, refine_in: 0.25, max_points: 250_000 }
+    }
+}
+
+impl ExhaustiveParams {
+    /// One line for `driftlock list estimators`.
+    pub const DESCRIPTION: &'static str =
+        "Phi on every point of a +-window_scale sigma window at resolution_in, then a refine_in grid around the best: the global-minimum bound";
+
+    /// Validates the parameters.
+    pub fn check(&self) -> Result<Exhaustive, ParamError> {
+        const NAME: &str = "exhaustive";
+        positive(NAME, "window_scale", self.window_scale)?;
+        positive(NAME, "resolution_in", self.resolution_in)?;
+        positive(NAME, "refine_in", self.refine_in)?;
+        if self.refine_in > self.resolution_in {
+            return Err(ParamError::new(NAME, "refine_in", format!("must be at most resolution_in ({}), got {}", self.resolution_in, self.refine_in)));
+        }
+        in_range(NAME, "max_points", self.max_points, 9, 100_000_000)?;
+        Ok(Exhaustive { params: self.clone() })
+    }
+}
+
+/// Brute force (SPEC 8): Phi at every point `start + (i, j) * resolution_in`
+/// with `|i|, |j| <= n` and `n = floor(window_scale * sigma / resolution_in)`,
+/// then at every point of a `refine_in` grid spanning one `resolution_in`
+/// around the best. Ties go to the point nearest the start (then the first
+/// in row order), so a plateau of the piecewise-constant range criterion
+/// resolves toward the INS position. If `(2n + 1)^2` exceeds `max_points`
+/// the spacing grows until it fits.
+///
+/// Evaluations: `(2n + 1)^2 + (2m + 1)^2 - 1` with `m = round(resolution / refine)`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Exhaustive {
+    params: ExhaustiveParams,
+}
+
+impl Exhaustive {
+    /// The validated parameters.
+    pub fn params(&self) -> &ExhaustiveParams {
+        &self.params
+    }
+}
+
+/// The best point of the square grid `centre + (i, j) spacing`, `|i|, |j| <= n`,
+/// starting from `best` (already evaluated), with ties to the point nearest `anchor`.
+fn scan_square(search: &Search, centre: [f64; 2], spacing: f64, n: i64, anchor: [f64; 2], mut best: ([f64; 2], f64)) -> ([f64; 2], f64) {
+    let distance = |p: [f64; 2]| (p[0] - anchor[0]).hypot(p[1] - anchor[1]);
+    for j in -n..=n {
+        for i in -n..=n {
+            let p = [centre[0] + i as f64 * spacing, centre[1] + j as f64 * spacing];
+            if p == best.0 {
+                continue;
+            }
+            let g = search.phi(p);
+            if g < best.1 || (g == best.1 && distance(p) < distance(best.0)) {
+                best = (p, g);
+            }
+        }
+    }
+    best
+}
+
+impl Estimator for Exhaustive {
+    fn name(&self) -> &'static str {
+        "exhaustive"
+    }
+
+    fn estimate(&self, input: &SearchInput) -> Result<Estimate, EstimatorError> {
+        let p = &self.params;
+        let half = p.window_scale * input.sigma_in;
+        let mut resolution = p.resolution_in;
+        let side_max = ((p.max_points as f64).sqrt().floor() as i64 - 1) / 2;
+        let mut n = (half / resolution).floor() as i64;
+        if n > side_max {
+            n = side_max.max(1);
+            resolution = half / n as f64;
+        }
+        let (mut search, phi0) = Search::start(input, resolution)?;
+        let coarse = scan_square(&search, input.start, resolution, n, input.start, (input.start, phi0));
+        search.record(coarse.0, coarse.1, resolution);
+        let m = (resolution / p.refine_in).round() as i64;
+        let fine = if m > 1 { scan_square(&search, coarse.0, resolution / m as f64, m, input.start, coarse) } else { coarse };
+        if fine.0 != coarse.0 {
+            search.record(fine.0, fine.1, resolution / m as f64);
+        }
+        Ok(search.finish(fine.0, fine.1, 2, Status::Converged, None))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn refine_must_not_exceed_resolution() {
+        let e = ExhaustiveParams { refine_in: 2.0, ..Default::default() }.check().unwrap_err();
+        assert_eq!(e.param, "refine_in");
+        assert_eq!(ExhaustiveParams { window_scale: 0.0, ..Default::default() }.check().unwrap_err().param, "window_scale");
+    }
+}

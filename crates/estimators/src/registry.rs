@@ -1,0 +1,354 @@
+//! The one list of estimators: TOML / CLI name -> params -> boxed
+//! [`Estimator`].
+//!
+//! Every estimator is one line of the `estimators!` macro below:
+//! `Variant(ParamsType) = "name", in_all = bool;`. The line makes the
+//! [`EstimatorConfig`] variant (serde tag `kind = "name"`), its arms of
+//! [`name`](EstimatorConfig::name), [`description`](EstimatorConfig::description)
+//! and [`build`](EstimatorConfig::build), and its [`RegistryEntry`]. The
+//! params type must be `Default + Serialize + Deserialize` with
+//! `#[serde(deny_unknown_fields, default)]`, an associated `DESCRIPTION`
+//! and a `check(&self) -> Result<impl Estimator, ParamError>`.
+//!
+//! Two ways to name a configuration:
+//!
+//! - CLI: `NAME` or `NAME:key=value,key=value`, values read as TOML values
+//!   (`12`, `0.5`, `true`, `"text"`; a bare word is a string):
+//!   [`EstimatorConfig::parse`].
+//! - TOML: a table with `kind` and the params:
+//!   [`EstimatorConfig::from_toml_table`], or serde directly.
+//!
+//! ```
+//! use estimators::EstimatorConfig;
+//! let c = EstimatorConfig::parse("grid:levels=5,sigma_scale=0.5").unwrap();
+//! assert_eq!(c.name(), "grid");
+//! let t: toml::Table = "kind = \"grid\"\nlevels = 5\nsigma_scale = 0.5".parse().unwrap();
+//! assert_eq!(EstimatorConfig::from_toml_table(&t).unwrap(), c);
+//! let e = EstimatorConfig::parse("thesis-grd").unwrap_err().to_string();
+//! assert!(e.contains("did you mean `thesis-grid`?"), "{e}");
+//! ```
+
+// TEMP use crate::argmin_based::{GaussNewtonParams, LbfgsParams, NelderMeadParams, ParticleSwarmParams, SimulatedAnnealingParams};
+use crate::core::{Estimator, EstimatorError};
+use crate::exhaustive::ExhaustiveParams;
+use crate::gradient::{NewtonParams, ThesisNewtonParams};
+use crate::grid::{ExpandingGridParams, GridParams, ListingGridParams, ThesisGridParams};
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
+use std::borrow::Borrow;
+
+/// One registered estimator.
+#[derive(Debug, Clone, Copy)]
+pub struct RegistryEntry {
+    /// The name `kind = "..."` and the CLI use.
+    pub name: &'static str,
+    /// One line for `driftlock list estimators`.
+    pub description: &'static str,
+    /// Whether `estimators = "all"` ([`all_defaults`]) includes it.
+    pub in_all: bool,
+    /// The default configuration.
+    pub default: fn() -> EstimatorConfig,
+    /// Reads the params from a table without `kind`.
+    from_table: fn(&toml::Table) -> Result<EstimatorConfig, EstimatorError>,
+}
+
+impl RegistryEntry {
+    /// The parameter names with their default values, as TOML values.
+    pub fn defaults(&self) -> toml::Table {
+        (self.default)().params_table()
+    }
+}
+
+macro_rules! estimators {
+    ($( $variant:ident($params:ty) = $name:literal, in_all = $in_all:literal; )+) => {
+        /// An estimator with its parameters, as experiment files name it:
+        /// `kind = "thesis-grid"` plus the params' fields (serde tag `kind`,
+        /// kebab-case names; each params struct rejects unknown fields).
+        ///
+        /// ```
+        /// use estimators::{EstimatorConfig, GridParams};
+        /// let c: EstimatorConfig = toml::from_str("kind = \"grid\"\nlevels = 5").unwrap();
+        /// assert_eq!(c, EstimatorConfig::Grid(GridParams { levels: 5, ..Default::default() }));
+        /// let bad = toml::from_str::<EstimatorConfig>("kind = \"grid\"\nlevles = 5").unwrap_err();
+        /// assert!(bad.to_string().contains("levles"));
+        /// ```
+        #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+        #[serde(tag = "kind", rename_all = "kebab-case")]
+        pub enum EstimatorConfig {
+            $(
+                #[doc = concat!("`", $name, "`: [`", stringify!($params), "`].")]
+                $variant($params),
+            )+
+        }
+
+        static REGISTRY: &[RegistryEntry] = &[
+            $(
+                RegistryEntry {
+                    name: $name,
+                    description: <$params>::DESCRIPTION,
+                    in_all: $in_all,
+                    default: || EstimatorConfig::$variant(<$params>::default()),
+                    from_table: |t| params_from_table::<$params>($name, t).map(EstimatorConfig::$variant),
+                },
+            )+
+        ];
+
+        impl EstimatorConfig {
+            /// The registry name (`thesis-grid`, `nelder-mead`, ...).
+            pub fn name(&self) -> &'static str {
+                match self {
+                    $( EstimatorConfig::$variant(_) => $name, )+
+                }
+            }
+
+            /// The estimator's one-line description.
+            pub fn description(&self) -> &'static str {
+                match self {
+                    $( EstimatorConfig::$variant(_) => <$params>::DESCRIPTION, )+
+                }
+            }
+
+            /// Validates the parameters (the params' `check()`) and builds the
+            /// estimator.
+            pub fn build(&self) -> Result<Box<dyn Estimator>, EstimatorError> {
+                match self {
+                    $( EstimatorConfig::$variant(p) => Ok(Box::new(p.check()?)), )+
+                }
+            }
+
+            /// The parameters as a TOML table (no `kind`).
+            pub fn params_table(&self) -> toml::Table {
+                match self {
+                    $( EstimatorConfig::$variant(p) => to_table(p), )+
+                }
+            }
+        }
+    };
+}
+
+estimators! {
+    ThesisGrid(ThesisGridParams) = "thesis-grid", in_all = true;
+    ListingGrid(ListingGridParams) = "listing-grid", in_all = false;
+    Grid(GridParams) = "grid", in_all = true;
+    ExpandingGrid(ExpandingGridParams) = "expanding-grid", in_all = true;
+    ThesisNewton(ThesisNewtonParams) = "thesis-newton", in_all = true;
+    Newton(NewtonParams) = "newton", in_all = true;
+    Exhaustive(ExhaustiveParams) = "exhaustive", in_all = true;
+    // TEMP NelderMead(NelderMeadParams) = "nelder-mead", in_all = true;
+    // TEMP Lbfgs(LbfgsParams) = "lbfgs", in_all = true;
+    // TEMP GaussNewton(GaussNewtonParams) = "gauss-newton", in_all = true;
+    // TEMP ParticleSwarm(ParticleSwarmParams) = "particle-swarm", in_all = true;
+    // TEMP SimulatedAnnealing(SimulatedAnnealingParams) = "simulated-annealing", in_all = true;
+}
+
+/// Every registered estimator, in registry order (including those not in
+/// [`all_defaults`], such as `listing-grid`).
+pub fn registry() -> &'static [RegistryEntry] {
+    REGISTRY
+}
+
+/// Every registered name, in registry order.
+pub fn names() -> Vec<&'static str> {
+    REGISTRY.iter().map(|e| e.name).collect()
+}
+
+/// Every estimator `estimators = "all"` runs, with default parameters: the
+/// registry without `listing-grid` (which never leaves the INS position).
+pub fn all_defaults() -> Vec<EstimatorConfig> {
+    REGISTRY.iter().filter(|e| e.in_all).map(|e| (e.default)()).collect()
+}
+
+/// `(name, "description; defaults: key=value, ...")` for every registered
+/// estimator; those not in [`all_defaults`] are marked `(not in all)`.
+pub fn describe() -> Vec<(&'static str, String)> {
+    REGISTRY
+        .iter()
+        .map(|e| {
+            let defaults = e.defaults().iter().map(|(k, v)| format!("{k}={v}")).collect::<Vec<_>>().join(", ");
+            let mark = if e.in_all { "" } else { " (not in all)" };
+            (e.name, format!("{}; defaults: {defaults}{mark}", e.description))
+        })
+        .collect()
+}
+
+impl EstimatorConfig {
+    /// Reads `NAME` or `NAME:key=value,key=value` (the CLI form). Values are
+    /// TOML values (`12`, `0.5`, `true`, `"text"`); a value that is not one
+    /// is taken as a string.
+    ///
+    /// # Errors
+    /// [`EstimatorError::UnknownEstimator`] for an unknown name (with the
+    /// closest name as a hint), [`EstimatorError::BadConfig`] for an unknown
+    /// or ill-typed parameter (naming it and the allowed ones) or a
+    /// malformed list. Parameter *values* are checked by
+    /// [`build`](EstimatorConfig::build).
+    pub fn parse(text: &str) -> Result<EstimatorConfig, EstimatorError> {
+        let (name, rest) = text.split_once(':').unwrap_or((text, ""));
+        let entry = lookup(name.trim())?;
+        let mut table = toml::Table::new();
+        for item in rest.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+            let Some((key, value)) = item.split_once('=') else {
+                return Err(bad(entry.name, format!("expected `key=value`, got `{item}`")));
+            };
+            let (key, value) = (key.trim(), value.trim());
+            if table.insert(key.to_string(), toml_value(value)).is_some() {
+                return Err(bad(entry.name, format!("parameter `{key}` given twice")));
+            }
+        }
+        (entry.from_table)(&table)
+    }
+
+    /// Reads a TOML table with `kind = "NAME"` and the parameters (an
+    /// experiment file's `[[estimators]]` entry with any `label` removed).
+    ///
+    /// Takes the table by value or by reference.
+    ///
+    /// # Errors
+    /// As [`parse`](EstimatorConfig::parse); also `BadConfig` for a missing
+    /// or non-string `kind`.
+    pub fn from_toml_table(table: impl Borrow<toml::Table>) -> Result<EstimatorConfig, EstimatorError> {
+        let table = table.borrow();
+        let kind = match table.get("kind") {
+            Some(toml::Value::String(kind)) => kind,
+            Some(other) => return Err(bad("?", format!("`kind` must be a string, got {other}"))),
+            None => return Err(bad("?", format!("missing `kind`; valid estimators: {}", names().join(", ")))),
+        };
+        let entry = lookup(kind)?;
+        let mut params = table.clone();
+        params.remove("kind");
+        (entry.from_table)(&params)
+    }
+}
+
+fn bad(name: &str, message: String) -> EstimatorError {
+    EstimatorError::BadConfig { name: name.to_string(), message }
+}
+
+/// The entry for `name`, or `UnknownEstimator` with the closest name.
+fn lookup(name: &str) -> Result<&'static RegistryEntry, EstimatorError> {
+    if let Some(entry) = REGISTRY.iter().find(|e| e.name == name) {
+        return Ok(entry);
+    }
+    let closest = REGISTRY
+        .iter()
+        .map(|e| (strsim::damerau_levenshtein(name, e.name), e.name))
+        .min()
+        .filter(|(d, n)| *d <= 3.max(n.len() / 3));
+    Err(EstimatorError::UnknownEstimator {
+        name: name.to_string(),
+        hint: closest.map_or_else(String::new, |(_, n)| format!(", did you mean `{n}`?")),
+        valid: names().join(", "),
+    })
+}
+
+/// A CLI value as a TOML value; anything TOML cannot read is a string.
+fn toml_value(text: &str) -> toml::Value {
+    format!("v = {text}")
+        .parse::<toml::Table>()
+        .ok()
+        .and_then(|mut t| t.remove("v"))
+        .unwrap_or_else(|| toml::Value::String(text.to_string()))
+}
+
+/// A params struct as a TOML table.
+fn to_table<P: Serialize>(params: &P) -> toml::Table {
+    match toml::Value::try_from(params) {
+        Ok(toml::Value::Table(t)) => t,
+        _ => toml::Table::new(),
+    }
+}
+
+/// Reads params `P` from `table` (no `kind`): an unknown key or a value of the
+/// wrong type is a `BadConfig` naming the key and listing the allowed ones.
+fn params_from_table<P: Default + Serialize + DeserializeOwned>(name: &'static str, table: &toml::Table) -> Result<P, EstimatorError> {
+    let allowed = to_table(&P::default());
+    let allowed_list = || allowed.keys().map(|k| format!("`{k}`")).collect::<Vec<_>>().join(", ");
+    if let Some(key) = table.keys().find(|k| !allowed.contains_key(k.as_str())) {
+        return Err(bad(name, format!("unknown parameter `{key}`; allowed parameters: {}", allowed_list())));
+    }
+    toml::Value::Table(table.clone()).try_into::<P>().map_err(|e| {
+        // Name the offending key: the first that fails on its own.
+        let key = table.iter().find(|(k, v)| {
+            let one = toml::Table::from_iter([((*k).clone(), (*v).clone())]);
+            toml::Value::Table(one).try_into::<P>().is_err()
+        });
+        let message = e.to_string().trim().to_string();
+        match key {
+            Some((k, v)) => bad(name, format!("parameter `{k}` = {v}: {message}; allowed parameters: {}", allowed_list())),
+            None => bad(name, format!("{message}; allowed parameters: {}", allowed_list())),
+        }
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn serde_tag_equals_the_registry_name_for_every_entry() {
+        for entry in registry() {
+            let config = (entry.default)();
+            assert_eq!(config.name(), entry.name);
+            let value = toml::Value::try_from(&config).unwrap();
+            assert_eq!(value.get("kind").and_then(|k| k.as_str()), Some(entry.name));
+            let back: EstimatorConfig = value.try_into().unwrap();
+            assert_eq!(back, config);
+        }
+    }
+
+    #[test]
+    fn all_defaults_leaves_out_listing_grid_only() {
+        let all: Vec<_> = all_defaults().iter().map(EstimatorConfig::name).collect();
+        assert!(!all.contains(&"listing-grid"));
+        assert_eq!(all.len(), names().len() - 1);
+        assert!(names().contains(&"listing-grid"));
+        let d = describe();
+        assert_eq!(d.len(), names().len());
+        let listing = d.iter().find(|(n, _)| *n == "listing-grid").unwrap();
+        assert!(listing.1.contains("(not in all)") && listing.1.contains("s=12"), "{}", listing.1);
+    }
+
+    #[test]
+    fn cli_values_are_toml_values_and_bare_words_strings() {
+        assert_eq!(toml_value("12"), toml::Value::Integer(12));
+        assert_eq!(toml_value("0.5"), toml::Value::Float(0.5));
+        assert_eq!(toml_value("true"), toml::Value::Boolean(true));
+        assert_eq!(toml_value("\"a b\""), toml::Value::String("a b".into()));
+        assert_eq!(toml_value("mean-scaled"), toml::Value::String("mean-scaled".into()));
+    }
+
+    #[test]
+    fn cli_form_errors_name_the_problem() {
+        let e = EstimatorConfig::parse("grid:levels").unwrap_err().to_string();
+        assert!(e.contains("expected `key=value`"), "{e}");
+        let e = EstimatorConfig::parse("grid:levels=2,levels=3").unwrap_err().to_string();
+        assert!(e.contains("`levels` given twice"), "{e}");
+        let e = EstimatorConfig::parse("grid:levels=1.5").unwrap_err().to_string();
+        assert!(e.contains("parameter `levels` = 1.5") && e.contains("`max_moves`"), "{e}");
+        let e = EstimatorConfig::parse("grid:stepm=1").unwrap_err().to_string();
+        assert!(e.contains("unknown parameter `stepm`") && e.contains("`sigma_scale`"), "{e}");
+        // An integer is accepted for a float parameter.
+        assert_eq!(EstimatorConfig::parse("grid:sigma_scale=2").unwrap(), EstimatorConfig::Grid(GridParams { sigma_scale: 2.0, ..Default::default() }));
+    }
+
+    #[test]
+    fn toml_tables_need_a_string_kind_and_reject_a_label() {
+        let t: toml::Table = "levels = 2".parse().unwrap();
+        assert!(EstimatorConfig::from_toml_table(&t).unwrap_err().to_string().contains("missing `kind`"));
+        let t: toml::Table = "kind = 3".parse().unwrap();
+        assert!(EstimatorConfig::from_toml_table(t).unwrap_err().to_string().contains("must be a string"));
+        let t: toml::Table = "kind = \"grid\"\nlabel = \"x\"".parse().unwrap();
+        assert!(EstimatorConfig::from_toml_table(&t).unwrap_err().to_string().contains("unknown parameter `label`"));
+    }
+
+    #[test]
+    fn far_names_get_no_hint() {
+        match EstimatorConfig::parse("zzzzzzzzzzzzzzzzzzz").unwrap_err() {
+            EstimatorError::UnknownEstimator { hint, valid, .. } => {
+                assert_eq!(hint, "");
+                assert!(valid.contains("thesis-grid, listing-grid"));
+            }
+            other => panic!("{other}"),
+        }
+    }
+}

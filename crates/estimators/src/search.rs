@@ -1,0 +1,138 @@
+//! Book-keeping every estimator shares: counting evaluations from the start
+//! of a search, recording the trajectory, turning the end into an
+//! [`Estimate`], and the parameter checks behind each `check()`.
+
+use crate::core::{Criterion, Estimate, EstimatorError, ParamError, SearchInput, Status, TrajectoryPoint};
+
+/// One search in progress.
+pub(crate) struct Search<'a> {
+    criterion: &'a dyn Criterion,
+    evaluations_before: u64,
+    trajectory: Vec<TrajectoryPoint>,
+}
+
+impl<'a> Search<'a> {
+    /// Starts a search: evaluates Phi at the start (one evaluation), records
+    /// it as the first trajectory point with step `step_in`, and fails with
+    /// [`EstimatorError::NoData`] where the start has no usable beam.
+    pub(crate) fn start(input: &SearchInput<'a>, step_in: f64) -> Result<(Self, f64), EstimatorError> {
+        let mut search = Search { criterion: input.criterion, evaluations_before: input.criterion.evaluations(), trajectory: Vec::new() };
+        let phi = search.phi(input.start);
+        if !phi.is_finite() {
+            return Err(EstimatorError::NoData { x: input.start[0], y: input.start[1] });
+        }
+        search.record(input.start, phi, step_in);
+        Ok((search, phi))
+    }
+
+    /// Phi at `xy` (infinite where no beam is usable).
+    #[inline]
+    pub(crate) fn phi(&self, xy: [f64; 2]) -> f64 {
+        self.criterion.value(xy).phi
+    }
+
+    /// The criterion being minimised.
+    pub(crate) fn criterion(&self) -> &'a dyn Criterion {
+        self.criterion
+    }
+
+    /// Appends an accepted point.
+    pub(crate) fn record(&mut self, position: [f64; 2], phi: f64, step_in: f64) {
+        self.trajectory.push(TrajectoryPoint { position, phi, step_in });
+    }
+
+    /// Appends accepted points recorded elsewhere (e.g. by an argmin observer).
+    pub(crate) fn extend(&mut self, points: impl IntoIterator<Item = TrajectoryPoint>) {
+        self.trajectory.extend(points);
+    }
+
+    /// The last point recorded.
+    pub(crate) fn last(&self) -> Option<&TrajectoryPoint> {
+        self.trajectory.last()
+    }
+
+    /// The estimate; a non-finite `phi` at the end overrides `status` with
+    /// [`Status::LeftMap`].
+    pub(crate) fn finish(self, position: [f64; 2], phi: f64, iterations: u64, status: Status, covariance: Option<[[f64; 2]; 2]>) -> Estimate {
+        let status = if phi.is_finite() { status } else { Status::LeftMap };
+        Estimate {
+            position,
+            phi,
+            evaluations: self.criterion.evaluations() - self.evaluations_before,
+            iterations,
+            status,
+            trajectory: self.trajectory,
+            covariance,
+        }
+    }
+}
+
+/// `value` must be finite and `> 0`.
+pub(crate) fn positive(estimator: &'static str, param: &'static str, value: f64) -> Result<(), ParamError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(ParamError::new(estimator, param, format!("must be a positive finite number, got {value}")))
+    }
+}
+
+/// `value` must be finite and `>= 0`.
+pub(crate) fn non_negative(estimator: &'static str, param: &'static str, value: f64) -> Result<(), ParamError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(ParamError::new(estimator, param, format!("must be a non-negative finite number, got {value}")))
+    }
+}
+
+/// `value` must lie in `lo..=hi`.
+pub(crate) fn in_range<T: PartialOrd + std::fmt::Display>(estimator: &'static str, param: &'static str, value: T, lo: T, hi: T) -> Result<(), ParamError> {
+    if value >= lo && value <= hi {
+        Ok(())
+    } else {
+        Err(ParamError::new(estimator, param, format!("must be in {lo}..={hi}, got {value}")))
+    }
+}
+
+/// Whether a fitted 2 x 2 Hessian `[[a, b], [b, c]]` is positive definite,
+/// with a relative margin against round-off.
+pub(crate) fn positive_definite(h: [[f64; 2]; 2]) -> bool {
+    let (a, b, c) = (h[0][0], h[0][1], h[1][1]);
+    let det = a * c - b * b;
+    a > 0.0 && c > 0.0 && det > 1e-12 * (a * a + c * c) && det.is_finite()
+}
+
+/// The inverse of a 2 x 2 matrix, `None` if singular.
+pub(crate) fn inverse2(m: [[f64; 2]; 2]) -> Option<[[f64; 2]; 2]> {
+    let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+    let scale = m.iter().flatten().fold(0.0f64, |s, v| s.max(v.abs()));
+    if !det.is_finite() || det.abs() <= 1e-14 * scale * scale || scale == 0.0 {
+        return None;
+    }
+    Some([[m[1][1] / det, -m[0][1] / det], [-m[1][0] / det, m[0][0] / det]])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn checks_name_the_parameter_and_the_value() {
+        let e = positive("grid", "sigma_scale", -1.0).unwrap_err();
+        assert_eq!(e.to_string(), "estimator `grid`: parameter `sigma_scale` must be a positive finite number, got -1");
+        assert!(positive("grid", "x", f64::NAN).is_err());
+        assert!(non_negative("grid", "x", 0.0).is_ok());
+        assert!(in_range("grid", "levels", 0u32, 1, 10).unwrap_err().to_string().contains("1..=10, got 0"));
+    }
+
+    #[test]
+    fn inverse_and_definiteness_of_2x2() {
+        let m = [[2.0, 1.0], [1.0, 3.0]];
+        let i = inverse2(m).unwrap();
+        assert!((i[0][0] - 0.6).abs() < 1e-12 && (i[0][1] + 0.2).abs() < 1e-12 && (i[1][1] - 0.4).abs() < 1e-12);
+        assert!(positive_definite(m));
+        assert!(!positive_definite([[1.0, 2.0], [2.0, 1.0]]));
+        assert!(inverse2([[1.0, 2.0], [2.0, 4.0]]).is_none());
+        assert!(inverse2([[0.0, 0.0], [0.0, 0.0]]).is_none());
+    }
+}
