@@ -1,1 +1,69 @@
-//! placeholder
+//! # elevation-map
+//!
+//! A per-cell Kalman altitude map fused from optical-radar frames, after
+//! Rickenbach (1987), Chapter III D and Chapter IV C (SPEC section 7). Every
+//! cell of a terrain's grid holds an altitude estimate `zhat`, its variance
+//! `P` and an update count; a beam's measurement is the altitude `-z` of its
+//! tip computed with the measured range at the pose the map *believes*, and
+//! it goes to the cell under that tip (floor rounding):
+//! `K = P/(P+R)`, `zhat += K (z - zhat)`, `P = R P/(R+P)`.
+//!
+//! Units are inches and square inches; world x forward, y right, z down.
+//!
+//! | module | what |
+//! |---|---|
+//! | [`params`] | [`ElevationMapParams`] (builder, serde) -> [`ElevationMapValidParams`] -> [`ElevationMap`] |
+//! | [`variance`] | [`VarianceModel`]: `listing`, `text`, `propagated`; [`GateMode`]; where the text's 0.232 goes |
+//! | [`cell`] | [`Cell`] state, [`kalman_update`], [`UpdateOutcome`] |
+//! | [`map`] | [`ElevationMap`]: `update` (a frame), `update_cell`, `altitude`, `predict`, `to_terrain` |
+//! | [`beams`] | [`FusionBeams`]: a pattern's rays and `sin^2(theta7)` at one attitude |
+//! | [`grid`] | [`MapGeometry`]: the terrain's grid and its cell look-up |
+//! | [`stats`] | [`ErrorStats`]: bias, rms, max error against a truth terrain |
+//! | [`export`] | [`ElevationMap::write_csv`]: `row,col,altitude,variance,count` |
+//! | [`walker`] | [`run_walker`] / [`run_walker_with`]: the stationary or moving walker of Chapter V B |
+//!
+//! ```
+//! use elevation_map::{ElevationMapParams, FusionBeams};
+//! use terrain_sim::{NoiseKind, Pose, RangeNoise, Ranging, ScanPattern, Scanner, TerrainSpec};
+//!
+//! let truth = TerrainSpec::default().build().unwrap();
+//! let scanner = Scanner::new(ScanPattern::thesis(), Ranging::March);
+//! let pose = Pose::reference();
+//! let mut map = ElevationMapParams::listing().build(&truth).unwrap();
+//! let beams = FusionBeams::new(&scanner, &pose);
+//! for k in 0..4 {
+//!     let ranges = scanner.measure(&truth, &pose, &RangeNoise::of_kind(NoiseKind::Gaussian), 7, k);
+//!     map.update(&beams, &pose, &ranges).unwrap();
+//! }
+//! assert!(map.error_stats(&truth).rms_in < 2.0);
+//! assert_eq!(map.altitude(0, 0), None, "never observed, not 0");
+//! ```
+//!
+//! # References
+//!
+//! M. D. Rickenbach, *Correction of Inertial Navigation System Drift Errors
+//! for an Autonomous Land Vehicle Using Optical Radar Terrain Data*, M.S.
+//! thesis, Naval Postgraduate School, 1987: Eqs. (3.5)-(3.9), (4.12)-(4.15),
+//! listing lines 1576-1621.
+#![warn(missing_docs)]
+
+pub mod beams;
+pub mod cell;
+mod error;
+pub mod export;
+pub mod grid;
+pub mod map;
+pub mod params;
+pub mod stats;
+pub mod variance;
+pub mod walker;
+
+pub use beams::FusionBeams;
+pub use cell::{kalman_update, Cell, UpdateOutcome};
+pub use error::{ElevationMapError, ElevationMapParamsError, WalkerError};
+pub use grid::MapGeometry;
+pub use map::{BeamFusion, CellEstimate, ElevationMap, FrameReport, UnobservedCells};
+pub use params::{ElevationMapParams, ElevationMapValidParams};
+pub use stats::{ErrorAccumulator, ErrorStats};
+pub use variance::{GateMode, VarianceModel};
+pub use walker::{run_walker, run_walker_with, ScanContext, TrackedCell, WalkerConfig, WalkerResult};

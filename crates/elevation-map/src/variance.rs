@@ -1,0 +1,226 @@
+//! Measurement-variance models: how uncertain one beam's tip altitude is.
+//!
+//! | model | measurement variance R | prior P0 | before each update |
+//! |---|---|---|---|
+//! | [`VarianceModel::Listing`] | `sigma_scan^2(R_meas) sin^2(theta7) + 0.232` | 144000 | nothing |
+//! | [`VarianceModel::Text`] | `sigma_scan^2(R_meas) sin^2(theta7)` (Eq. 4.15) | 14400 = 120^2 | `P += 0.232` (Eq. 3.7) |
+//! | [`VarianceModel::Propagated`] | `(dalt/dR)^2 sigma_scan^2 + \|grad h\|^2 sigma_xy^2` | 14400 | nothing |
+//!
+//! `sigma_scan^2 = sigma0^2 + sigma1^2 R_meas^2` is evaluated at the measured
+//! range, the only range the filter knows (the listing does the same, line
+//! 1598). `theta7` is the beam's scanner elevation in the pattern.
+//!
+//! # Where the text's 0.232 goes
+//!
+//! Eq. (3.7) defines `P_k(-) = sigma_z^2 + (dz/dx)^2 sigma_x^2 + (dz/dy)^2
+//! sigma_y^2` and Eqs. (4.12)-(4.14) set the two slope terms to
+//! `0.116 x 1` each. Read literally, `P(-)` would be rebuilt from the current
+//! measurement every time, the filter would forget its history and the gain
+//! would be `(R + 0.232) / (2R + 0.232) >= 1/2` forever: the estimate would be
+//! a short exponential average of the last two or three scans, which cannot
+//! give the 0.25-in agreement the thesis reports. The text also keeps a
+//! stored `sigma_old^2`, initialised to `120^2` for an unobserved cell
+//! (line 784), which only makes sense recursively. driftlock therefore reads
+//! the slope terms as **process noise added to the stored variance before
+//! every update** (`P(-) = P(+)_previous + 0.232`, including the first,
+//! `P0 + 0.232`), i.e. a random-walk prediction step. A consequence worth
+//! knowing: the variance never falls below the steady state
+//! `(-Q + sqrt(Q^2 + 4 Q R)) / 2` (about 0.18 in^2 for `R = 0.33`), so old
+//! scans are slowly forgotten. The listing instead adds 0.232 to `R`, which
+//! keeps the filter an unweighted-ish running mean.
+//!
+//! # The propagated model
+//!
+//! `alt = -(z + origin_z + R direction_z)`, so `dalt/dR = -direction_z` for
+//! the beam at the believed attitude ([`altitude_range_derivative`]); for a
+//! level body that is `sin(-theta7)`, for a tilted one it is not. The
+//! horizontal term `|grad h|^2 sigma_xy^2` treats a horizontal position error
+//! of variance `sigma_xy^2` per axis (default 1 in^2, as Eqs. 4.12-4.13 set)
+//! as independent of the range noise. The slope comes from the bilinear
+//! surface of a stored terrain when the map has one
+//! ([`ElevationMap::with_slope_terrain`](crate::ElevationMap::with_slope_terrain)),
+//! otherwise from central differences of the map's own estimates (one-sided
+//! when one neighbour is unobserved); an axis with no information uses
+//! `fallback_slope_sq` (default 0.116, Eq. 4.14). Neglected: range noise also
+//! moves the tip horizontally along the beam (`direction_xy dR`), which on a
+//! smooth surface adds `grad h . direction_xy` to `dalt/dR`; on the blocky
+//! surface the cell altitude is constant under the tip, so that term is zero
+//! except at cell walls.
+
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+/// The thesis's slope term `2 x 0.116 x 1 in^2` (Eqs. 4.12-4.14), square inches.
+pub const THESIS_SLOPE_VARIANCE_IN2: f64 = 0.232;
+/// The thesis's average squared slope per axis, `(dz/dx)^2 = 0.116` (Eq. 4.14).
+pub const THESIS_SLOPE_SQ: f64 = 0.116;
+/// The listing's prior variance of an unobserved cell (line 1612), square inches.
+pub const LISTING_PRIOR_VARIANCE_IN2: f64 = 144_000.0;
+/// The text's prior variance, "the square of the vehicle's height" `120^2` (line 784).
+pub const TEXT_PRIOR_VARIANCE_IN2: f64 = 14_400.0;
+/// Default Mahalanobis gate, standard deviations.
+pub const DEFAULT_GATE_SIGMA: f64 = 2.5;
+/// Default number of applied measurements before the gate engages.
+pub const DEFAULT_GATE_MIN_COUNT: u32 = 2;
+
+/// How a beam's measurement variance (and the cell prior) is modelled.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum VarianceModel {
+    /// The listing (lines 1597-1599): `R = sigma_scan^2 sin^2(theta7) + 0.232`, `P0 = 144000`.
+    #[default]
+    Listing,
+    /// The text (Eqs. 3.7, 4.15): `R = sin^2(theta7) sigma_scan^2`, `P0 = 14400`,
+    /// and 0.232 added to `P` before each update.
+    Text,
+    /// Corrected: range variance propagated through the beam geometry plus
+    /// slope times horizontal variance, `P0 = 14400`.
+    Propagated,
+}
+
+/// Names the variance models accept in configs and on the command line.
+pub const VARIANCE_MODEL_NAMES: &[&str] = &["listing", "text", "propagated"];
+
+impl VarianceModel {
+    /// Parses `listing`, `text` or `propagated`.
+    pub fn parse(text: &str) -> Result<Self, String> {
+        match text {
+            "listing" => Ok(VarianceModel::Listing),
+            "text" => Ok(VarianceModel::Text),
+            "propagated" => Ok(VarianceModel::Propagated),
+            _ => Err(format!("unknown variance model `{text}`; valid: {}", VARIANCE_MODEL_NAMES.join(", "))),
+        }
+    }
+
+    /// The name `parse` accepts.
+    pub fn name(&self) -> &'static str {
+        match self {
+            VarianceModel::Listing => "listing",
+            VarianceModel::Text => "text",
+            VarianceModel::Propagated => "propagated",
+        }
+    }
+
+    /// The model's prior variance `P0` of an unobserved cell, square inches.
+    pub fn default_prior_variance_in2(&self) -> f64 {
+        match self {
+            VarianceModel::Listing => LISTING_PRIOR_VARIANCE_IN2,
+            VarianceModel::Text | VarianceModel::Propagated => TEXT_PRIOR_VARIANCE_IN2,
+        }
+    }
+
+    /// Variance added to a cell's `P` before each update (the text's 0.232), square inches.
+    pub fn process_variance_in2(&self) -> f64 {
+        match self {
+            VarianceModel::Text => THESIS_SLOPE_VARIANCE_IN2,
+            VarianceModel::Listing | VarianceModel::Propagated => 0.0,
+        }
+    }
+}
+
+/// `d(tip altitude)/d(range)` of a beam with unit `direction` (world, z
+/// down): altitude is `-z`, so it is `-direction.z`.
+#[inline]
+pub fn altitude_range_derivative(direction: &Vector3<f64>) -> f64 {
+    -direction.z
+}
+
+/// The listing's measurement variance `sigma_scan^2 sin^2(theta7) + 0.232`.
+#[inline]
+pub fn listing_variance(sigma_scan_sq_in2: f64, sin2_theta7: f64) -> f64 {
+    sigma_scan_sq_in2 * sin2_theta7 + THESIS_SLOPE_VARIANCE_IN2
+}
+
+/// The text's measurement variance `sin^2(theta7) sigma_scan^2` (Eq. 4.15).
+#[inline]
+pub fn text_variance(sigma_scan_sq_in2: f64, sin2_theta7: f64) -> f64 {
+    sigma_scan_sq_in2 * sin2_theta7
+}
+
+/// The propagated measurement variance
+/// `(dalt/dR)^2 sigma_scan^2 + slope_sq sigma_xy^2`, with `slope_sq = |grad h|^2`.
+#[inline]
+pub fn propagated_variance(sigma_scan_sq_in2: f64, dalt_drange: f64, slope_sq: f64, horizontal_variance_in2: f64) -> f64 {
+    dalt_drange * dalt_drange * sigma_scan_sq_in2 + slope_sq * horizontal_variance_in2
+}
+
+/// What the Mahalanobis gate does with a measurement beyond it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum GateMode {
+    /// Drop the measurement; the cell is unchanged and its `rejected` count grows.
+    #[default]
+    Reject,
+    /// Apply it with its variance inflated to `d^2 / g^2 - P`, so that its
+    /// normalised innovation is exactly the gate `g` (a Huber-like weight: the
+    /// estimate moves by at most `g^2 P / |d|`).
+    Inflate,
+}
+
+/// The gate's verdict for innovation `d = z - zhat`, prior `p`, measurement
+/// variance `r` and gate `g` standard deviations: `None` when
+/// `|d| / sqrt(p + r) <= g` (keep as is), else `Some(r')`, the variance that
+/// puts the measurement exactly on the gate (`r' = d^2/g^2 - p > r`).
+#[inline]
+pub fn gate_inflation(d: f64, p: f64, r: f64, g: f64) -> Option<f64> {
+    let s = p + r;
+    if d * d <= g * g * s {
+        None
+    } else {
+        Some(d * d / (g * g) - p)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use terrain_sim::geometry::tip_closed_form;
+    use terrain_sim::{BodyFrame, Pose};
+
+    #[test]
+    fn models_parse_and_serialize_kebab_case() {
+        for name in VARIANCE_MODEL_NAMES {
+            let m = VarianceModel::parse(name).unwrap();
+            assert_eq!(m.name(), *name);
+            assert_eq!(serde_json::to_string(&m).unwrap(), format!("\"{name}\""));
+        }
+        assert!(VarianceModel::parse("kalman").unwrap_err().contains("propagated"));
+        assert_eq!(serde_json::to_string(&GateMode::Inflate).unwrap(), "\"inflate\"");
+    }
+
+    #[test]
+    fn priors_and_process_noise_follow_the_thesis() {
+        assert_eq!(VarianceModel::Listing.default_prior_variance_in2(), 144_000.0);
+        assert_eq!(VarianceModel::Text.default_prior_variance_in2(), 120.0 * 120.0);
+        assert_eq!(VarianceModel::Text.process_variance_in2(), 0.232);
+        assert_eq!(VarianceModel::Listing.process_variance_in2(), 0.0);
+        assert!((listing_variance(1.0, 0.25) - 0.482).abs() < 1e-15);
+    }
+
+    /// dalt/dR = -direction.z agrees with a central difference of the
+    /// closed-form tip on a tilted, rolled, turned body, where it is not
+    /// sin(theta7).
+    #[test]
+    fn propagated_derivative_matches_finite_difference_on_tilted_pose() {
+        let pose = Pose { x_in: 150.0, y_in: -303.125, z_in: -120.0, azimuth_deg: 17.0, elevation_deg: -8.0, roll_deg: 6.0 };
+        let frame = BodyFrame::new(&pose);
+        for (th7, th8) in [(-26.0, 0.0), (-41.0, 4.0), (-61.0, -5.0), (-15.0, 40.0)] {
+            let ray = frame.beam(th7, th8);
+            let analytic = altitude_range_derivative(&ray.direction);
+            let (r, h) = (200.0, 1e-3);
+            let alt = |d9: f64| -tip_closed_form(&pose, th7, th8, d9).z;
+            let numeric = (alt(r + h) - alt(r - h)) / (2.0 * h);
+            assert!((analytic - numeric).abs() < 1e-8, "theta7 {th7} theta8 {th8}: {analytic} vs {numeric}");
+            let level = -(th7 as f64).to_radians().sin();
+            assert!((analytic - level).abs() > 1e-3, "tilted pose differs from sin(theta7)");
+        }
+    }
+
+    #[test]
+    fn gate_keeps_inside_and_inflates_to_the_gate_outside() {
+        assert_eq!(gate_inflation(1.0, 0.5, 0.5, 2.5), None);
+        let r2 = gate_inflation(10.0, 0.5, 0.5, 2.5).unwrap();
+        assert!((10.0 / (0.5 + r2).sqrt() - 2.5).abs() < 1e-12);
+        assert!(r2 > 0.5);
+    }
+}
