@@ -56,10 +56,10 @@ impl FusionBeams {
         self.attitude_deg
     }
 
-    /// Whether the beams fit a pose's attitude (exact comparison).
+    /// Whether the beams fit a pose's attitude (exact `==` on each angle,
+    /// so `-0.0` matches `0.0`; the rays would be identical).
     pub fn matches(&self, pose: &Pose) -> bool {
-        let (a, b) = (self.attitude_deg, attitude_of(pose));
-        a.0.to_bits() == b.0.to_bits() && a.1.to_bits() == b.1.to_bits() && a.2.to_bits() == b.2.to_bits()
+        self.attitude_deg == attitude_of(pose)
     }
 
     /// Beam `i` relative to the vehicle position.

@@ -39,6 +39,19 @@
 //! assert_eq!(map.altitude(0, 0), None, "never observed, not 0");
 //! ```
 //!
+//! # Examples, tests and the bench
+//!
+//! - `examples/thesis_stationary.rs`: the stationary walker of Chapter V B.1
+//!   (8 and 40 scans, listing and Gaussian noise) with the three tracked cells.
+//! - `examples/noise_bias.rs`: the 40-scan bias with the listing's noise
+//!   generator versus Gaussian noise, and march versus exact ranging.
+//! - `tests/`: the Kalman algebra (`kalman_algebra`), unobserved cells, the
+//!   propagated variance and the gate through the map (`map_fusion`), the
+//!   believed pose (`believed_pose`), bitwise determinism (`determinism`) and
+//!   the listing-noise bias (`thesis_noise_bias`).
+//! - `benches/fusion.rs`: one ERIM frame (16,384 beams) and one thesis frame
+//!   fused per variance model.
+//!
 //! # References
 //!
 //! M. D. Rickenbach, *Correction of Inertial Navigation System Drift Errors

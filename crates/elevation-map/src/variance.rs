@@ -211,7 +211,7 @@ mod tests {
             let alt = |d9: f64| -tip_closed_form(&pose, th7, th8, d9).z;
             let numeric = (alt(r + h) - alt(r - h)) / (2.0 * h);
             assert!((analytic - numeric).abs() < 1e-8, "theta7 {th7} theta8 {th8}: {analytic} vs {numeric}");
-            let level = -(th7 as f64).to_radians().sin();
+            let level = -th7.to_radians().sin();
             assert!((analytic - level).abs() > 1e-3, "tilted pose differs from sin(theta7)");
         }
     }

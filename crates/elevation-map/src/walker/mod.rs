@@ -23,7 +23,7 @@ mod config;
 mod result;
 
 pub use config::{TrackedCell, WalkerConfig, THESIS_TRACKED_BEAMS};
-pub use result::{ScanRecord, TrackedCellSummary, TrackedSample, WalkerResult};
+pub use result::{ScanRecord, TrackedCellSummary, TrackedSample, WalkerResult, SCANS_CSV_HEADER, SUMMARY_CSV_HEADER, TRACKED_CSV_HEADER};
 
 use crate::beams::FusionBeams;
 use crate::error::WalkerError;
