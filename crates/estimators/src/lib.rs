@@ -56,7 +56,10 @@ pub use crate::core::{
     Criterion, CriterionKind, DropoutPolicy, Estimate, Estimator, EstimatorError, Evaluation, ParamError, SearchInput, Status,
     TrajectoryPoint,
 };
-pub use argmin_based::OFF_MAP_COST; // TEMP
+pub use argmin_based::{
+    GaussNewtonEstimator, GaussNewtonParams, LbfgsEstimator, LbfgsParams, LineSearchKind, NelderMeadEstimator, NelderMeadParams,
+    ParticleSwarmEstimator, ParticleSwarmParams, SimulatedAnnealingEstimator, SimulatedAnnealingParams, OFF_MAP_COST,
+};
 pub use criteria::{HeightCriterion, RangeCriterion};
 pub use exhaustive::{Exhaustive, ExhaustiveParams};
 pub use gradient::{Newton, NewtonParams, QuadraticFit, ThesisNewton, ThesisNewtonParams};

@@ -28,7 +28,7 @@
 //! assert!(e.contains("did you mean `thesis-grid`?"), "{e}");
 //! ```
 
-// TEMP use crate::argmin_based::{GaussNewtonParams, LbfgsParams, NelderMeadParams, ParticleSwarmParams, SimulatedAnnealingParams};
+use crate::argmin_based::{GaussNewtonParams, LbfgsParams, NelderMeadParams, ParticleSwarmParams, SimulatedAnnealingParams};
 use crate::core::{Estimator, EstimatorError};
 use crate::exhaustive::ExhaustiveParams;
 use crate::gradient::{NewtonParams, ThesisNewtonParams};
@@ -134,11 +134,11 @@ estimators! {
     ThesisNewton(ThesisNewtonParams) = "thesis-newton", in_all = true;
     Newton(NewtonParams) = "newton", in_all = true;
     Exhaustive(ExhaustiveParams) = "exhaustive", in_all = true;
-    // TEMP NelderMead(NelderMeadParams) = "nelder-mead", in_all = true;
-    // TEMP Lbfgs(LbfgsParams) = "lbfgs", in_all = true;
-    // TEMP GaussNewton(GaussNewtonParams) = "gauss-newton", in_all = true;
-    // TEMP ParticleSwarm(ParticleSwarmParams) = "particle-swarm", in_all = true;
-    // TEMP SimulatedAnnealing(SimulatedAnnealingParams) = "simulated-annealing", in_all = true;
+    NelderMead(NelderMeadParams) = "nelder-mead", in_all = true;
+    Lbfgs(LbfgsParams) = "lbfgs", in_all = true;
+    GaussNewton(GaussNewtonParams) = "gauss-newton", in_all = true;
+    ParticleSwarm(ParticleSwarmParams) = "particle-swarm", in_all = true;
+    SimulatedAnnealing(SimulatedAnnealingParams) = "simulated-annealing", in_all = true;
 }
 
 /// Every registered estimator, in registry order (including those not in

@@ -13,19 +13,20 @@
 //! vertex panics), so a position without data costs [`OFF_MAP_COST`]; the
 //! estimate still reports the criterion's own (infinite) Phi there.
 
-// TEMP mod gauss_newton;
-// TEMP mod lbfgs;
-// TEMP mod nelder_mead;
-// TEMP mod particle_swarm;
-// TEMP mod simulated_annealing;
+mod gauss_newton;
+mod lbfgs;
+mod nelder_mead;
+mod particle_swarm;
+mod simulated_annealing;
 
-// TEMP pub use gauss_newton::{GaussNewtonEstimator, GaussNewtonParams};
-// TEMP pub use lbfgs::{LbfgsEstimator, LbfgsParams};
-// TEMP pub use nelder_mead::{NelderMeadEstimator, NelderMeadParams};
-// TEMP pub use particle_swarm::{ParticleSwarmEstimator, ParticleSwarmParams};
-// TEMP pub use simulated_annealing::{SimulatedAnnealingEstimator, SimulatedAnnealingParams};
+pub use gauss_newton::{GaussNewtonEstimator, GaussNewtonParams};
+pub use lbfgs::{LbfgsEstimator, LbfgsParams, LineSearchKind};
+pub use nelder_mead::{NelderMeadEstimator, NelderMeadParams};
+pub use particle_swarm::{ParticleSwarmEstimator, ParticleSwarmParams};
+pub use simulated_annealing::{SimulatedAnnealingEstimator, SimulatedAnnealingParams};
 
 use crate::core::{Criterion, Status, TrajectoryPoint};
+use crate::search::Search;
 use argmin::core::observers::Observe;
 use argmin::core::{Error, State, TerminationReason, KV};
 use argmin::solver::particleswarm::Particle;
@@ -36,23 +37,86 @@ use std::rc::Rc;
 /// The cost argmin sees where Phi is infinite (no usable beam).
 pub const OFF_MAP_COST: f64 = 1e30;
 
-/// The criterion as argmin's problems see it: Phi made finite, the start's
-/// value cached (the caller has already paid for it), and the best point
-/// evaluated so far kept for a solver that fails part-way.
+/// How a solver's coordinates and cost relate to the criterion: the solver
+/// works at `p` with `[x, y] = origin + unit * p` and sees
+/// `cost = Phi / scale` (`scale` is Phi at the start, so costs start near 1
+/// whatever the terrain; 1 where the start's Phi is 0).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Frame {
+    pub(crate) origin: [f64; 2],
+    pub(crate) unit: f64,
+    pub(crate) scale: f64,
+}
+
+impl Frame {
+    /// Solver coordinates in inches (`origin` 0, `unit` 1), cost scaled by the start's Phi.
+    pub(crate) fn inches(start_phi: f64) -> Self {
+        Frame { origin: [0.0, 0.0], unit: 1.0, scale: Self::scale_of(start_phi) }
+    }
+
+    /// Solver coordinates in input sigmas from the start.
+    pub(crate) fn sigmas(start: [f64; 2], sigma_in: f64, start_phi: f64) -> Self {
+        Frame { origin: start, unit: sigma_in, scale: Self::scale_of(start_phi) }
+    }
+
+    fn scale_of(start_phi: f64) -> f64 {
+        if start_phi.is_finite() && start_phi > 0.0 {
+            start_phi
+        } else {
+            1.0
+        }
+    }
+
+    /// World `[x, y]` of solver coordinates.
+    #[inline]
+    pub(crate) fn xy(&self, p: [f64; 2]) -> [f64; 2] {
+        [self.origin[0] + self.unit * p[0], self.origin[1] + self.unit * p[1]]
+    }
+
+    /// Solver coordinates of world `[x, y]`.
+    #[inline]
+    pub(crate) fn param(&self, xy: [f64; 2]) -> [f64; 2] {
+        [(xy[0] - self.origin[0]) / self.unit, (xy[1] - self.origin[1]) / self.unit]
+    }
+
+    /// The solver's cost for Phi: scaled, and [`OFF_MAP_COST`] where Phi is not finite.
+    #[inline]
+    pub(crate) fn cost(&self, phi: f64) -> f64 {
+        finite_cost(phi / self.scale)
+    }
+
+    /// Phi for a solver cost ([`OFF_MAP_COST`] means no data).
+    #[inline]
+    pub(crate) fn phi(&self, cost: f64) -> f64 {
+        let phi = cost_to_phi(cost);
+        if phi.is_finite() {
+            phi * self.scale
+        } else {
+            phi
+        }
+    }
+}
+
+/// The criterion as argmin's problems see it: Phi made finite and scaled
+/// (see [`Frame`]), the start's value cached (the caller has already paid
+/// for it), and the best point evaluated so far kept, for the estimate and
+/// for a solver that fails part-way.
 pub(crate) struct Objective<'a> {
     criterion: &'a dyn Criterion,
+    frame: Frame,
     start: [f64; 2],
     start_phi: f64,
     best: Cell<([f64; 2], f64)>,
 }
 
 impl<'a> Objective<'a> {
-    pub(crate) fn new(criterion: &'a dyn Criterion, start: [f64; 2], start_phi: f64) -> Self {
-        Objective { criterion, start, start_phi, best: Cell::new((start, start_phi)) }
+    pub(crate) fn new(criterion: &'a dyn Criterion, frame: Frame, start: [f64; 2], start_phi: f64) -> Self {
+        Objective { criterion, frame, start, start_phi, best: Cell::new((start, start_phi)) }
     }
 
-    /// Phi at `xy`, infinite without data.
+    /// Phi at world `xy`, infinite without data.
     pub(crate) fn phi(&self, xy: [f64; 2]) -> f64 {
+        #[allow(clippy::float_cmp)]
         let phi = if xy == self.start { self.start_phi } else { self.criterion.value(xy).phi };
         if phi < self.best.get().1 {
             self.best.set((xy, phi));
@@ -60,9 +124,14 @@ impl<'a> Objective<'a> {
         phi
     }
 
-    /// Phi made finite for argmin.
-    pub(crate) fn cost(&self, xy: [f64; 2]) -> f64 {
-        finite_cost(self.phi(xy))
+    /// The solver's cost at solver coordinates `p`.
+    pub(crate) fn cost(&self, p: [f64; 2]) -> f64 {
+        self.frame.cost(self.phi(self.frame.xy(p)))
+    }
+
+    /// The frame.
+    pub(crate) fn frame(&self) -> Frame {
+        self.frame
     }
 
     /// The criterion itself.
@@ -119,20 +188,28 @@ impl AsXy for Particle<Vec<f64>, f64> {
     }
 }
 
-/// An argmin observer that records each new best point, with the distance
-/// from the previous one as its step.
+/// Shared list of trajectory points an observer fills.
+pub(crate) type Points = Rc<RefCell<Vec<TrajectoryPoint>>>;
+
+/// An argmin observer that records each new best point (in world
+/// coordinates, with Phi from the cost through `phi_of_cost`) and the
+/// distance from the previous one as its step.
 pub(crate) struct TrajectoryObserver {
-    points: Rc<RefCell<Vec<TrajectoryPoint>>>,
-    phi_of_cost: fn(f64) -> f64,
+    points: Points,
+    frame: Frame,
+    phi_of_cost: fn(&Frame, f64) -> f64,
 }
 
 impl TrajectoryObserver {
-    /// An observer and the shared list it fills. `phi_of_cost` turns the
-    /// solver's cost back into Phi (`None` = the cost is not Phi, record NaN).
-    pub(crate) fn new(cost_is_phi: bool) -> (Self, Rc<RefCell<Vec<TrajectoryPoint>>>) {
+    /// An observer whose solver's cost is `Phi / scale` (see [`Frame`]), and the list it fills.
+    pub(crate) fn new(frame: Frame) -> (Self, Points) {
+        Self::with_phi(frame, |f, c| f.phi(c))
+    }
+
+    /// An observer whose solver's cost relates to Phi through `phi_of_cost`.
+    pub(crate) fn with_phi(frame: Frame, phi_of_cost: fn(&Frame, f64) -> f64) -> (Self, Points) {
         let points = Rc::new(RefCell::new(Vec::new()));
-        let phi_of_cost = if cost_is_phi { cost_to_phi } else { |_| f64::NAN };
-        (TrajectoryObserver { points: points.clone(), phi_of_cost }, points)
+        (TrajectoryObserver { points: points.clone(), frame, phi_of_cost }, points)
     }
 
     fn observe<I>(&self, state: &I)
@@ -142,12 +219,12 @@ impl TrajectoryObserver {
         I::Float: Into<f64>,
     {
         let Some(best) = state.get_best_param() else { return };
-        let position = best.xy();
+        let position = self.frame.xy(best.xy());
         let mut points = self.points.borrow_mut();
         let last = points.last().map(|p| p.position);
         if last != Some(position) {
             let step_in = last.map_or(0.0, |l| (position[0] - l[0]).hypot(position[1] - l[1]));
-            points.push(TrajectoryPoint { position, phi: (self.phi_of_cost)(state.get_best_cost().into()), step_in });
+            points.push(TrajectoryPoint { position, phi: (self.phi_of_cost)(&self.frame, state.get_best_cost().into()), step_in });
         }
     }
 }
@@ -183,10 +260,40 @@ pub(crate) fn status_of(reason: Option<&TerminationReason>) -> Status {
 /// The trajectory points after the first: the observer's first point is the
 /// start (or, for a population, the best initial particle), which
 /// [`Search::start`](crate::search::Search::start) already recorded if equal.
-pub(crate) fn take_points(points: &Rc<RefCell<Vec<TrajectoryPoint>>>, start: [f64; 2]) -> Vec<TrajectoryPoint> {
+pub(crate) fn take_points(points: &Points, start: [f64; 2]) -> Vec<TrajectoryPoint> {
     let mut points = points.borrow_mut();
     let skip = usize::from(points.first().is_some_and(|p| p.position == start));
     points.drain(..).skip(skip).collect()
+}
+
+/// Ends an argmin search: records the observer's points, then the best
+/// point evaluated (`best`) if the trajectory does not already end there,
+/// and returns the estimate at `best`.
+pub(crate) fn finish(
+    mut search: Search<'_>,
+    points: &Points,
+    start: [f64; 2],
+    best: ([f64; 2], f64),
+    iterations: u64,
+    status: Status,
+) -> crate::core::Estimate {
+    search.extend(take_points(points, start));
+    let last = search.last().map(|p| p.position);
+    if last != Some(best.0) {
+        let step_in = last.map_or(0.0, |l| (best.0[0] - l[0]).hypot(best.0[1] - l[1]));
+        search.record(best.0, best.1, step_in);
+    }
+    search.finish(best.0, best.1, iterations, status, None)
+}
+
+/// A solver error as the status of the search it ended.
+pub(crate) fn status_of_error(error: &Error) -> Status {
+    let text = error.to_string().to_lowercase();
+    if text.contains("inverse") || text.contains("invert") || text.contains("singular") {
+        Status::SingularFit
+    } else {
+        Status::Failed
+    }
 }
 
 #[cfg(test)]

@@ -1,0 +1,211 @@
+//! `gauss-newton`: argmin's Gauss-Newton with a More-Thuente line search on
+//! the criterion's residual vector.
+
+use super::{finish, status_of, status_of_error, Frame, TrajectoryObserver, OFF_MAP_COST};
+use crate::core::{Criterion, Estimate, Estimator, EstimatorError, ParamError, SearchInput};
+use crate::search::{in_range, non_negative, positive, Search};
+use argmin::core::observers::ObserverMode;
+use argmin::core::{Error, Executor, Jacobian, Operator, State};
+use argmin::solver::gaussnewton::GaussNewtonLS;
+use argmin::solver::linesearch::MoreThuenteLineSearch;
+use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+use std::cell::Cell;
+
+/// Parameters of [`GaussNewtonEstimator`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GaussNewtonParams {
+    /// Most solver iterations (default 20).
+    pub max_iters: u64,
+    /// The search ends when `sqrt(Phi / Phi_start)` changes by less than
+    /// this in one iteration (default 1e-10).
+    pub tolerance: f64,
+    /// Step of the central differences of the Jacobian, inches (default 1:
+    /// the range criterion is piecewise constant).
+    pub h_in: f64,
+    /// The search stays in a box of +-`window_scale` input sigmas around the
+    /// start: a point outside is evaluated at its projection on the box
+    /// (default 3).
+    pub window_scale: f64,
+}
+
+impl Default for GaussNewtonParams {
+    fn default() -> Self {
+        GaussNewtonParams { max_iters: 20, tolerance: 1e-10, h_in: 1.0, window_scale: 3.0 }
+    }
+}
+
+impl GaussNewtonParams {
+    /// One line for `driftlock list estimators`.
+    pub const DESCRIPTION: &'static str =
+        "argmin's Gauss-Newton with a More-Thuente line search on the residual vector, Jacobian by central differences of step h_in, kept in a +-window_scale sigma box";
+
+    /// Validates the parameters.
+    pub fn check(&self) -> Result<GaussNewtonEstimator, ParamError> {
+        const NAME: &str = "gauss-newton";
+        in_range(NAME, "max_iters", self.max_iters, 1, 1_000_000)?;
+        non_negative(NAME, "tolerance", self.tolerance)?;
+        positive(NAME, "h_in", self.h_in)?;
+        positive(NAME, "window_scale", self.window_scale)?;
+        Ok(GaussNewtonEstimator { params: self.clone() })
+    }
+}
+
+/// Gauss-Newton (argmin's `GaussNewtonLS` with `MoreThuenteLineSearch`) on
+/// [`Criterion::residuals`], whose squares sum to Phi. The solver works in
+/// input sigmas from the start with residuals divided by `sqrt(Phi_start)`.
+///
+/// - The Jacobian is central differences of step `h_in` (4 residual
+///   evaluations; one-sided where one side has no data).
+/// - A point outside the `window_scale` box is evaluated at its projection,
+///   which bounds every step.
+/// - Where no beam is usable the residuals are a large constant
+///   (`sum = 2 OFF_MAP_COST`), so that "no data" never looks like Phi = 0.
+/// - A singular `J^T J` (a flat plateau of the range criterion) ends the
+///   search with [`Status::SingularFit`](crate::Status::SingularFit).
+///
+/// The estimate is the best point evaluated. Each iteration costs about 5
+/// evaluations plus 6 per line-search trial (cost and gradient `J^T r`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct GaussNewtonEstimator {
+    params: GaussNewtonParams,
+}
+
+impl GaussNewtonEstimator {
+    /// The validated parameters.
+    pub fn params(&self) -> &GaussNewtonParams {
+        &self.params
+    }
+}
+
+/// The argmin problem: scaled residuals at solver coordinates in sigmas.
+struct Problem<'o, 'a> {
+    criterion: &'a dyn Criterion,
+    frame: Frame,
+    window: f64,
+    h_in: f64,
+    best: &'o Cell<([f64; 2], f64)>,
+}
+
+impl Problem<'_, '_> {
+    /// The world position a solver point is evaluated at: its projection on the box.
+    fn world(&self, u: &DVector<f64>) -> [f64; 2] {
+        self.frame.xy([u[0].clamp(-self.window, self.window), u[1].clamp(-self.window, self.window)])
+    }
+
+    /// Residuals at world `xy` (unscaled) and Phi, infinite without data.
+    fn residuals(&self, xy: [f64; 2]) -> (Vec<f64>, f64) {
+        let r = self.criterion.residuals(xy);
+        let mut phi: f64 = r.iter().map(|r| r * r).sum();
+        // All-zero residuals are either a perfect fit or no data: ask.
+        #[allow(clippy::float_cmp)]
+        if phi == 0.0 && !self.criterion.value(xy).phi.is_finite() {
+            phi = f64::INFINITY;
+        }
+        if phi < self.best.get().1 {
+            self.best.set((xy, phi));
+        }
+        (r, phi)
+    }
+
+    /// The solver's residual vector at world `xy`.
+    fn scaled(&self, xy: [f64; 2]) -> (DVector<f64>, bool) {
+        let (r, phi) = self.residuals(xy);
+        let n = r.len().max(1);
+        if phi.is_finite() {
+            let k = self.frame.scale.sqrt().recip();
+            (DVector::from_iterator(n, r.into_iter().map(|r| r * k).chain(std::iter::repeat(0.0)).take(n)), true)
+        } else {
+            (DVector::from_element(n, (2.0 * OFF_MAP_COST / n as f64).sqrt()), false)
+        }
+    }
+}
+
+impl Operator for Problem<'_, '_> {
+    type Param = DVector<f64>;
+    type Output = DVector<f64>;
+
+    fn apply(&self, u: &DVector<f64>) -> Result<DVector<f64>, Error> {
+        Ok(self.scaled(self.world(u)).0)
+    }
+}
+
+impl Jacobian for Problem<'_, '_> {
+    type Param = DVector<f64>;
+    type Jacobian = DMatrix<f64>;
+
+    fn jacobian(&self, u: &DVector<f64>) -> Result<DMatrix<f64>, Error> {
+        let xy = self.world(u);
+        let h = self.h_in;
+        let mut columns = Vec::with_capacity(2);
+        let mut centre = None;
+        for axis in 0..2 {
+            let (mut plus, mut minus) = (xy, xy);
+            plus[axis] += h;
+            minus[axis] -= h;
+            let ((rp, okp), (rm, okm)) = (self.scaled(plus), self.scaled(minus));
+            let column = match (okp, okm) {
+                (true, true) => (rp - rm) / (2.0 * h),
+                (false, false) => DVector::zeros(rp.len()),
+                _ => {
+                    let (r0, ok0) = centre.get_or_insert_with(|| self.scaled(xy)).clone();
+                    match (ok0, okp) {
+                        (false, _) => DVector::zeros(rp.len()),
+                        (true, true) => (rp - r0) / h,
+                        (true, false) => (r0 - rm) / h,
+                    }
+                }
+            };
+            // d/du = unit * d/dxy.
+            columns.push(column * self.frame.unit);
+        }
+        Ok(DMatrix::from_columns(&columns))
+    }
+}
+
+impl Estimator for GaussNewtonEstimator {
+    fn name(&self) -> &'static str {
+        "gauss-newton"
+    }
+
+    fn estimate(&self, input: &SearchInput) -> Result<Estimate, EstimatorError> {
+        let p = &self.params;
+        let (search, phi0) = Search::start(input, 0.0)?;
+        let frame = Frame::sigmas(input.start, input.sigma_in, phi0);
+        let best = Cell::new((input.start, phi0));
+        let problem = Problem { criterion: input.criterion, frame, window: p.window_scale, h_in: p.h_in, best: &best };
+        let solver = GaussNewtonLS::new(MoreThuenteLineSearch::new()).with_tolerance(p.tolerance);
+        let solver = solver.map_err(|e| EstimatorError::Solver(e.to_string()))?;
+        // The solver's cost is |r| = sqrt(Phi / scale).
+        let (observer, points) = TrajectoryObserver::with_phi(frame, |f, c| f.phi(c * c));
+        let result = Executor::new(problem, solver)
+            .configure(|s| s.param(DVector::zeros(2)).max_iters(p.max_iters))
+            .add_observer(observer, ObserverMode::Always)
+            .run();
+        let (iterations, status) = match result {
+            Ok(r) => (r.state.get_iter(), status_of(r.state.get_termination_reason())),
+            Err(e) => (0, status_of_error(&e)),
+        };
+        // The observer saw solver points; report where they were evaluated.
+        let w = p.window_scale;
+        for point in points.borrow_mut().iter_mut() {
+            let u = frame.param(point.position);
+            point.position = frame.xy([u[0].clamp(-w, w), u[1].clamp(-w, w)]);
+        }
+        Ok(finish(search, &points, input.start, best.get(), iterations, status))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bad_params_are_rejected_by_name() {
+        let bad = |p: GaussNewtonParams| p.check().unwrap_err().param;
+        assert_eq!(bad(GaussNewtonParams { max_iters: 0, ..Default::default() }), "max_iters");
+        assert_eq!(bad(GaussNewtonParams { h_in: -1.0, ..Default::default() }), "h_in");
+        assert_eq!(bad(GaussNewtonParams { window_scale: 0.0, ..Default::default() }), "window_scale");
+    }
+}

@@ -1,0 +1,229 @@
+//! `lbfgs`: argmin's L-BFGS with a More-Thuente or Hager-Zhang line search.
+
+use super::{finish, status_of, status_of_error, Frame, Objective, TrajectoryObserver};
+use crate::core::{Estimate, Estimator, EstimatorError, ParamError, SearchInput};
+use crate::search::{in_range, non_negative, positive, Search};
+use argmin::core::observers::ObserverMode;
+use argmin::core::{CostFunction, Error, Executor, Gradient, IterState, Solver, State};
+use argmin::solver::linesearch::{HagerZhangLineSearch, MoreThuenteLineSearch};
+use argmin::solver::quasinewton::LBFGS;
+use serde::{Deserialize, Serialize};
+use std::cell::Cell;
+
+/// The line search inside [`LbfgsEstimator`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum LineSearchKind {
+    /// More and Thuente's strong-Wolfe search (the default).
+    #[default]
+    MoreThuente,
+    /// Hager and Zhang's approximate-Wolfe search.
+    HagerZhang,
+}
+
+/// Parameters of [`LbfgsEstimator`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LbfgsParams {
+    /// Correction pairs kept (default 5).
+    pub memory: usize,
+    /// Most solver iterations (default 50).
+    pub max_iters: u64,
+    /// The search ends when the gradient of the relative cost (Phi over Phi
+    /// at the start, per input sigma) is shorter than this (default 1e-8).
+    pub tolerance_grad: f64,
+    /// The search ends when the relative cost changes by less than this in
+    /// one iteration (default 1e-12).
+    pub tolerance_cost: f64,
+    /// Step of the central differences, inches, where the criterion has no
+    /// analytic gradient (default 1: the range criterion is piecewise
+    /// constant, so a small step sees only jumps).
+    pub h_in: f64,
+    /// `more-thuente` (default) or `hager-zhang`.
+    pub line_search: LineSearchKind,
+}
+
+impl Default for LbfgsParams {
+    fn default() -> Self {
+        LbfgsParams { memory: 5, max_iters: 50, tolerance_grad: 1e-8, tolerance_cost: 1e-12, h_in: 1.0, line_search: LineSearchKind::MoreThuente }
+    }
+}
+
+impl LbfgsParams {
+    /// One line for `driftlock list estimators`.
+    pub const DESCRIPTION: &'static str =
+        "argmin's L-BFGS with a More-Thuente (or Hager-Zhang) line search; analytic gradient where the criterion has one (height), central differences of step h_in otherwise (range)";
+
+    /// Validates the parameters.
+    pub fn check(&self) -> Result<LbfgsEstimator, ParamError> {
+        const NAME: &str = "lbfgs";
+        in_range(NAME, "memory", self.memory, 1, 100)?;
+        in_range(NAME, "max_iters", self.max_iters, 1, 1_000_000)?;
+        non_negative(NAME, "tolerance_grad", self.tolerance_grad)?;
+        non_negative(NAME, "tolerance_cost", self.tolerance_cost)?;
+        positive(NAME, "h_in", self.h_in)?;
+        Ok(LbfgsEstimator { params: self.clone() })
+    }
+}
+
+/// L-BFGS on Phi (argmin's `LBFGS`). The solver works in input sigmas from
+/// the start on Phi divided by Phi at the start, so that its tolerances and
+/// first step do not depend on the terrain's scale.
+///
+/// The gradient is the criterion's analytic one when it has one (the height
+/// criterion: one evaluation each); otherwise central differences of step
+/// `h_in` (four evaluations each). Finding out costs one counted call of
+/// [`Criterion::gradient`](crate::Criterion::gradient) at the start, whose
+/// result is used.
+///
+/// The estimate is the best point evaluated (difference points included). A
+/// line-search failure (common on the piecewise-constant range criterion)
+/// ends the search there with [`Status::Failed`](crate::Status::Failed).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LbfgsEstimator {
+    params: LbfgsParams,
+}
+
+impl LbfgsEstimator {
+    /// The validated parameters.
+    pub fn params(&self) -> &LbfgsParams {
+        &self.params
+    }
+}
+
+/// The argmin problem in sigma units with a relative cost.
+struct Problem<'o, 'a> {
+    objective: &'o Objective<'a>,
+    /// The analytic gradient at the start, until the solver asks for it.
+    start_gradient: Cell<Option<[f64; 2]>>,
+    analytic: bool,
+    h_in: f64,
+}
+
+impl Problem<'_, '_> {
+    /// dPhi/dxy at world `xy`: analytic, or central differences (one-sided
+    /// where one side has no data, zero where neither has).
+    fn phi_gradient(&self, xy: [f64; 2]) -> [f64; 2] {
+        let o = self.objective;
+        if self.analytic {
+            if xy == o.frame().origin {
+                if let Some(g) = self.start_gradient.take() {
+                    return g;
+                }
+            }
+            return o.criterion().gradient(xy).unwrap_or([0.0, 0.0]);
+        }
+        let h = self.h_in;
+        let mut g = [0.0; 2];
+        let mut centre = None;
+        for (axis, gi) in g.iter_mut().enumerate() {
+            let mut plus = xy;
+            let mut minus = xy;
+            plus[axis] += h;
+            minus[axis] -= h;
+            let (fp, fm) = (o.phi(plus), o.phi(minus));
+            *gi = match (fp.is_finite(), fm.is_finite()) {
+                (true, true) => (fp - fm) / (2.0 * h),
+                (false, false) => 0.0,
+                (plus_ok, _) => {
+                    let f0 = *centre.get_or_insert_with(|| o.phi(xy));
+                    if !f64::is_finite(f0) {
+                        0.0
+                    } else if plus_ok {
+                        (fp - f0) / h
+                    } else {
+                        (f0 - fm) / h
+                    }
+                }
+            };
+        }
+        g
+    }
+}
+
+impl CostFunction for Problem<'_, '_> {
+    type Param = Vec<f64>;
+    type Output = f64;
+
+    fn cost(&self, u: &Vec<f64>) -> Result<f64, Error> {
+        Ok(self.objective.cost([u[0], u[1]]))
+    }
+}
+
+impl Gradient for Problem<'_, '_> {
+    type Param = Vec<f64>;
+    type Gradient = Vec<f64>;
+
+    fn gradient(&self, u: &Vec<f64>) -> Result<Vec<f64>, Error> {
+        let frame = self.objective.frame();
+        let g = self.phi_gradient(frame.xy([u[0], u[1]]));
+        // d(Phi / scale)/du = dPhi/dxy * unit / scale.
+        let k = frame.unit / frame.scale;
+        Ok(vec![g[0] * k, g[1] * k])
+    }
+}
+
+type LbfgsState = IterState<Vec<f64>, Vec<f64>, (), (), (), f64>;
+
+impl LbfgsEstimator {
+    /// Runs L-BFGS with line search `ls`; returns (iterations, status).
+    fn run<L>(&self, problem: Problem<'_, '_>, ls: L, observer: TrajectoryObserver) -> (u64, crate::Status)
+    where
+        for<'o, 'a> LBFGS<L, Vec<f64>, Vec<f64>, f64>: Solver<Problem<'o, 'a>, LbfgsState>,
+    {
+        let p = &self.params;
+        let solver = LBFGS::new(ls, p.memory).with_tolerance_grad(p.tolerance_grad).and_then(|s| s.with_tolerance_cost(p.tolerance_cost));
+        let solver = match solver {
+            Ok(s) => s,
+            Err(e) => return (0, status_of_error(&e)),
+        };
+        let result = Executor::new(problem, solver)
+            .configure(|s| s.param(vec![0.0, 0.0]).max_iters(p.max_iters))
+            .add_observer(observer, ObserverMode::Always)
+            .run();
+        match result {
+            Ok(r) => (r.state.get_iter(), status_of(r.state.get_termination_reason())),
+            Err(e) => (0, status_of_error(&e)),
+        }
+    }
+}
+
+impl Estimator for LbfgsEstimator {
+    fn name(&self) -> &'static str {
+        "lbfgs"
+    }
+
+    fn estimate(&self, input: &SearchInput) -> Result<Estimate, EstimatorError> {
+        let (search, phi0) = Search::start(input, 0.0)?;
+        let frame = Frame::sigmas(input.start, input.sigma_in, phi0);
+        let objective = Objective::new(input.criterion, frame, input.start, phi0);
+        let start_gradient = input.criterion.gradient(input.start);
+        let problem =
+            Problem { objective: &objective, start_gradient: Cell::new(start_gradient), analytic: start_gradient.is_some(), h_in: self.params.h_in };
+        let (observer, points) = TrajectoryObserver::new(frame);
+        let (iterations, status) = match self.params.line_search {
+            LineSearchKind::MoreThuente => self.run(problem, MoreThuenteLineSearch::new(), observer),
+            LineSearchKind::HagerZhang => self.run(problem, HagerZhangLineSearch::new(), observer),
+        };
+        Ok(finish(search, &points, input.start, objective.best(), iterations, status))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bad_params_are_rejected_by_name() {
+        let bad = |p: LbfgsParams| p.check().unwrap_err().param;
+        assert_eq!(bad(LbfgsParams { memory: 0, ..Default::default() }), "memory");
+        assert_eq!(bad(LbfgsParams { h_in: 0.0, ..Default::default() }), "h_in");
+        assert_eq!(bad(LbfgsParams { tolerance_grad: -1.0, ..Default::default() }), "tolerance_grad");
+    }
+
+    #[test]
+    fn line_search_reads_as_kebab_case() {
+        let p: LbfgsParams = toml::from_str("line_search = \"hager-zhang\"").unwrap();
+        assert_eq!(p.line_search, LineSearchKind::HagerZhang);
+    }
+}

@@ -1,0 +1,156 @@
+//! `simulated-annealing`: argmin's simulated annealing with seeded RNGs.
+
+use super::{finish, status_of, status_of_error, Frame, Objective, TrajectoryObserver};
+use crate::core::{Estimate, Estimator, EstimatorError, ParamError, SearchInput};
+use crate::search::{in_range, positive, Search};
+use argmin::core::observers::ObserverMode;
+use argmin::core::{CostFunction, Error, Executor, State};
+use argmin::solver::simulatedannealing::{Anneal, SATempFunc, SimulatedAnnealing};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use std::cell::RefCell;
+
+/// Parameters of [`SimulatedAnnealingEstimator`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SimulatedAnnealingParams {
+    /// Initial temperature in units of Phi at the start (the solver's cost
+    /// is Phi / Phi_start; default 0.2).
+    pub initial_temperature: f64,
+    /// Temperature factor per iteration, `T_i = T_0 cooling^i` (default 0.97).
+    pub cooling: f64,
+    /// Largest move per axis at `T_0` as a multiple of the input sigma; it
+    /// shrinks in proportion to the temperature (default 1).
+    pub step_scale: f64,
+    /// Smallest largest-move per axis, inches (default 0.05).
+    pub min_step_in: f64,
+    /// Most iterations, one evaluation each (default 300).
+    pub max_iters: u64,
+    /// The search ends after this many iterations without a new best
+    /// (default 120).
+    pub stall_best: u64,
+}
+
+impl Default for SimulatedAnnealingParams {
+    fn default() -> Self {
+        SimulatedAnnealingParams { initial_temperature: 0.2, cooling: 0.97, step_scale: 1.0, min_step_in: 0.05, max_iters: 300, stall_best: 120 }
+    }
+}
+
+impl SimulatedAnnealingParams {
+    /// One line for `driftlock list estimators`.
+    pub const DESCRIPTION: &'static str =
+        "argmin's simulated annealing: uniform moves of +-step_scale sigma scaled by T/T0, exponential cooling, seeded from the input seed (ChaCha8), until stall_best iterations bring no new best";
+
+    /// Validates the parameters.
+    pub fn check(&self) -> Result<SimulatedAnnealingEstimator, ParamError> {
+        const NAME: &str = "simulated-annealing";
+        positive(NAME, "initial_temperature", self.initial_temperature)?;
+        if !(self.cooling > 0.0 && self.cooling < 1.0) {
+            return Err(ParamError::new(NAME, "cooling", format!("must be in (0, 1), got {}", self.cooling)));
+        }
+        positive(NAME, "step_scale", self.step_scale)?;
+        positive(NAME, "min_step_in", self.min_step_in)?;
+        in_range(NAME, "max_iters", self.max_iters, 1, 10_000_000)?;
+        in_range(NAME, "stall_best", self.stall_best, 1, 10_000_000)?;
+        Ok(SimulatedAnnealingEstimator { params: self.clone() })
+    }
+}
+
+/// Simulated annealing (argmin's `SimulatedAnnealing`, exponential cooling)
+/// from the start. A move adds to each coordinate a uniform draw in
+/// `+-max(step_scale * sigma * T / T_0, min_step_in)`. Two `ChaCha8Rng`
+/// streams seeded with [`SearchInput::seed`] drive the moves (stream 1) and
+/// the acceptance (stream 0): the same seed gives the same estimate, bit for
+/// bit. The estimate is the best point evaluated.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimulatedAnnealingEstimator {
+    params: SimulatedAnnealingParams,
+}
+
+impl SimulatedAnnealingEstimator {
+    /// The validated parameters.
+    pub fn params(&self) -> &SimulatedAnnealingParams {
+        &self.params
+    }
+}
+
+/// The argmin problem: Phi at `[x, y]` in inches, and the moves.
+struct Problem<'o, 'a> {
+    objective: &'o Objective<'a>,
+    rng: RefCell<ChaCha8Rng>,
+    t0: f64,
+    step_in: f64,
+    min_step_in: f64,
+}
+
+impl CostFunction for Problem<'_, '_> {
+    type Param = Vec<f64>;
+    type Output = f64;
+
+    fn cost(&self, p: &Vec<f64>) -> Result<f64, Error> {
+        Ok(self.objective.cost([p[0], p[1]]))
+    }
+}
+
+impl Anneal for Problem<'_, '_> {
+    type Param = Vec<f64>;
+    type Output = Vec<f64>;
+    type Float = f64;
+
+    fn anneal(&self, p: &Vec<f64>, temperature: f64) -> Result<Vec<f64>, Error> {
+        let step = (self.step_in * temperature / self.t0).max(self.min_step_in);
+        let mut rng = self.rng.borrow_mut();
+        Ok(p.iter().map(|x| x + rng.random_range(-step..=step)).collect())
+    }
+}
+
+impl Estimator for SimulatedAnnealingEstimator {
+    fn name(&self) -> &'static str {
+        "simulated-annealing"
+    }
+
+    fn estimate(&self, input: &SearchInput) -> Result<Estimate, EstimatorError> {
+        let p = &self.params;
+        let (search, phi0) = Search::start(input, 0.0)?;
+        let frame = Frame::inches(phi0);
+        let objective = Objective::new(input.criterion, frame, input.start, phi0);
+        let mut moves = ChaCha8Rng::seed_from_u64(input.seed);
+        moves.set_stream(1);
+        let problem = Problem {
+            objective: &objective,
+            rng: RefCell::new(moves),
+            t0: p.initial_temperature,
+            step_in: p.step_scale * input.sigma_in,
+            min_step_in: p.min_step_in,
+        };
+        let solver = SimulatedAnnealing::new_with_rng(p.initial_temperature, ChaCha8Rng::seed_from_u64(input.seed))
+            .map_err(|e| EstimatorError::Solver(e.to_string()))?
+            .with_temp_func(SATempFunc::Exponential(p.cooling))
+            .with_stall_best(p.stall_best);
+        let (observer, points) = TrajectoryObserver::new(frame);
+        let result = Executor::new(problem, solver)
+            .configure(|s| s.param(input.start.to_vec()).cost(frame.cost(phi0)).max_iters(p.max_iters))
+            .add_observer(observer, ObserverMode::Always)
+            .run();
+        let (iterations, status) = match result {
+            Ok(r) => (r.state.get_iter(), status_of(r.state.get_termination_reason())),
+            Err(e) => (0, status_of_error(&e)),
+        };
+        Ok(finish(search, &points, input.start, objective.best(), iterations, status))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bad_params_are_rejected_by_name() {
+        let bad = |p: SimulatedAnnealingParams| p.check().unwrap_err().param;
+        assert_eq!(bad(SimulatedAnnealingParams { cooling: 1.0, ..Default::default() }), "cooling");
+        assert_eq!(bad(SimulatedAnnealingParams { initial_temperature: 0.0, ..Default::default() }), "initial_temperature");
+        assert_eq!(bad(SimulatedAnnealingParams { stall_best: 0, ..Default::default() }), "stall_best");
+    }
+}
