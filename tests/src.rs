@@ -1,1 +1,95 @@
-//! End-to-end tests live in `tests/tests/`.
+//! Helpers for the end-to-end tests in `tests/tests/`: find the `driftlock`
+//! binary, run it, and compare result files with the timing column removed.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// The `driftlock` binary: `$DRIFTLOCK_BIN`, or `driftlock` in the target
+/// directory these tests were built into (`cargo test --workspace` builds
+/// it, because `experiment-runner` has integration tests).
+pub fn binary() -> PathBuf {
+    if let Some(p) = std::env::var_os("DRIFTLOCK_BIN") {
+        return PathBuf::from(p);
+    }
+    let exe = std::env::current_exe().expect("test executable path");
+    // target/<profile>/deps/<test> -> target/<profile>/driftlock
+    let profile_dir = exe.parent().and_then(Path::parent).expect("target/<profile>");
+    let bin = profile_dir.join(format!("driftlock{}", std::env::consts::EXE_SUFFIX));
+    assert!(bin.is_file(), "{} not built; run `cargo build --release -p experiment-runner` or set DRIFTLOCK_BIN", bin.display());
+    bin
+}
+
+/// A `driftlock` command with `args`, run in `cwd`.
+pub fn command(cwd: &Path, args: &[&str]) -> Command {
+    let mut c = Command::new(binary());
+    c.current_dir(cwd).args(args).env("NO_COLOR", "1");
+    c
+}
+
+/// Runs `driftlock` with `args` in `cwd`.
+pub fn run(cwd: &Path, args: &[&str]) -> Output {
+    command(cwd, args).output().expect("driftlock runs")
+}
+
+/// Runs and asserts success; returns stdout.
+pub fn ok(cwd: &Path, args: &[&str]) -> String {
+    let out = run(cwd, args);
+    assert!(out.status.success(), "driftlock {args:?} failed: {}", String::from_utf8_lossy(&out.stderr));
+    String::from_utf8(out.stdout).expect("utf-8 stdout")
+}
+
+/// Runs and asserts the bad-input contract: exit code 2 and exactly one
+/// line on stderr, `driftlock: error: ...`, containing every `needle`.
+/// Returns the line.
+pub fn fails(cwd: &Path, args: &[&str], needles: &[&str]) -> String {
+    let out = run(cwd, args);
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(2), "driftlock {args:?}: want exit 2, stderr: {stderr}");
+    let lines: Vec<&str> = stderr.lines().collect();
+    assert_eq!(lines.len(), 1, "driftlock {args:?}: want one stderr line, got: {stderr}");
+    assert!(lines[0].starts_with("driftlock: error: "), "{stderr}");
+    for n in needles {
+        assert!(lines[0].contains(n), "driftlock {args:?}: `{n}` not in: {stderr}");
+    }
+    lines[0].to_string()
+}
+
+/// A CSV file's text with the columns named in `drop` removed.
+pub fn csv_without(path: &Path, drop: &[&str]) -> String {
+    let mut r = csv::Reader::from_path(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let header = r.headers().expect("header").clone();
+    let keep: Vec<usize> = (0..header.len()).filter(|&i| !drop.contains(&&header[i])).collect();
+    let mut out = keep.iter().map(|&i| header[i].to_string()).collect::<Vec<_>>().join(",") + "\n";
+    for rec in r.records() {
+        let rec = rec.expect("row");
+        out += &(keep.iter().map(|&i| rec[i].to_string()).collect::<Vec<_>>().join(",") + "\n");
+    }
+    out
+}
+
+/// `trials.csv` of `dir` without its timing column.
+pub fn trials(dir: &Path) -> String {
+    csv_without(&dir.join("trials.csv"), &["wall_ms"])
+}
+
+/// Writes `text` to `dir/name` and returns the path as a string.
+pub fn write(dir: &Path, name: &str, text: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, text).expect("write file");
+    p.display().to_string()
+}
+
+/// A small, fast lock-in experiment: 2 sigmas x 2 offsets x 4 trials on 2
+/// sampled poses, two estimators. 16 trials.
+pub const SMALL: &str = r#"
+kind = "lock-in"
+name = "small"
+description = "End-to-end test sweep."
+seed = 7
+poses = { sample = 2, seed = 3 }
+sigmas_in = [6, 12]
+offsets_in = [0, 10]
+directions = 4
+trials = 4
+estimators = ["thesis-grid", "nelder-mead"]
+"#;

@@ -1,1 +1,58 @@
-fn main() {}
+//! `driftlock`: INS drift correction by optical-radar terrain matching.
+//! Run `driftlock --help` for the commands; with no command it runs the
+//! embedded default suite into `results/default/`.
+
+use clap::{Parser, Subcommand};
+use experiment_runner::commands;
+
+/// driftlock: simulate an optical radar on a walking vehicle, estimate INS
+/// drift by matching its ranges to a terrain map, and sweep estimators.
+/// With no command, runs the default suite (a quick lock-in sweep and a
+/// stationary walker) into results/default/.
+#[derive(Parser)]
+#[command(name = "driftlock", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Generate or read a terrain and print its statistics, grid or picture.
+    Terrain(commands::terrain::TerrainArgs),
+    /// Simulate one scan from a pose and print every beam.
+    Scan(commands::scan::ScanArgs),
+    /// Run one estimator on one trial (measure, then search, on N frames).
+    Estimate(commands::estimate::EstimateArgs),
+    /// Fuse N scans of a walker into a Kalman altitude map.
+    Map(commands::map::MapArgs),
+    /// Run experiment files (or the default suite): sweeps, CSVs, plots, report.
+    Run(commands::run::RunArgs),
+    /// List estimators, terrains, patterns or experiments.
+    List(commands::list::ListArgs),
+    /// Redraw the plots and the report of a results directory from its CSVs.
+    Plot(commands::plot::PlotArgs),
+    /// Merge shard outputs of one experiment.
+    Merge(commands::merge::MergeArgs),
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        None => commands::run::run(commands::run::RunArgs { out: "results".into(), ..Default::default() }).map(|_| ()),
+        Some(Command::Terrain(a)) => commands::terrain::run(a),
+        Some(Command::Scan(a)) => commands::scan::run(a),
+        Some(Command::Estimate(a)) => commands::estimate::run(a),
+        Some(Command::Map(a)) => commands::map::run(a),
+        Some(Command::Run(a)) => commands::run::run(a).map(|_| ()),
+        Some(Command::List(a)) => commands::list::run(a),
+        Some(Command::Plot(a)) => commands::plot::run(a),
+        Some(Command::Merge(a)) => commands::merge::run(a),
+    };
+    if let Err(e) = result {
+        // One line: the error and its causes.
+        let msg = e.chain().map(|c| c.to_string()).collect::<Vec<_>>().join(": ");
+        eprintln!("driftlock: error: {msg}");
+        std::process::exit(2);
+    }
+}

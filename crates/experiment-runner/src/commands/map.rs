@@ -1,0 +1,74 @@
+//! `driftlock map`: a stationary (or drifting) walker fusing N scans into
+//! the Kalman altitude map, with its files, pictures and a short report.
+
+use crate::common::{parse_pair, WorldArgs};
+use crate::mapping::{parse_cell, write_walker_files, write_walker_report, MappingSetup};
+use anyhow::{Context, Result};
+use clap::Args;
+use std::path::PathBuf;
+
+/// Arguments of `driftlock map`.
+#[derive(Debug, Clone, Args)]
+pub struct MapArgs {
+    #[command(flatten)]
+    /// The simulated world.
+    pub world: WorldArgs,
+    /// Number of scans fused.
+    #[arg(long)]
+    pub scans: usize,
+    /// Variance model: listing, text or propagated.
+    #[arg(long, default_value = "listing")]
+    pub variance: String,
+    /// Mahalanobis gate in sigmas (0 = off; default: the model's preset,
+    /// off for listing and text, 2.5 for propagated).
+    #[arg(long)]
+    pub gate: Option<f64>,
+    /// Tracked cells: beam:N (the cell beam N hits) or ROW:COL, comma-separated.
+    #[arg(long, default_value = "beam:61,beam:204,beam:336")]
+    pub cells: String,
+    /// INS error DX,DY in inches: the map believes the true pose plus this.
+    #[arg(long, default_value = "0,0", allow_hyphen_values = true)]
+    pub ins_offset: String,
+    /// Output directory: cells.csv, summary.json, scans.csv, map.csv,
+    /// cells.png/svg, map_error.png/svg, map_std.png/svg, report.md.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// Runs the command.
+pub fn run(args: MapArgs) -> Result<()> {
+    if args.scans == 0 {
+        anyhow::bail!("--scans 0: must be at least 1");
+    }
+    let cells = args.cells.split(',').filter(|s| !s.trim().is_empty()).map(parse_cell).collect::<Result<Vec<_>>>().context("--cells")?;
+    let ins_offset = parse_pair(&args.ins_offset, "--ins-offset")?;
+    if let Some(g) = args.gate {
+        if !(g.is_finite() && g >= 0.0) {
+            anyhow::bail!("--gate {g}: must be a non-negative number of sigmas (0 = off)");
+        }
+    }
+    let world = args.world.build()?;
+    let mut setup = MappingSetup::new(world.terrain, &world.scanner, world.noise, world.pose, args.scans, &args.variance, args.gate, &cells, world.seed)?;
+    setup.walker.ins_offset_in = ins_offset;
+    let result = setup.run()?;
+    write_walker_files(&args.out, &setup, &result)?;
+    let title = format!("Stationary walker, {} scans", args.scans);
+    write_walker_report(&args.out, &setup.truth, &title, "Written by `driftlock map`.")?;
+    for t in &result.tracked {
+        println!(
+            "{:>8}  row {:>3} col {:>3}  true {:>9.3}  filtered {:>9}  error {:>7}  sd {:>6}",
+            t.cell,
+            t.row,
+            t.col,
+            t.true_altitude_in,
+            t.final_altitude_in.map_or("-".into(), |v| format!("{v:.3}")),
+            t.final_error_in.map_or("-".into(), |v| format!("{v:.3}")),
+            t.final_variance_in2.map_or("-".into(), |v| format!("{:.3}", v.sqrt()))
+        );
+    }
+    let (raw, m) = (&result.raw_scatter, &result.map_error);
+    println!("raw altitude error: sd {:.3} in, mean {:.3} in over {} measurements", raw.std_in, raw.mean_in, raw.count);
+    println!("filtered map: {} cells, bias {:.3} in, rms {:.3} in, max {:.3} in", m.count, m.mean_in, m.rms_in, m.max_abs_in);
+    println!("{}", args.out.join("report.md").display());
+    Ok(())
+}

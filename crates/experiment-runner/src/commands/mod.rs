@@ -1,0 +1,10 @@
+//! One module per `driftlock` subcommand.
+
+pub mod estimate;
+pub mod list;
+pub mod map;
+pub mod merge;
+pub mod plot;
+pub mod run;
+pub mod scan;
+pub mod terrain;

@@ -1,0 +1,58 @@
+//! Progress: an indicatif bar with rate and ETA on a terminal; otherwise a
+//! plain line on stderr at most every few seconds (indicatif hides its bar
+//! when stderr is not a terminal).
+
+use indicatif::{ProgressBar, ProgressStyle};
+use std::io::IsTerminal;
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+/// A thread-safe progress reporter.
+pub struct Progress {
+    bar: Option<ProgressBar>,
+    plain: Mutex<(Instant, u64)>,
+    started: Instant,
+    total: u64,
+    label: String,
+    every: Duration,
+}
+
+impl Progress {
+    /// Progress over `total` items (`done` already finished), labelled.
+    pub fn new(label: &str, total: u64, done: u64) -> Self {
+        let bar = std::io::stderr().is_terminal().then(|| {
+            let b = ProgressBar::new(total);
+            b.set_style(
+                ProgressStyle::with_template("{msg} [{bar:40.cyan/blue}] {pos}/{len} trials, {per_sec}, ETA {eta}")
+                    .unwrap_or_else(|_| ProgressStyle::default_bar())
+                    .progress_chars("=> "),
+            );
+            b.set_message(label.to_string());
+            b.set_position(done);
+            b
+        });
+        Progress { bar, plain: Mutex::new((Instant::now(), done)), started: Instant::now(), total, label: label.to_string(), every: Duration::from_secs(5) }
+    }
+
+    /// One more item done.
+    pub fn inc(&self) {
+        if let Some(b) = &self.bar {
+            b.inc(1);
+            return;
+        }
+        let mut g = self.plain.lock().unwrap_or_else(|e| e.into_inner());
+        g.1 += 1;
+        if g.0.elapsed() >= self.every || g.1 == self.total {
+            g.0 = Instant::now();
+            let secs = self.started.elapsed().as_secs_f64().max(1e-9);
+            eprintln!("{}: {}/{} trials ({:.1}/s)", self.label, g.1, self.total, g.1 as f64 / secs);
+        }
+    }
+
+    /// Ends the bar.
+    pub fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
+}

@@ -1,0 +1,213 @@
+//! The lock-in plots, drawn from the summary (PNG and SVG each):
+//!
+//! 1. `lockin_vs_offset`: lock-in rate against offset magnitude, one panel
+//!    per sigma, one line per estimator, Wilson 95% bands;
+//! 2. `heatmap_<estimator>`: lock-in rate over offset x sigma;
+//! 3. `lockin_vs_ratio`: lock-in rate against offset / sigma, one panel per
+//!    estimator, all sigmas overlaid, with the thesis's "2 sigma" marked;
+//! 4. `basin_<estimator>` (offset grids): median final error per starting offset;
+//! 5. `cost_benefit`: median evaluations against lock-in rate per estimator.
+
+use crate::summary::SummaryRow;
+use anyhow::Result;
+use driftlock_plots::{palette, ColorMap, HeatMap, LabelledPoint, LegendPosition, LineChart, Marker, PanelGrid, RefLine, Series};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// What every title names.
+pub struct PlotContext {
+    /// Terrain label.
+    pub terrain: String,
+    /// Criterion, ranging and noise, e.g. `range / march / gaussian`.
+    pub model: String,
+    /// Trials per point.
+    pub trials_per_point: u64,
+}
+
+impl PlotContext {
+    fn subtitle(&self) -> String {
+        format!("{} terrain, {}, {} trials per point", self.terrain, self.model, self.trials_per_point)
+    }
+}
+
+fn unique_sorted(v: impl Iterator<Item = f64>) -> Vec<f64> {
+    let mut v: Vec<f64> = v.collect();
+    v.sort_by(|a, b| a.total_cmp(b));
+    v.dedup();
+    v
+}
+
+fn file_safe(s: &str) -> String {
+    s.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '_' }).collect()
+}
+
+/// Draws every plot that applies into `plots_dir`; returns the PNG paths
+/// (relative to `plots_dir`) with a caption each.
+pub fn draw_all(rows: &[SummaryRow], grid: bool, ctx: &PlotContext, plots_dir: &Path) -> Result<Vec<(PathBuf, String)>> {
+    std::fs::create_dir_all(plots_dir)?;
+    let mut out = Vec::new();
+    let estimators: Vec<(usize, String)> = {
+        let mut m = BTreeMap::new();
+        for r in rows {
+            m.entry(r.estimator_index).or_insert_with(|| r.estimator.clone());
+        }
+        m.into_iter().collect()
+    };
+    let sigmas = unique_sorted(rows.iter().map(|r| r.sigma_in));
+    let offsets = unique_sorted(rows.iter().map(|r| r.offset_in));
+    if grid {
+        for (ei, name) in &estimators {
+            let base = plots_dir.join(format!("basin_{}", file_safe(name)));
+            for &s in &sigmas {
+                let mine: Vec<&SummaryRow> = rows.iter().filter(|r| r.estimator_index == *ei && r.sigma_in == s).collect();
+                let base = if sigmas.len() > 1 { PathBuf::from(format!("{}_sigma{}", base.display(), s)) } else { base.clone() };
+                basin(&mine, name, s, ctx, &base)?;
+                out.push((rel(&base, plots_dir), format!("Basin of attraction of {name} (sigma {s} in): median final error for each starting offset")));
+            }
+        }
+    } else {
+        let base = plots_dir.join("lockin_vs_offset");
+        lockin_vs_offset(rows, &estimators, &sigmas, ctx, &base)?;
+        out.push((rel(&base, plots_dir), "Lock-in rate against offset magnitude, one panel per sigma, with Wilson 95% bands".into()));
+        let base = plots_dir.join("lockin_vs_ratio");
+        lockin_vs_ratio(rows, &estimators, &sigmas, ctx, &base)?;
+        out.push((rel(&base, plots_dir), "Lock-in rate against offset / sigma, all sigmas overlaid (the thesis's 2-sigma claim)".into()));
+        if sigmas.len() > 1 && offsets.len() > 1 {
+            for (ei, name) in &estimators {
+                let base = plots_dir.join(format!("heatmap_{}", file_safe(name)));
+                heatmap(rows, *ei, name, &sigmas, &offsets, ctx, &base)?;
+                out.push((rel(&base, plots_dir), format!("Lock-in rate of {name} over offset and sigma")));
+            }
+        }
+    }
+    let base = plots_dir.join("cost_benefit");
+    cost_benefit(rows, &estimators, ctx, &base)?;
+    out.push((rel(&base, plots_dir), "Cost against benefit: median criterion evaluations per trial against overall lock-in rate".into()));
+    Ok(out)
+}
+
+fn rel(base: &Path, dir: &Path) -> PathBuf {
+    base.strip_prefix(dir).unwrap_or(base).with_extension("png")
+}
+
+fn save(chart_png_svg: impl Fn(&Path) -> Result<(), driftlock_plots::PlotError>, base: &Path) -> Result<()> {
+    chart_png_svg(&base.with_extension("png"))?;
+    chart_png_svg(&base.with_extension("svg"))?;
+    Ok(())
+}
+
+fn rate_series(name: &str, pts: &[(f64, &SummaryRow)], i: usize) -> Series {
+    Series::new(name, pts.iter().map(|(x, r)| (*x, r.rate())).collect())
+        .band(pts.iter().map(|(_, r)| r.wilson.0).collect(), pts.iter().map(|(_, r)| r.wilson.1).collect())
+        .color(palette::categorical(i))
+        .marker(Marker::nth(i))
+}
+
+fn lockin_vs_offset(rows: &[SummaryRow], estimators: &[(usize, String)], sigmas: &[f64], ctx: &PlotContext, base: &Path) -> Result<()> {
+    let panels: Vec<LineChart> = sigmas
+        .iter()
+        .map(|&s| {
+            let mut chart = LineChart::new(format!("sigma = {s} in")).x_label("offset (in)").y_label("lock-in rate").y_range(0.0, 1.0);
+            for (i, (ei, name)) in estimators.iter().enumerate() {
+                let pts: Vec<(f64, &SummaryRow)> = rows.iter().filter(|r| r.estimator_index == *ei && r.sigma_in == s).map(|r| (r.offset_in, r)).collect();
+                chart = chart.series(rate_series(name, &pts, i));
+            }
+            chart.ref_line(RefLine::vertical(s).label("sigma")).ref_line(RefLine::vertical(2.0 * s).label("2 sigma"))
+        })
+        .collect();
+    let cols = sigmas.len().min(3);
+    let nrows = sigmas.len().div_ceil(cols);
+    let grid = PanelGrid::new(format!("Lock-in rate against offset — {}", ctx.subtitle()), cols)
+        .panels(panels)
+        .share_y(true)
+        .legend(true)
+        .size(600 * cols as u32 + 200, 520 * nrows as u32 + 220);
+    save(|p| grid.save(p).map(|_| ()), base)
+}
+
+fn lockin_vs_ratio(rows: &[SummaryRow], estimators: &[(usize, String)], sigmas: &[f64], ctx: &PlotContext, base: &Path) -> Result<()> {
+    let panels: Vec<LineChart> = estimators
+        .iter()
+        .map(|(ei, name)| {
+            let mut chart = LineChart::new(name.clone()).x_label("offset / sigma").y_label("lock-in rate").y_range(0.0, 1.0);
+            for (i, &s) in sigmas.iter().enumerate() {
+                let pts: Vec<(f64, &SummaryRow)> = rows.iter().filter(|r| r.estimator_index == *ei && r.sigma_in == s).map(|r| (r.offset_in / s, r)).collect();
+                chart = chart.series(rate_series(&format!("sigma {s} in"), &pts, i));
+            }
+            chart.ref_line(RefLine::vertical(2.0).label("2 sigma"))
+        })
+        .collect();
+    let cols = estimators.len().clamp(1, 4);
+    let nrows = estimators.len().div_ceil(cols);
+    let grid = PanelGrid::new(format!("Lock-in rate against offset / sigma — {}", ctx.subtitle()), cols)
+        .panels(panels)
+        .share_y(true)
+        .legend(true)
+        .size(520 * cols as u32 + 200, 440 * nrows as u32 + 220);
+    save(|p| grid.save(p).map(|_| ()), base)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn heatmap(rows: &[SummaryRow], ei: usize, name: &str, sigmas: &[f64], offsets: &[f64], ctx: &PlotContext, base: &Path) -> Result<()> {
+    let mut values = vec![f64::NAN; sigmas.len() * offsets.len()];
+    for r in rows.iter().filter(|r| r.estimator_index == ei) {
+        let (Some(i), Some(j)) = (sigmas.iter().position(|&s| s == r.sigma_in), offsets.iter().position(|&o| o == r.offset_in)) else { continue };
+        values[i * offsets.len() + j] = r.rate();
+    }
+    let map = HeatMap::new(sigmas.len(), offsets.len(), values)
+        .title(format!("{name}: lock-in rate — {}", ctx.subtitle()))
+        .extent_from_centers(offsets[0], offsets[offsets.len() - 1], sigmas[0], sigmas[sigmas.len() - 1])
+        .x_label("offset (in)")
+        .y_label("INS sigma (in)")
+        .colorbar_label("lock-in rate")
+        .colormap(ColorMap::Viridis)
+        .value_range(0.0, 1.0);
+    save(|p| map.save(p).map(|_| ()), base)
+}
+
+fn basin(rows: &[&SummaryRow], name: &str, sigma: f64, ctx: &PlotContext, base: &Path) -> Result<()> {
+    let xs = unique_sorted(rows.iter().filter_map(|r| r.offset.map(|o| o[0])));
+    let ys = unique_sorted(rows.iter().filter_map(|r| r.offset.map(|o| o[1])));
+    if xs.is_empty() || ys.is_empty() {
+        return Ok(());
+    }
+    let mut values = vec![f64::NAN; xs.len() * ys.len()];
+    for r in rows {
+        let Some(o) = r.offset else { continue };
+        let (Some(j), Some(i)) = (xs.iter().position(|&x| x == o[0]), ys.iter().position(|&y| y == o[1])) else { continue };
+        values[i * xs.len() + j] = r.median_error_in;
+    }
+    let hi = values.iter().copied().filter(|v| v.is_finite()).fold(1.0f64, f64::max);
+    let map = HeatMap::new(ys.len(), xs.len(), values)
+        .title(format!("{name}, sigma {sigma} in: median final error — {}", ctx.subtitle()))
+        .extent_from_centers(xs[0], xs[xs.len() - 1], ys[0], ys[ys.len() - 1])
+        .equal_aspect(true)
+        .x_label("starting offset dx (in)")
+        .y_label("starting offset dy (in)")
+        .colorbar_label("median final error (in)")
+        .colormap(ColorMap::Viridis)
+        .value_range(0.0, hi)
+        .point(LabelledPoint::new(0.0, 0.0, "truth").color(palette::WHITE).marker(Marker::Star))
+        .size(1100, 1000);
+    save(|p| map.save(p).map(|_| ()), base)
+}
+
+fn cost_benefit(rows: &[SummaryRow], estimators: &[(usize, String)], ctx: &PlotContext, base: &Path) -> Result<()> {
+    let mut chart = LineChart::new(format!("Cost against benefit — {}", ctx.subtitle()))
+        .x_label("median criterion evaluations per trial")
+        .y_label("overall lock-in rate")
+        .y_range(0.0, 1.05)
+        .log_x(true)
+        .legend(LegendPosition::OutsideRight);
+    for (i, (ei, name)) in estimators.iter().enumerate() {
+        let mine: Vec<&SummaryRow> = rows.iter().filter(|r| r.estimator_index == *ei).collect();
+        let (n, k): (u64, u64) = mine.iter().fold((0, 0), |(n, k), r| (n + r.trials, k + r.locked));
+        let evals: Vec<f64> = mine.iter().map(|r| r.median_evaluations).collect();
+        let x = crate::summary::quantile(&evals, 0.5).max(1.0);
+        let y = if n > 0 { k as f64 / n as f64 } else { f64::NAN };
+        chart = chart.series(
+            Series::points(name.clone(), vec![(x, y)]).color(palette::categorical(i)).marker(Marker::nth(i)).point_labels([name.clone()]),
+        );
+    }
+    save(|p| chart.save(p).map(|_| ()), base)
+}
