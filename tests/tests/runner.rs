@@ -94,7 +94,8 @@ fn bad_experiment_files_give_one_line_and_leave_nothing() {
         ("nan_sigma", SMALL.replace("sigmas_in = [6, 12]", "sigmas_in = [nan]"), vec!["sigmas_in", "NaN"]),
         ("zero_trials", SMALL.replace("trials = 4", "trials = 0"), vec!["trials", "at least 1"]),
         ("pose_off_map", SMALL.replace("poses = { sample = 2, seed = 3 }", "poses = [[5000, 5000, -120]]"), vec!["pose", "map"]),
-        ("bad_pattern", SMALL.replace("trials = 4", "trials = 4\n[world]\npattern = \"spiral\""), vec!["world.pattern", "spiral", "thesis"]),
+        ("bad_pattern", format!("{SMALL}\n[world]\npattern = \"spiral\"\n"), vec!["world.pattern", "spiral", "thesis"]),
+        ("unknown_world_key", format!("{SMALL}\n[world]\npatern = \"erim\"\n"), vec!["world.patern", "pattern", "ranging"]),
     ];
     for (name, text, needles) in cases {
         let file = write(d, &format!("{name}.toml"), &text);

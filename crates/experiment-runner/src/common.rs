@@ -31,7 +31,7 @@ pub struct WorldArgs {
     #[arg(long)]
     pub quantize: bool,
     /// Maximum range, inches.
-    #[arg(long, default_value_t = terrain_sim::DEFAULT_MAX_RANGE_IN)]
+    #[arg(long, default_value_t = terrain_sim::DEFAULT_MAX_RANGE_IN, allow_hyphen_values = true)]
     pub max_range: f64,
     /// Seed for random terrains and Gaussian noise.
     #[arg(long, default_value_t = 1)]

@@ -21,7 +21,7 @@ pub enum Experiment {
 }
 
 /// Keys every experiment has.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Header {
     /// Name: the results folder.
@@ -153,8 +153,9 @@ pub enum EstimatorsConfig {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LockInConfig {
-    /// Name, suite, description, seed.
-    #[serde(flatten)]
+    /// Name, suite, description, seed (top-level keys of the file, read
+    /// separately so that unknown keys are reported with their path).
+    #[serde(skip_deserializing)]
     pub header: Header,
     /// Terrains (names as `--terrain` takes them).
     #[serde(default = "thesis_list")]
@@ -219,8 +220,9 @@ fn three() -> f64 {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MappingConfig {
-    /// Name, suite, description, seed.
-    #[serde(flatten)]
+    /// Name, suite, description, seed (top-level keys of the file, read
+    /// separately so that unknown keys are reported with their path).
+    #[serde(skip_deserializing)]
     pub header: Header,
     /// Terrain.
     #[serde(default = "thesis")]
@@ -283,10 +285,12 @@ pub fn load(path: &Path) -> Result<Experiment> {
     parse(&text, &path.display().to_string())
 }
 
-/// Parses and validates experiment text; `source` names it in errors.
-pub fn parse(text: &str, source: &str) -> Result<Experiment> {
-    let de = toml::Deserializer::parse(text).map_err(|e| anyhow::anyhow!("{source}: TOML syntax error: {}", one_line(&e.to_string())))?;
-    let exp: Experiment = serde_path_to_error::deserialize(de).map_err(|e| {
+/// The keys of [`Header`], read from the top level of every file.
+const HEADER_KEYS: [&str; 4] = ["name", "suite", "description", "seed"];
+
+/// Deserializes `table` as `T`, naming the key's path in errors.
+fn from_table<T: serde::de::DeserializeOwned>(table: toml::Table, source: &str) -> Result<T> {
+    serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
         let path = e.path().to_string();
         let inner = one_line(&e.into_inner().to_string());
         if path == "." || path.is_empty() {
@@ -294,7 +298,46 @@ pub fn parse(text: &str, source: &str) -> Result<Experiment> {
         } else {
             anyhow::anyhow!("{source}: key `{path}`: {inner}")
         }
-    })?;
+    })
+}
+
+/// Parses and validates experiment text; `source` names it in errors.
+pub fn parse(text: &str, source: &str) -> Result<Experiment> {
+    let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| anyhow::anyhow!("{source}: TOML syntax error: {}", one_line(&e.to_string())))?;
+    let kind = match table.remove("kind") {
+        Some(toml::Value::String(k)) => k,
+        Some(other) => bail!("{source}: key `kind` = {other}: must be \"lock-in\" or \"mapping\""),
+        None => bail!("{source}: missing key `kind`: give kind = \"lock-in\" or kind = \"mapping\""),
+    };
+    let mut head = toml::Table::new();
+    for k in HEADER_KEYS {
+        if let Some(v) = table.remove(k) {
+            head.insert(k.to_string(), v);
+        }
+    }
+    let header: Header = from_table(head, source)?;
+    let with_header_keys = |e: anyhow::Error| {
+        let m = e.to_string();
+        let top_level = m.split("key `").nth(1).and_then(|r| r.split('`').next()).is_some_and(|path| !path.contains('.'));
+        if m.contains("unknown field") && top_level {
+            anyhow::anyhow!("{m} (and the header keys `name`, `suite`, `description`, `seed`, `kind`)")
+        } else {
+            e
+        }
+    };
+    let exp = match kind.as_str() {
+        "lock-in" => {
+            let mut c: LockInConfig = from_table(table, source).map_err(with_header_keys)?;
+            c.header = header;
+            Experiment::LockIn(c)
+        }
+        "mapping" => {
+            let mut c: MappingConfig = from_table(table, source).map_err(with_header_keys)?;
+            c.header = header;
+            Experiment::Mapping(c)
+        }
+        other => bail!("{source}: key `kind` = {other:?}: must be \"lock-in\" or \"mapping\""),
+    };
     exp.validate().with_context(|| source.to_string())?;
     Ok(exp)
 }

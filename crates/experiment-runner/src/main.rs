@@ -37,7 +37,19 @@ enum Command {
 }
 
 fn main() {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) if matches!(e.kind(), clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion | clap::error::ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand) => e.exit(),
+        Err(e) => {
+            // One line, like every other bad input: clap's first line and its tip.
+            let text = e.to_string();
+            let mut lines = text.lines().map(str::trim).filter(|l| !l.is_empty());
+            let first = lines.next().unwrap_or("bad arguments").trim_start_matches("error: ").to_string();
+            let tip = lines.find(|l| l.starts_with("tip:")).map(|t| format!(" ({t})")).unwrap_or_default();
+            eprintln!("driftlock: error: {first}{tip}; see driftlock --help");
+            std::process::exit(2);
+        }
+    };
     let result = match cli.command {
         None => commands::run::run(commands::run::RunArgs { out: "results".into(), ..Default::default() }).map(|_| ()),
         Some(Command::Terrain(a)) => commands::terrain::run(a),

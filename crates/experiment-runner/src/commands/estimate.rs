@@ -18,7 +18,7 @@ pub struct EstimateArgs {
     #[arg(long, allow_hyphen_values = true)]
     pub offset: String,
     /// Assumed INS standard deviation, inches.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub sigma: f64,
     #[command(flatten)]
     /// The simulated world.
@@ -33,7 +33,7 @@ pub struct EstimateArgs {
     #[arg(long, default_value_t = 1)]
     pub scans: u32,
     /// Lock-in tolerance on each axis, inches.
-    #[arg(long, default_value_t = 3.0)]
+    #[arg(long, default_value_t = 3.0, allow_hyphen_values = true)]
     pub tolerance: f64,
     /// Output: json or text.
     #[arg(long, default_value = "json")]

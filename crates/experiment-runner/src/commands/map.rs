@@ -21,7 +21,7 @@ pub struct MapArgs {
     pub variance: String,
     /// Mahalanobis gate in sigmas (0 = off; default: the model's preset,
     /// off for listing and text, 2.5 for propagated).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub gate: Option<f64>,
     /// Tracked cells: beam:N (the cell beam N hits) or ROW:COL, comma-separated.
     #[arg(long, default_value = "beam:61,beam:204,beam:336")]
