@@ -1,1 +1,53 @@
-fn main() {}
+//! One `height` evaluation of the thesis pattern at the reference pose, and
+//! one trial (build the criterion + estimate) of every registered estimator
+//! with both criteria at the reference pose, sigma 12, INS offset (10, -8).
+//! Evaluation counts per trial: `cargo run --release -p estimators --example bench_table`.
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use estimators::{registry, CriterionKind, DropoutPolicy, HeightCriterion, RangeCriterion, SearchInput};
+use std::hint::black_box;
+use std::time::Duration;
+use terrain_sim::{Pose, Ranging, ScanPattern, Scanner, TerrainSpec};
+
+fn evaluations(c: &mut Criterion) {
+    let map = TerrainSpec::default().build().unwrap();
+    let pose = Pose::reference();
+    let scan = Scanner::new(ScanPattern::thesis(), Ranging::March).prepare(&pose);
+    let measured = scan.ranges(&map, pose.position());
+    let xy = [pose.x_in + 10.0, pose.y_in - 8.0];
+    let height = HeightCriterion::new(&map, &scan, &measured, pose.z_in);
+    let range = RangeCriterion::new(&map, &scan, &measured, pose.z_in, DropoutPolicy::MeanScaled);
+    let mut group = c.benchmark_group("evaluation");
+    group.bench_function("height", |b| b.iter(|| estimators::Criterion::value(&height, black_box(xy))));
+    group.bench_function("range", |b| b.iter(|| estimators::Criterion::value(&range, black_box(xy))));
+    group.finish();
+}
+
+fn trials(c: &mut Criterion) {
+    let map = TerrainSpec::default().build().unwrap();
+    let pose = Pose::reference();
+    let scan = Scanner::new(ScanPattern::thesis(), Ranging::March).prepare(&pose);
+    let measured = scan.ranges(&map, pose.position());
+    let start = [pose.x_in + 10.0, pose.y_in - 8.0];
+    let mut group = c.benchmark_group("trial");
+    for entry in registry() {
+        let estimator = (entry.default)().build().unwrap();
+        for kind in [CriterionKind::Range, CriterionKind::Height] {
+            group.bench_function(BenchmarkId::new(entry.name, kind.name()), |b| {
+                b.iter(|| {
+                    let criterion = kind.build(&map, &scan, &measured, pose.z_in, DropoutPolicy::MeanScaled);
+                    let input = SearchInput { criterion: &*criterion, start, sigma_in: 12.0, seed: 7 };
+                    estimator.estimate(black_box(&input)).unwrap()
+                })
+            });
+        }
+    }
+    group.finish();
+}
+
+fn config() -> Criterion {
+    Criterion::default().sample_size(10).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(1)).without_plots()
+}
+
+criterion_group! { name = benches; config = config(); targets = evaluations, trials }
+criterion_main!(benches);

@@ -13,7 +13,7 @@
 //! | [`gradient`] | `thesis-newton` [`ThesisNewton`] (Eqs. 3.19-3.20 as printed), `newton` [`Newton`] (corrected); [`gradient::fit_matrix`] |
 //! | [`exhaustive`] | `exhaustive` [`Exhaustive`]: every point of a window, the global-minimum bound |
 //! | [`argmin_based`] | `nelder-mead`, `lbfgs`, `gauss-newton`, `particle-swarm`, `simulated-annealing` on argmin |
-//! | [`registry`] | [`EstimatorConfig`]: the one list, TOML/CLI name -> params -> boxed [`Estimator`]; [`all_defaults`], [`describe`] |
+//! | [`registry`](mod@registry) | [`EstimatorConfig`]: the one list, TOML/CLI name -> params -> boxed [`Estimator`]; [`all_defaults`], [`describe`], [`names`] |
 //!
 //! Core types: [`Criterion`], [`CriterionKind`], [`DropoutPolicy`],
 //! [`Evaluation`], [`SearchInput`], [`Estimator`], [`Estimate`], [`Status`],

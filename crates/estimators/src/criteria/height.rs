@@ -8,8 +8,11 @@ use terrain_sim::{PreparedScan, Terrain};
 /// offset of its tip from the vehicle and the tip's altitude.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct BeamPoint {
-    dx_in: f64,
-    dy_in: f64,
+    /// Horizontal offset of the tip from the vehicle in grid columns (x / cell).
+    dc: f64,
+    /// ... and in grid rows (-y / cell).
+    dr: f64,
+    /// The tip's altitude, inches.
     altitude_in: f64,
 }
 
@@ -38,10 +41,67 @@ struct BeamPoint {
 /// assert!(phi.gradient([pose.x_in + 3.0, pose.y_in]).is_some());
 /// ```
 pub struct HeightCriterion<'a> {
-    map: &'a Terrain,
+    map: Bilinear<'a>,
     beams: Vec<BeamPoint>,
     beams_in_frame: usize,
     evaluations: Cell<u64>,
+}
+
+/// The map's bilinear surface, sampled in grid units: the same surface and
+/// gradient as [`Terrain::altitude_bilinear_with_gradient`], with the
+/// world-to-grid division done once per evaluation instead of per beam.
+struct Bilinear<'a> {
+    alt: &'a [f64],
+    rows: usize,
+    cols: usize,
+    x0_in: f64,
+    y0_in: f64,
+    inv_cell: f64,
+}
+
+impl<'a> Bilinear<'a> {
+    fn new(map: &'a Terrain) -> Self {
+        Bilinear { alt: map.altitudes(), rows: map.rows(), cols: map.cols(), x0_in: map.x0_in(), y0_in: map.y0_in(), inv_cell: map.cell_in().recip() }
+    }
+
+    /// Grid coordinates `(col, row)` of the vehicle at `xy`.
+    #[inline]
+    fn base(&self, xy: [f64; 2]) -> (f64, f64) {
+        ((xy[0] - self.x0_in) * self.inv_cell, (self.y0_in - xy[1]) * self.inv_cell)
+    }
+
+    /// Patch indices, local coordinate and whether it moves with the point.
+    #[inline(always)]
+    fn axis(g: f64, n: usize) -> (usize, usize, f64, f64) {
+        if n == 1 || g <= 0.0 {
+            (0, 0, 0.0, 0.0)
+        } else if g >= (n - 1) as f64 {
+            (n - 1, n - 1, 0.0, 0.0)
+        } else {
+            let i = g as usize;
+            (i, i + 1, g - i as f64, 1.0)
+        }
+    }
+
+    /// Altitude and `(dh/dcol, dh/drow)` at grid point `(c, r)`; `None` off
+    /// the map or over a hole.
+    #[inline(always)]
+    fn sample(&self, c: f64, r: f64) -> Option<(f64, f64, f64)> {
+        if !(c >= 0.0 && r >= 0.0 && c < self.cols as f64 && r < self.rows as f64) {
+            return None;
+        }
+        let (i0, i1, u, du) = Self::axis(c - 0.5, self.cols);
+        let (j0, j1, v, dv) = Self::axis(r - 0.5, self.rows);
+        let (row0, row1) = (j0 * self.cols, j1 * self.cols);
+        let (h00, h10, h01, h11) = (self.alt[row0 + i0], self.alt[row0 + i1], self.alt[row1 + i0], self.alt[row1 + i1]);
+        let h = h00 * (1.0 - u) * (1.0 - v) + h10 * u * (1.0 - v) + h01 * (1.0 - u) * v + h11 * u * v;
+        if h.is_nan() {
+            return None;
+        }
+        let dh_du = (h10 - h00) * (1.0 - v) + (h11 - h01) * v;
+        let dh_dv = (h01 - h00) * (1.0 - u) + (h11 - h10) * u;
+        Some((h, dh_du * du, dh_dv * dv))
+    }
 }
 
 impl<'a> HeightCriterion<'a> {
@@ -51,18 +111,19 @@ impl<'a> HeightCriterion<'a> {
     /// If `measured.len()` differs from the number of beams in `scan`.
     pub fn new(map: &'a Terrain, scan: &PreparedScan, measured: &[Option<f64>], z_in: f64) -> Self {
         assert_eq!(measured.len(), scan.len(), "one measured range per beam");
+        let inv_cell = map.cell_in().recip();
         let beams = scan
             .rays()
             .iter()
             .zip(measured)
-            .map(|(ray, m)| {
+            .filter_map(|(ray, m)| {
                 m.map(|r| {
                     let offset = ray.at(r);
-                    BeamPoint { dx_in: offset.x, dy_in: offset.y, altitude_in: -(z_in + offset.z) }
+                    BeamPoint { dc: offset.x * inv_cell, dr: -offset.y * inv_cell, altitude_in: -(z_in + offset.z) }
                 })
             })
-            .collect::<Vec<_>>();
-        HeightCriterion { map, beams: beams.into_iter().flatten().collect(), beams_in_frame: scan.len(), evaluations: Cell::new(0) }
+            .collect();
+        HeightCriterion { map: Bilinear::new(map), beams, beams_in_frame: scan.len(), evaluations: Cell::new(0) }
     }
 
     fn count(&self) {
@@ -73,10 +134,13 @@ impl<'a> HeightCriterion<'a> {
     /// tip lies on the map; returns how many did.
     #[inline]
     fn for_each_residual(&self, xy: [f64; 2], mut visit: impl FnMut(usize, f64, f64, f64)) -> usize {
+        let (c0, r0) = self.map.base(xy);
+        let k = self.map.inv_cell;
         let mut used = 0;
-        for (k, b) in self.beams.iter().enumerate() {
-            if let Some((h, gx, gy)) = self.map.altitude_bilinear_with_gradient(xy[0] + b.dx_in, xy[1] + b.dy_in) {
-                visit(k, b.altitude_in - h, gx, gy);
+        for (i, b) in self.beams.iter().enumerate() {
+            if let Some((h, gc, gr)) = self.map.sample(c0 + b.dc, r0 + b.dr) {
+                // col grows with x; row grows with -y.
+                visit(i, b.altitude_in - h, gc * k, -gr * k);
                 used += 1;
             }
         }

@@ -105,6 +105,7 @@ pub(crate) fn listing_loop(
             let p = neighbour(centre, d, step);
             let g = neighbour_phi(p);
             // `if (gmin < g[jj]) keep; else take;` -- a NaN would be taken, as in C.
+            #[allow(clippy::neg_cmp_op_on_partial_ord)]
             if !(best.1 < g) {
                 best = (p, g);
             }
