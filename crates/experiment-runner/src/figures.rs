@@ -97,7 +97,7 @@ pub fn terrain_oblique(t: &Terrain, path: &Path) -> Result<()> {
     Ok(())
 }
 
-/// Phi of the first frame on a window around the truth as a colour map,
+/// log10(1 + Phi) of the first frame on a window around the truth as a colour map,
 /// with the search's trajectory, the truth, the INS start and the estimate.
 pub fn phi_landscape(setup: &TrialSetup, frames: &TrialFrames, outcome: &TrialOutcome, estimator: &str, path: &Path) -> Result<()> {
     let truth = outcome.true_position;
@@ -117,13 +117,14 @@ pub fn phi_landscape(setup: &TrialSetup, frames: &TrialFrames, outcome: &TrialOu
         for j in 0..n {
             let x = truth[0] - half + j as f64 * step;
             let phi = criterion.value([x, y]).phi;
-            values.push(if phi.is_finite() { phi } else { f64::NAN });
+            // log10(1 + Phi): Phi spans orders of magnitude, and its valleys are the story.
+            values.push(if phi.is_finite() { phi.max(0.0).ln_1p() / std::f64::consts::LN_10 } else { f64::NAN });
         }
     }
     let path_points: Vec<(f64, f64)> = outcome.trajectory.iter().map(|p| (p.position[0], p.position[1])).collect();
     HeatMap::new(n, n, values)
         .title(format!(
-            "Phi ({}) around the truth, {} from offset ({}, {}), sigma {} in",
+            "Phi ({} criterion) around the truth: {} from offset ({}, {}), sigma {} in",
             setup.criterion.name(),
             estimator,
             setup.offset_in[0],
@@ -134,7 +135,7 @@ pub fn phi_landscape(setup: &TrialSetup, frames: &TrialFrames, outcome: &TrialOu
         .equal_aspect(true)
         .x_label("x (in)")
         .y_label("y (in)")
-        .colorbar_label("Phi (in^2)")
+        .colorbar_label("log10(1 + Phi), Phi in in²")
         .colormap(ColorMap::Viridis)
         .overlay(Overlay::new(path_points).color(palette::VERMILLION).marker(Marker::Circle).width(3).label(estimator))
         .point(LabelledPoint::new(truth[0], truth[1], "truth").color(palette::SKY_BLUE).marker(Marker::Cross))

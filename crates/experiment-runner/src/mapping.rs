@@ -286,7 +286,7 @@ pub fn draw_walker_plots(dir: &Path, truth: &Terrain, subtitle: &str) -> Result<
             .collect();
         let n = panels.len();
         let cols = n.min(3);
-        let grid = PanelGrid::new(format!("Filtered altitude against scan — {subtitle}"), cols).panels(panels).size(560 * cols as u32, 440 * n.div_ceil(cols) as u32 + 60);
+        let grid = PanelGrid::new(format!("Filtered altitude against scan\n{subtitle}"), cols).panels(panels).size(560 * cols as u32, 440 * n.div_ceil(cols) as u32 + 60);
         grid.save_png_and_svg(dir.join("cells"))?;
         out.push((PathBuf::from("cells.png"), "Filtered altitude of the tracked cells against scan, ±1 filter standard deviation, raw measurements as points and the true altitude as a line (the thesis's Figures 10-15)".to_string()));
     }
@@ -310,7 +310,7 @@ pub fn draw_walker_plots(dir: &Path, truth: &Terrain, subtitle: &str) -> Result<
     let (y_max, y_min) = (truth.y0_in() - r0 as f64 * cell, truth.y0_in() - r1 as f64 * cell);
     let max_err = err.iter().filter(|v| v.is_finite()).fold(0.0f64, |m, v| m.max(v.abs())).max(1e-6);
     HeatMap::new(nr, nc, err)
-        .title(format!("Filtered altitude error (map − truth) — {subtitle}"))
+        .title(format!("Filtered altitude error (map − truth)\n{subtitle}"))
         .extent(x_min, x_max, y_min, y_max)
         .rows_top_down(true)
         .equal_aspect(true)
@@ -323,7 +323,7 @@ pub fn draw_walker_plots(dir: &Path, truth: &Terrain, subtitle: &str) -> Result<
         .save_png_and_svg(dir.join("map_error"))?;
     out.push((PathBuf::from("map_error.png"), "Altitude error of the filtered map against the truth over the observed cells (grey: never observed)".to_string()));
     HeatMap::new(nr, nc, sd)
-        .title(format!("Filter standard deviation — {subtitle}"))
+        .title(format!("Filter standard deviation\n{subtitle}"))
         .extent(x_min, x_max, y_min, y_max)
         .rows_top_down(true)
         .equal_aspect(true)

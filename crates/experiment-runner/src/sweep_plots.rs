@@ -117,7 +117,7 @@ fn lockin_vs_offset(rows: &[SummaryRow], estimators: &[(usize, String)], sigmas:
         .collect();
     let cols = sigmas.len().min(3);
     let nrows = sigmas.len().div_ceil(cols);
-    let grid = PanelGrid::new(format!("Lock-in rate against offset — {}", ctx.subtitle()), cols)
+    let grid = PanelGrid::new(format!("Lock-in rate against offset\n{}", ctx.subtitle()), cols)
         .panels(panels)
         .share_y(true)
         .legend(true)
@@ -139,7 +139,7 @@ fn lockin_vs_ratio(rows: &[SummaryRow], estimators: &[(usize, String)], sigmas: 
         .collect();
     let cols = estimators.len().clamp(1, 4);
     let nrows = estimators.len().div_ceil(cols);
-    let grid = PanelGrid::new(format!("Lock-in rate against offset / sigma — {}", ctx.subtitle()), cols)
+    let grid = PanelGrid::new(format!("Lock-in rate against offset / sigma\n{}", ctx.subtitle()), cols)
         .panels(panels)
         .share_y(true)
         .legend(true)
@@ -155,7 +155,7 @@ fn heatmap(rows: &[SummaryRow], ei: usize, name: &str, sigmas: &[f64], offsets: 
         values[i * offsets.len() + j] = r.rate();
     }
     let map = HeatMap::new(sigmas.len(), offsets.len(), values)
-        .title(format!("{name}: lock-in rate — {}", ctx.subtitle()))
+        .title(format!("{name}: lock-in rate\n{}", ctx.subtitle()))
         .extent_from_centers(offsets[0], offsets[offsets.len() - 1], sigmas[0], sigmas[sigmas.len() - 1])
         .x_label("offset (in)")
         .y_label("INS sigma (in)")
@@ -179,7 +179,7 @@ fn basin(rows: &[&SummaryRow], name: &str, sigma: f64, ctx: &PlotContext, base: 
     }
     let hi = values.iter().copied().filter(|v| v.is_finite()).fold(1.0f64, f64::max);
     let map = HeatMap::new(ys.len(), xs.len(), values)
-        .title(format!("{name}, sigma {sigma} in: median final error — {}", ctx.subtitle()))
+        .title(format!("{name}, sigma {sigma} in: median final error\n{}", ctx.subtitle()))
         .extent_from_centers(xs[0], xs[xs.len() - 1], ys[0], ys[ys.len() - 1])
         .equal_aspect(true)
         .x_label("starting offset dx (in)")
@@ -193,7 +193,7 @@ fn basin(rows: &[&SummaryRow], name: &str, sigma: f64, ctx: &PlotContext, base: 
 }
 
 fn cost_benefit(rows: &[SummaryRow], estimators: &[(usize, String)], ctx: &PlotContext, base: &Path) -> Result<()> {
-    let mut chart = LineChart::new(format!("Cost against benefit — {}", ctx.subtitle()))
+    let mut chart = LineChart::new(format!("Cost against benefit\n{}", ctx.subtitle()))
         .x_label("median criterion evaluations per trial")
         .y_label("overall lock-in rate")
         .y_range(0.0, 1.05)

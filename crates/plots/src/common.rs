@@ -782,17 +782,51 @@ pub(crate) fn split_title<DB: DrawingBackend>(
     if title.is_empty() {
         return Ok(area.margin(12, 0, 0, 0));
     }
-    let h = (style.font.get_size() * 2.0).round() as i32;
+    let (w, _) = area.dim_in_pixel();
+    let lines = wrap_title(title, w.saturating_sub(24), |t| area.estimate_text_size(t, style).map(|(tw, _)| tw).unwrap_or(0));
+    let size = style.font.get_size();
+    let line_h = (size * 1.3).round() as i32;
+    let h = line_h * lines.len() as i32 + (size * 0.7).round() as i32;
     let (top, rest) = area.split_vertically(h);
-    let (w, _) = top.dim_in_pixel();
     let s = style.pos(Pos::new(HPos::Center, VPos::Center));
-    draw_text(&top, title, &s, (w as i32 / 2, h / 2 + 2))?;
+    for (i, line) in lines.iter().enumerate() {
+        draw_text(&top, line, &s, (w as i32 / 2, (size * 0.35).round() as i32 + line_h * i as i32 + line_h / 2 + 2))?;
+    }
     Ok(rest)
+}
+
+/// Splits a title into lines at `\n` and, where a line is wider than
+/// `max_w` pixels (as `width` measures it), at word boundaries.
+pub(crate) fn wrap_title(title: &str, max_w: u32, width: impl Fn(&str) -> u32) -> Vec<String> {
+    let mut out = Vec::new();
+    for para in title.split('\n') {
+        let mut line = String::new();
+        for word in para.split(' ') {
+            let candidate = if line.is_empty() { word.to_string() } else { format!("{line} {word}") };
+            if !line.is_empty() && width(&candidate) > max_w {
+                out.push(std::mem::take(&mut line));
+                line = word.to_string();
+            } else {
+                line = candidate;
+            }
+        }
+        out.push(line);
+    }
+    out
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn long_titles_wrap_at_words_and_newlines() {
+        let w = |t: &str| t.len() as u32 * 10;
+        assert_eq!(wrap_title("short", 100, w), vec!["short"]);
+        assert_eq!(wrap_title("aaaa bbbb cccc", 95, w), vec!["aaaa bbbb", "cccc"]);
+        assert_eq!(wrap_title("one\ntwo", 1000, w), vec!["one", "two"]);
+        assert_eq!(wrap_title("unbreakablewordthatistoolong", 50, w), vec!["unbreakablewordthatistoolong"]);
+    }
 
     #[test]
     fn clipping_keeps_inside_and_cuts_outside() {
