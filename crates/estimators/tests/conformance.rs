@@ -214,3 +214,31 @@ fn describe_lists_every_name_with_its_defaults() {
         assert_eq!(text.contains("(not in all)"), !entry.in_all, "{name}");
     }
 }
+
+#[test]
+fn every_estimator_locks_in_on_the_smooth_height_criterion_at_the_reference_pose() {
+    use estimators::{CriterionKind, DropoutPolicy};
+    use terrain_sim::{Pose, Ranging, ScanPattern, Scanner, TerrainSpec};
+    let map = TerrainSpec::default().build().unwrap();
+    let pose = Pose::reference();
+    let scan = Scanner::new(ScanPattern::thesis(), Ranging::ExactBilinear).prepare(&pose);
+    let measured = scan.ranges(&map, pose.position());
+    let truth = [pose.x_in, pose.y_in];
+    let start = [truth[0] + 4.0, truth[1] - 3.0];
+    let mut failures = Vec::new();
+    for config in all_defaults() {
+        if tolerance(config.name()).is_none() {
+            continue;
+        }
+        let criterion = CriterionKind::Height.build(&map, &scan, &measured, pose.z_in, DropoutPolicy::MeanScaled);
+        let input = SearchInput { criterion: &*criterion, start, sigma_in: SIGMA, seed: 9 };
+        let e = config.build().unwrap().estimate(&input).unwrap();
+        assert_eq!(e.evaluations, criterion.evaluations(), "{}", config.name());
+        let error = [e.position[0] - truth[0], e.position[1] - truth[1]];
+        // SPEC 8's "locked in": within half a cell on each axis.
+        if error[0].abs() > 3.0 || error[1].abs() > 3.0 {
+            failures.push(format!("{}: error {error:?}", config.name()));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}

@@ -28,11 +28,14 @@ pub struct GaussNewtonParams {
     /// start: a point outside is evaluated at its projection on the box
     /// (default 3).
     pub window_scale: f64,
+    /// More-Thuente's relative width of the bracketing interval at which a
+    /// line search stops (default 1e-3, as for `lbfgs`).
+    pub width_tolerance: f64,
 }
 
 impl Default for GaussNewtonParams {
     fn default() -> Self {
-        GaussNewtonParams { max_iters: 20, tolerance: 1e-10, h_in: 1.0, window_scale: 3.0 }
+        GaussNewtonParams { max_iters: 20, tolerance: 1e-10, h_in: 1.0, window_scale: 3.0, width_tolerance: 1e-3 }
     }
 }
 
@@ -48,6 +51,7 @@ impl GaussNewtonParams {
         non_negative(NAME, "tolerance", self.tolerance)?;
         positive(NAME, "h_in", self.h_in)?;
         positive(NAME, "window_scale", self.window_scale)?;
+        non_negative(NAME, "width_tolerance", self.width_tolerance)?;
         Ok(GaussNewtonEstimator { params: self.clone() })
     }
 }
@@ -175,7 +179,8 @@ impl Estimator for GaussNewtonEstimator {
         let frame = Frame::sigmas(input.start, input.sigma_in, phi0);
         let best = Cell::new((input.start, phi0));
         let problem = Problem { criterion: input.criterion, frame, window: p.window_scale, h_in: p.h_in, best: &best };
-        let solver = GaussNewtonLS::new(MoreThuenteLineSearch::new()).with_tolerance(p.tolerance);
+        let line_search = MoreThuenteLineSearch::new().with_width_tolerance(p.width_tolerance).unwrap_or_default();
+        let solver = GaussNewtonLS::new(line_search).with_tolerance(p.tolerance);
         let solver = solver.map_err(|e| EstimatorError::Solver(e.to_string()))?;
         // The solver's cost is |r| = sqrt(Phi / scale).
         let (observer, points) = TrajectoryObserver::with_phi(frame, |f, c| f.phi(c * c));

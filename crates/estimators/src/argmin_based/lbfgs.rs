@@ -41,11 +41,16 @@ pub struct LbfgsParams {
     pub h_in: f64,
     /// `more-thuente` (default) or `hager-zhang`.
     pub line_search: LineSearchKind,
+    /// More-Thuente's relative width of the bracketing interval at which a
+    /// line search stops (default 1e-3; argmin's own 1e-10 spends about
+    /// twice the evaluations on the piecewise-constant range criterion for
+    /// the same result).
+    pub width_tolerance: f64,
 }
 
 impl Default for LbfgsParams {
     fn default() -> Self {
-        LbfgsParams { memory: 5, max_iters: 50, tolerance_grad: 1e-8, tolerance_cost: 1e-12, h_in: 1.0, line_search: LineSearchKind::MoreThuente }
+        LbfgsParams { memory: 5, max_iters: 50, tolerance_grad: 1e-8, tolerance_cost: 1e-12, h_in: 1.0, line_search: LineSearchKind::MoreThuente, width_tolerance: 1e-3 }
     }
 }
 
@@ -62,6 +67,7 @@ impl LbfgsParams {
         non_negative(NAME, "tolerance_grad", self.tolerance_grad)?;
         non_negative(NAME, "tolerance_cost", self.tolerance_cost)?;
         positive(NAME, "h_in", self.h_in)?;
+        non_negative(NAME, "width_tolerance", self.width_tolerance)?;
         Ok(LbfgsEstimator { params: self.clone() })
     }
 }
@@ -202,7 +208,10 @@ impl Estimator for LbfgsEstimator {
             Problem { objective: &objective, start_gradient: Cell::new(start_gradient), analytic: start_gradient.is_some(), h_in: self.params.h_in };
         let (observer, points) = TrajectoryObserver::new(frame);
         let (iterations, status) = match self.params.line_search {
-            LineSearchKind::MoreThuente => self.run(problem, MoreThuenteLineSearch::new(), observer),
+            LineSearchKind::MoreThuente => {
+                let ls = MoreThuenteLineSearch::new().with_width_tolerance(self.params.width_tolerance).unwrap_or_default();
+                self.run(problem, ls, observer)
+            }
             LineSearchKind::HagerZhang => self.run(problem, HagerZhangLineSearch::new(), observer),
         };
         Ok(finish(search, &points, input.start, objective.best(), iterations, status))
