@@ -133,7 +133,7 @@ impl ScanPattern {
     /// Whether beam `index` (0-based) starts an elevation row.
     #[inline]
     pub fn starts_row(&self, index: usize) -> bool {
-        index % self.row_len == 0
+        index.is_multiple_of(self.row_len)
     }
 }
 

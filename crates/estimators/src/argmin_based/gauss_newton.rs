@@ -1,16 +1,14 @@
 //! `gauss-newton`: argmin's Gauss-Newton with a More-Thuente line search on
 //! the criterion's residual vector.
 
-use super::{finish, status_of, status_of_error, Frame, TrajectoryObserver, OFF_MAP_COST};
-use crate::core::{Criterion, Estimate, Estimator, EstimatorError, ParamError, SearchInput};
+use super::{central_differences, run_solver, Extra, Frame, Objective, Problem, OFF_MAP_COST};
+use crate::core::{Estimate, Estimator, EstimatorError, ParamError, SearchInput};
 use crate::search::{in_range, non_negative, positive, Search};
-use argmin::core::observers::ObserverMode;
-use argmin::core::{Error, Executor, Jacobian, Operator, State};
+use argmin::core::{Error, Jacobian, Operator};
 use argmin::solver::gaussnewton::GaussNewtonLS;
 use argmin::solver::linesearch::MoreThuenteLineSearch;
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
-use std::cell::Cell;
 
 /// Parameters of [`GaussNewtonEstimator`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -57,7 +55,7 @@ impl GaussNewtonParams {
 }
 
 /// Gauss-Newton (argmin's `GaussNewtonLS` with `MoreThuenteLineSearch`) on
-/// [`Criterion::residuals`], whose squares sum to Phi. The solver works in
+/// [`Criterion::residuals`](crate::Criterion::residuals), whose squares sum to Phi. The solver works in
 /// input sigmas from the start with residuals divided by `sqrt(Phi_start)`.
 ///
 /// - The Jacobian is central differences of step `h_in` (4 residual
@@ -83,42 +81,52 @@ impl GaussNewtonEstimator {
     }
 }
 
-/// The argmin problem: scaled residuals at solver coordinates in sigmas.
-struct Problem<'o, 'a> {
-    criterion: &'a dyn Criterion,
-    frame: Frame,
+/// The Gauss-Newton [`Problem`]'s extra: scaled residuals at solver
+/// coordinates in sigmas, in a box (the solver uses the `Operator` and
+/// `Jacobian` below, never the `Vec` cost every `Problem` has).
+struct Residuals {
     window: f64,
     h_in: f64,
-    best: &'o Cell<([f64; 2], f64)>,
 }
 
-impl Problem<'_, '_> {
+impl Extra for Residuals {
+    /// The solver's cost is |r| = sqrt(Phi / scale).
+    fn phi_of_cost(frame: &Frame, cost: f64) -> f64 {
+        frame.phi(cost * cost)
+    }
+
+    fn window(&self) -> Option<f64> {
+        Some(self.window)
+    }
+}
+
+impl Problem<'_, '_, Residuals> {
     /// The world position a solver point is evaluated at: its projection on the box.
     fn world(&self, u: &DVector<f64>) -> [f64; 2] {
-        self.frame.xy([u[0].clamp(-self.window, self.window), u[1].clamp(-self.window, self.window)])
+        let w = self.extra.window;
+        self.objective.frame().xy([u[0].clamp(-w, w), u[1].clamp(-w, w)])
     }
 
     /// Residuals at world `xy` (unscaled) and Phi, infinite without data.
     fn residuals(&self, xy: [f64; 2]) -> (Vec<f64>, f64) {
-        let r = self.criterion.residuals(xy);
+        let criterion = self.objective.criterion();
+        let r = criterion.residuals(xy);
         let mut phi: f64 = r.iter().map(|r| r * r).sum();
         // All-zero residuals are either a perfect fit or no data: ask.
         #[allow(clippy::float_cmp)]
-        if phi == 0.0 && !self.criterion.value(xy).phi.is_finite() {
+        if phi == 0.0 && !criterion.value(xy).phi.is_finite() {
             phi = f64::INFINITY;
         }
-        if phi < self.best.get().1 {
-            self.best.set((xy, phi));
-        }
+        self.objective.offer(xy, phi);
         (r, phi)
     }
 
-    /// The solver's residual vector at world `xy`.
+    /// The solver's residual vector at world `xy`, and whether there was data.
     fn scaled(&self, xy: [f64; 2]) -> (DVector<f64>, bool) {
         let (r, phi) = self.residuals(xy);
         let n = r.len().max(1);
         if phi.is_finite() {
-            let k = self.frame.scale.sqrt().recip();
+            let k = self.objective.frame().scale.sqrt().recip();
             (DVector::from_iterator(n, r.into_iter().map(|r| r * k).chain(std::iter::repeat(0.0)).take(n)), true)
         } else {
             (DVector::from_element(n, (2.0 * OFF_MAP_COST / n as f64).sqrt()), false)
@@ -126,7 +134,7 @@ impl Problem<'_, '_> {
     }
 }
 
-impl Operator for Problem<'_, '_> {
+impl Operator for Problem<'_, '_, Residuals> {
     type Param = DVector<f64>;
     type Output = DVector<f64>;
 
@@ -135,36 +143,15 @@ impl Operator for Problem<'_, '_> {
     }
 }
 
-impl Jacobian for Problem<'_, '_> {
+impl Jacobian for Problem<'_, '_, Residuals> {
     type Param = DVector<f64>;
     type Jacobian = DMatrix<f64>;
 
     fn jacobian(&self, u: &DVector<f64>) -> Result<DMatrix<f64>, Error> {
-        let xy = self.world(u);
-        let h = self.h_in;
-        let mut columns = Vec::with_capacity(2);
-        let mut centre = None;
-        for axis in 0..2 {
-            let (mut plus, mut minus) = (xy, xy);
-            plus[axis] += h;
-            minus[axis] -= h;
-            let ((rp, okp), (rm, okm)) = (self.scaled(plus), self.scaled(minus));
-            let column = match (okp, okm) {
-                (true, true) => (rp - rm) / (2.0 * h),
-                (false, false) => DVector::zeros(rp.len()),
-                _ => {
-                    let (r0, ok0) = centre.get_or_insert_with(|| self.scaled(xy)).clone();
-                    match (ok0, okp) {
-                        (false, _) => DVector::zeros(rp.len()),
-                        (true, true) => (rp - r0) / h,
-                        (true, false) => (r0 - rm) / h,
-                    }
-                }
-            };
-            // d/du = unit * d/dxy.
-            columns.push(column * self.frame.unit);
-        }
-        Ok(DMatrix::from_columns(&columns))
+        let columns = central_differences(self.world(u), self.extra.h_in, |xy| self.scaled(xy));
+        // d/du = unit * d/dxy.
+        let unit = self.objective.frame().unit;
+        Ok(DMatrix::from_columns(&columns.map(|c| c * unit)))
     }
 }
 
@@ -177,40 +164,11 @@ impl Estimator for GaussNewtonEstimator {
         let p = &self.params;
         let (search, phi0) = Search::start(input, 0.0)?;
         let frame = Frame::sigmas(input.start, input.sigma_in, phi0);
-        let best = Cell::new((input.start, phi0));
-        let problem = Problem { criterion: input.criterion, frame, window: p.window_scale, h_in: p.h_in, best: &best };
+        let objective = Objective::new(input.criterion, frame, input.start, phi0);
+        let problem = Problem { objective: &objective, extra: Residuals { window: p.window_scale, h_in: p.h_in } };
         let line_search = MoreThuenteLineSearch::new().with_width_tolerance(p.width_tolerance).unwrap_or_default();
         let solver = GaussNewtonLS::new(line_search).with_tolerance(p.tolerance);
         let solver = solver.map_err(|e| EstimatorError::Solver(e.to_string()))?;
-        // The solver's cost is |r| = sqrt(Phi / scale).
-        let (observer, points) = TrajectoryObserver::with_phi(frame, |f, c| f.phi(c * c));
-        let result = Executor::new(problem, solver)
-            .configure(|s| s.param(DVector::zeros(2)).max_iters(p.max_iters))
-            .add_observer(observer, ObserverMode::Always)
-            .run();
-        let (iterations, status) = match result {
-            Ok(r) => (r.state.get_iter(), status_of(r.state.get_termination_reason())),
-            Err(e) => (0, status_of_error(&e)),
-        };
-        // The observer saw solver points; report where they were evaluated.
-        let w = p.window_scale;
-        for point in points.borrow_mut().iter_mut() {
-            let u = frame.param(point.position);
-            point.position = frame.xy([u[0].clamp(-w, w), u[1].clamp(-w, w)]);
-        }
-        Ok(finish(search, &points, input.start, best.get(), iterations, status))
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn bad_params_are_rejected_by_name() {
-        let bad = |p: GaussNewtonParams| p.check().unwrap_err().param;
-        assert_eq!(bad(GaussNewtonParams { max_iters: 0, ..Default::default() }), "max_iters");
-        assert_eq!(bad(GaussNewtonParams { h_in: -1.0, ..Default::default() }), "h_in");
-        assert_eq!(bad(GaussNewtonParams { window_scale: 0.0, ..Default::default() }), "window_scale");
+        Ok(run_solver(search, problem, solver, p.max_iters, |s| s.param(DVector::zeros(2))))
     }
 }

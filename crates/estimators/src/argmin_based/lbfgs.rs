@@ -1,10 +1,9 @@
 //! `lbfgs`: argmin's L-BFGS with a More-Thuente or Hager-Zhang line search.
 
-use super::{finish, status_of, status_of_error, Frame, Objective, TrajectoryObserver};
+use super::{central_differences, run_solver, Extra, Frame, Objective, Problem};
 use crate::core::{Estimate, Estimator, EstimatorError, ParamError, SearchInput};
 use crate::search::{in_range, non_negative, positive, Search};
-use argmin::core::observers::ObserverMode;
-use argmin::core::{CostFunction, Error, Executor, Gradient, IterState, Solver, State};
+use argmin::core::{Error, Gradient, IterState, Solver};
 use argmin::solver::linesearch::{HagerZhangLineSearch, MoreThuenteLineSearch};
 use argmin::solver::quasinewton::LBFGS;
 use serde::{Deserialize, Serialize};
@@ -78,9 +77,9 @@ impl LbfgsParams {
 ///
 /// The gradient is the criterion's analytic one when it has one (the height
 /// criterion: one evaluation each); otherwise central differences of step
-/// `h_in` (four evaluations each). Finding out costs one counted call of
+/// `h_in` (four evaluations each). Finding out costs one call of
 /// [`Criterion::gradient`](crate::Criterion::gradient) at the start, whose
-/// result is used.
+/// result is used (an evaluation only where it returns a gradient).
 ///
 /// The estimate is the best point evaluated (difference points included). A
 /// line-search failure (common on the piecewise-constant range criterion)
@@ -97,66 +96,38 @@ impl LbfgsEstimator {
     }
 }
 
-/// The argmin problem in sigma units with a relative cost.
-struct Problem<'o, 'a> {
-    objective: &'o Objective<'a>,
+/// The L-BFGS [`Problem`]'s extra (sigma units, relative cost): where the
+/// gradient comes from.
+struct Gradients {
     /// The analytic gradient at the start, until the solver asks for it.
     start_gradient: Cell<Option<[f64; 2]>>,
     analytic: bool,
     h_in: f64,
 }
 
-impl Problem<'_, '_> {
+impl Extra for Gradients {}
+
+impl Problem<'_, '_, Gradients> {
     /// dPhi/dxy at world `xy`: analytic, or central differences (one-sided
     /// where one side has no data, zero where neither has).
     fn phi_gradient(&self, xy: [f64; 2]) -> [f64; 2] {
-        let o = self.objective;
-        if self.analytic {
+        let (o, g) = (self.objective, &self.extra);
+        if g.analytic {
             if xy == o.frame().origin {
-                if let Some(g) = self.start_gradient.take() {
+                if let Some(g) = g.start_gradient.take() {
                     return g;
                 }
             }
             return o.criterion().gradient(xy).unwrap_or([0.0, 0.0]);
         }
-        let h = self.h_in;
-        let mut g = [0.0; 2];
-        let mut centre = None;
-        for (axis, gi) in g.iter_mut().enumerate() {
-            let mut plus = xy;
-            let mut minus = xy;
-            plus[axis] += h;
-            minus[axis] -= h;
-            let (fp, fm) = (o.phi(plus), o.phi(minus));
-            *gi = match (fp.is_finite(), fm.is_finite()) {
-                (true, true) => (fp - fm) / (2.0 * h),
-                (false, false) => 0.0,
-                (plus_ok, _) => {
-                    let f0 = *centre.get_or_insert_with(|| o.phi(xy));
-                    if !f64::is_finite(f0) {
-                        0.0
-                    } else if plus_ok {
-                        (fp - f0) / h
-                    } else {
-                        (f0 - fm) / h
-                    }
-                }
-            };
-        }
-        g
+        central_differences(xy, g.h_in, |xy| {
+            let phi = o.phi(xy);
+            (phi, phi.is_finite())
+        })
     }
 }
 
-impl CostFunction for Problem<'_, '_> {
-    type Param = Vec<f64>;
-    type Output = f64;
-
-    fn cost(&self, u: &Vec<f64>) -> Result<f64, Error> {
-        Ok(self.objective.cost([u[0], u[1]]))
-    }
-}
-
-impl Gradient for Problem<'_, '_> {
+impl Gradient for Problem<'_, '_, Gradients> {
     type Param = Vec<f64>;
     type Gradient = Vec<f64>;
 
@@ -172,25 +143,17 @@ impl Gradient for Problem<'_, '_> {
 type LbfgsState = IterState<Vec<f64>, Vec<f64>, (), (), (), f64>;
 
 impl LbfgsEstimator {
-    /// Runs L-BFGS with line search `ls`; returns (iterations, status).
-    fn run<L>(&self, problem: Problem<'_, '_>, ls: L, observer: TrajectoryObserver) -> (u64, crate::Status)
+    /// Runs L-BFGS with line search `ls` from the start.
+    fn run<L>(&self, search: Search<'_>, problem: Problem<'_, '_, Gradients>, ls: L) -> Result<Estimate, EstimatorError>
     where
-        for<'o, 'a> LBFGS<L, Vec<f64>, Vec<f64>, f64>: Solver<Problem<'o, 'a>, LbfgsState>,
+        for<'o, 'a> LBFGS<L, Vec<f64>, Vec<f64>, f64>: Solver<Problem<'o, 'a, Gradients>, LbfgsState>,
     {
         let p = &self.params;
-        let solver = LBFGS::new(ls, p.memory).with_tolerance_grad(p.tolerance_grad).and_then(|s| s.with_tolerance_cost(p.tolerance_cost));
-        let solver = match solver {
-            Ok(s) => s,
-            Err(e) => return (0, status_of_error(&e)),
-        };
-        let result = Executor::new(problem, solver)
-            .configure(|s| s.param(vec![0.0, 0.0]).max_iters(p.max_iters))
-            .add_observer(observer, ObserverMode::Always)
-            .run();
-        match result {
-            Ok(r) => (r.state.get_iter(), status_of(r.state.get_termination_reason())),
-            Err(e) => (0, status_of_error(&e)),
-        }
+        let solver = LBFGS::new(ls, p.memory)
+            .with_tolerance_grad(p.tolerance_grad)
+            .and_then(|s| s.with_tolerance_cost(p.tolerance_cost))
+            .map_err(|e| EstimatorError::Solver(e.to_string()))?;
+        Ok(run_solver(search, problem, solver, p.max_iters, |s| s.param(vec![0.0, 0.0])))
     }
 }
 
@@ -204,31 +167,21 @@ impl Estimator for LbfgsEstimator {
         let frame = Frame::sigmas(input.start, input.sigma_in, phi0);
         let objective = Objective::new(input.criterion, frame, input.start, phi0);
         let start_gradient = input.criterion.gradient(input.start);
-        let problem =
-            Problem { objective: &objective, start_gradient: Cell::new(start_gradient), analytic: start_gradient.is_some(), h_in: self.params.h_in };
-        let (observer, points) = TrajectoryObserver::new(frame);
-        let (iterations, status) = match self.params.line_search {
+        let gradients = Gradients { start_gradient: Cell::new(start_gradient), analytic: start_gradient.is_some(), h_in: self.params.h_in };
+        let problem = Problem { objective: &objective, extra: gradients };
+        match self.params.line_search {
             LineSearchKind::MoreThuente => {
                 let ls = MoreThuenteLineSearch::new().with_width_tolerance(self.params.width_tolerance).unwrap_or_default();
-                self.run(problem, ls, observer)
+                self.run(search, problem, ls)
             }
-            LineSearchKind::HagerZhang => self.run(problem, HagerZhangLineSearch::new(), observer),
-        };
-        Ok(finish(search, &points, input.start, objective.best(), iterations, status))
+            LineSearchKind::HagerZhang => self.run(search, problem, HagerZhangLineSearch::new()),
+        }
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn bad_params_are_rejected_by_name() {
-        let bad = |p: LbfgsParams| p.check().unwrap_err().param;
-        assert_eq!(bad(LbfgsParams { memory: 0, ..Default::default() }), "memory");
-        assert_eq!(bad(LbfgsParams { h_in: 0.0, ..Default::default() }), "h_in");
-        assert_eq!(bad(LbfgsParams { tolerance_grad: -1.0, ..Default::default() }), "tolerance_grad");
-    }
 
     #[test]
     fn line_search_reads_as_kebab_case() {

@@ -1,10 +1,10 @@
 //! Estimators on [argmin](https://docs.rs/argmin) solvers, each run through
 //! argmin's `Executor` with `max_iters` set, function counting on, and a
-//! trajectory observer:
+//! trajectory observer (`run_solver`), on one problem type (`Problem`):
 //!
 //! - [`NelderMeadEstimator`] (`nelder-mead`)
 //! - [`LbfgsEstimator`] (`lbfgs`): analytic gradient where the criterion has
-//!   one (height), central differences from `finitediff` otherwise (range)
+//!   one (height), central differences otherwise (range)
 //! - [`GaussNewtonEstimator`] (`gauss-newton`): on the residual vector
 //! - [`ParticleSwarmEstimator`] (`particle-swarm`): seeded from the input seed
 //! - [`SimulatedAnnealingEstimator`] (`simulated-annealing`): seeded likewise
@@ -25,13 +25,14 @@ pub use nelder_mead::{NelderMeadEstimator, NelderMeadParams};
 pub use particle_swarm::{ParticleSwarmEstimator, ParticleSwarmParams};
 pub use simulated_annealing::{SimulatedAnnealingEstimator, SimulatedAnnealingParams};
 
-use crate::core::{Criterion, Status, TrajectoryPoint};
+use crate::core::{Criterion, Estimate, Status, TrajectoryPoint};
 use crate::search::Search;
-use argmin::core::observers::Observe;
-use argmin::core::{Error, State, TerminationReason, KV};
+use argmin::core::observers::{Observe, ObserverMode};
+use argmin::core::{ArgminFloat, CostFunction, Error, Executor, IterState, PopulationState, Solver, State, TerminationReason, KV};
 use argmin::solver::particleswarm::Particle;
 use nalgebra::DVector;
 use std::cell::{Cell, RefCell};
+use std::ops::{Div, Sub};
 use std::rc::Rc;
 
 /// The cost argmin sees where Phi is infinite (no usable beam).
@@ -139,10 +140,171 @@ impl<'a> Objective<'a> {
         self.criterion
     }
 
+    /// Takes Phi at world `xy`, found otherwise than by [`Objective::phi`], as
+    /// the best point so far if it is.
+    pub(crate) fn offer(&self, xy: [f64; 2], phi: f64) {
+        if phi < self.best.get().1 {
+            self.best.set((xy, phi));
+        }
+    }
+
     /// The best point evaluated so far and its Phi.
     pub(crate) fn best(&self) -> ([f64; 2], f64) {
         self.best.get()
     }
+}
+
+/// The argmin problem of every estimator here: the [`Objective`], and what
+/// the estimator's solver needs besides (`extra`: moves, a gradient,
+/// residuals), through argmin traits its own file implements on
+/// `Problem<'_, '_, ItsExtra>`.
+///
+/// Its [`CostFunction`] is [`Objective::cost`] at the first two entries of a
+/// `Vec<f64>`.
+pub(crate) struct Problem<'o, 'a, E = ()> {
+    pub(crate) objective: &'o Objective<'a>,
+    pub(crate) extra: E,
+}
+
+impl<E> CostFunction for Problem<'_, '_, E> {
+    type Param = Vec<f64>;
+    type Output = f64;
+
+    fn cost(&self, p: &Vec<f64>) -> Result<f64, Error> {
+        Ok(self.objective.cost(p.xy()))
+    }
+}
+
+/// How a [`Problem`]'s run is reported, where it differs from the usual.
+pub(crate) trait Extra {
+    /// Phi for the solver's cost (by default `Phi / scale`, see [`Frame`]).
+    fn phi_of_cost(frame: &Frame, cost: f64) -> f64 {
+        frame.phi(cost)
+    }
+
+    /// The status of a run that ended with `reason`.
+    fn status(reason: Option<&TerminationReason>) -> Status {
+        status_of(reason)
+    }
+
+    /// The half-width of the box, in solver coordinates around the
+    /// origin, on whose projection the problem evaluates a point (none).
+    fn window(&self) -> Option<f64> {
+        None
+    }
+}
+
+impl Extra for () {}
+
+/// An argmin state whose iteration limit can be set.
+pub(crate) trait MaxIters {
+    #[must_use]
+    fn with_max_iters(self, max_iters: u64) -> Self;
+}
+
+impl<P, G, J, H, R, F: ArgminFloat> MaxIters for IterState<P, G, J, H, R, F>
+where
+    Self: State<Float = F>,
+{
+    fn with_max_iters(self, max_iters: u64) -> Self {
+        self.max_iters(max_iters)
+    }
+}
+
+impl<P, F: ArgminFloat> MaxIters for PopulationState<P, F>
+where
+    Self: State<Float = F>,
+{
+    fn with_max_iters(self, max_iters: u64) -> Self {
+        self.max_iters(max_iters)
+    }
+}
+
+/// Runs `solver` on `problem` through argmin's `Executor` (`init` sets what
+/// the solver needs of the initial state, then `max_iters`) with a
+/// [`TrajectoryObserver`], and ends the search with [`finish`] at the best
+/// point evaluated. Iterations and status come from the final state; where
+/// the solver fails, the best point so far still stands, with 0 iterations
+/// and [`status_of_error`].
+pub(crate) fn run_solver<'o, 'a, E, S, I>(
+    search: Search<'_>,
+    problem: Problem<'o, 'a, E>,
+    solver: S,
+    max_iters: u64,
+    init: impl FnOnce(I) -> I,
+) -> Estimate
+where
+    E: Extra,
+    S: Solver<Problem<'o, 'a, E>, I>,
+    I: State<Float = f64> + MaxIters,
+    I::Param: AsXy,
+{
+    let objective = problem.objective;
+    let frame = objective.frame();
+    let window = problem.extra.window();
+    let (observer, points) = TrajectoryObserver::with_phi(frame, E::phi_of_cost);
+    let result = Executor::new(problem, solver)
+        .configure(|s| init(s).with_max_iters(max_iters))
+        .add_observer(observer, ObserverMode::Always)
+        .run();
+    let (iterations, status) = match result {
+        Ok(r) => (r.state.get_iter(), E::status(r.state.get_termination_reason())),
+        Err(e) => (0, status_of_error(&e)),
+    };
+    if let Some(w) = window {
+        // The observer saw solver points; report where they were evaluated.
+        for point in points.borrow_mut().iter_mut() {
+            let u = frame.param(point.position);
+            point.position = frame.xy([u[0].clamp(-w, w), u[1].clamp(-w, w)]);
+        }
+    }
+    finish(search, &points, objective.start, objective.best(), iterations, status)
+}
+
+/// A value central differences are taken of: a number or a vector.
+pub(crate) trait Differenced: Clone + Sub<Output = Self> + Div<f64, Output = Self> {
+    /// Zero of the same shape.
+    fn zero_like(&self) -> Self;
+}
+
+impl Differenced for f64 {
+    fn zero_like(&self) -> Self {
+        0.0
+    }
+}
+
+impl Differenced for DVector<f64> {
+    fn zero_like(&self) -> Self {
+        DVector::zeros(self.len())
+    }
+}
+
+/// The derivatives of `f` along x and y at world `xy`, by central
+/// differences of step `h`: one-sided where one side has no data (`f`
+/// returns its value and whether there was data), zero where neither side
+/// has or the centre has none. Evaluates `+h` then `-h` on each axis, the
+/// centre at most once and only if needed.
+pub(crate) fn central_differences<V: Differenced>(xy: [f64; 2], h: f64, f: impl Fn([f64; 2]) -> (V, bool)) -> [V; 2] {
+    let mut centre = None;
+    let mut along = |axis: usize| {
+        let (mut plus, mut minus) = (xy, xy);
+        plus[axis] += h;
+        minus[axis] -= h;
+        let ((vp, okp), (vm, okm)) = (f(plus), f(minus));
+        match (okp, okm) {
+            (true, true) => (vp - vm) / (2.0 * h),
+            (false, false) => vp.zero_like(),
+            _ => {
+                let (v0, ok0) = centre.get_or_insert_with(|| f(xy)).clone();
+                match (ok0, okp) {
+                    (false, _) => vp.zero_like(),
+                    (true, true) => (vp - v0) / h,
+                    (true, false) => (v0 - vm) / h,
+                }
+            }
+        }
+    };
+    [along(0), along(1)]
 }
 
 /// `phi`, or [`OFF_MAP_COST`] where it is not finite.
@@ -201,11 +363,6 @@ pub(crate) struct TrajectoryObserver {
 }
 
 impl TrajectoryObserver {
-    /// An observer whose solver's cost is `Phi / scale` (see [`Frame`]), and the list it fills.
-    pub(crate) fn new(frame: Frame) -> (Self, Points) {
-        Self::with_phi(frame, |f, c| f.phi(c))
-    }
-
     /// An observer whose solver's cost relates to Phi through `phi_of_cost`.
     pub(crate) fn with_phi(frame: Frame, phi_of_cost: fn(&Frame, f64) -> f64) -> (Self, Points) {
         let points = Rc::new(RefCell::new(Vec::new()));
@@ -247,7 +404,7 @@ where
 }
 
 /// The estimate's status from argmin's termination reason.
-pub(crate) fn status_of(reason: Option<&TerminationReason>) -> Status {
+fn status_of(reason: Option<&TerminationReason>) -> Status {
     match reason {
         Some(TerminationReason::MaxItersReached) => Status::IterationLimit,
         Some(TerminationReason::SolverConverged | TerminationReason::TargetCostReached) => Status::Converged,
@@ -260,7 +417,7 @@ pub(crate) fn status_of(reason: Option<&TerminationReason>) -> Status {
 /// The trajectory points after the first: the observer's first point is the
 /// start (or, for a population, the best initial particle), which
 /// [`Search::start`](crate::search::Search::start) already recorded if equal.
-pub(crate) fn take_points(points: &Points, start: [f64; 2]) -> Vec<TrajectoryPoint> {
+fn take_points(points: &Points, start: [f64; 2]) -> Vec<TrajectoryPoint> {
     let mut points = points.borrow_mut();
     let skip = usize::from(points.first().is_some_and(|p| p.position == start));
     points.drain(..).skip(skip).collect()
@@ -269,7 +426,7 @@ pub(crate) fn take_points(points: &Points, start: [f64; 2]) -> Vec<TrajectoryPoi
 /// Ends an argmin search: records the observer's points, then the best
 /// point evaluated (`best`) if the trajectory does not already end there,
 /// and returns the estimate at `best`.
-pub(crate) fn finish(
+fn finish(
     mut search: Search<'_>,
     points: &Points,
     start: [f64; 2],
@@ -287,7 +444,7 @@ pub(crate) fn finish(
 }
 
 /// A solver error as the status of the search it ended.
-pub(crate) fn status_of_error(error: &Error) -> Status {
+fn status_of_error(error: &Error) -> Status {
     let text = error.to_string().to_lowercase();
     if text.contains("inverse") || text.contains("invert") || text.contains("singular") {
         Status::SingularFit
@@ -315,5 +472,40 @@ mod tests {
         assert_eq!(status_of(Some(&TerminationReason::SolverConverged)), Status::Converged);
         assert_eq!(status_of(Some(&TerminationReason::SolverExit("stall".into()))), Status::Converged);
         assert_eq!(status_of(None), Status::Failed);
+    }
+
+    #[test]
+    fn bad_params_are_rejected_by_name() {
+        fn bad<T: std::fmt::Debug>(checked: Result<T, crate::core::ParamError>) -> &'static str {
+            checked.unwrap_err().param
+        }
+        assert_eq!(bad(NelderMeadParams { sigma_scale: 0.0, ..Default::default() }.check()), "sigma_scale");
+        assert_eq!(bad(NelderMeadParams { max_iters: 0, ..Default::default() }.check()), "max_iters");
+        assert_eq!(bad(NelderMeadParams { sd_tolerance: -1.0, ..Default::default() }.check()), "sd_tolerance");
+        assert_eq!(bad(LbfgsParams { memory: 0, ..Default::default() }.check()), "memory");
+        assert_eq!(bad(LbfgsParams { h_in: 0.0, ..Default::default() }.check()), "h_in");
+        assert_eq!(bad(LbfgsParams { tolerance_grad: -1.0, ..Default::default() }.check()), "tolerance_grad");
+        assert_eq!(bad(GaussNewtonParams { max_iters: 0, ..Default::default() }.check()), "max_iters");
+        assert_eq!(bad(GaussNewtonParams { h_in: -1.0, ..Default::default() }.check()), "h_in");
+        assert_eq!(bad(GaussNewtonParams { window_scale: 0.0, ..Default::default() }.check()), "window_scale");
+        assert_eq!(bad(ParticleSwarmParams { particles: 1, ..Default::default() }.check()), "particles");
+        assert_eq!(bad(ParticleSwarmParams { bound_scale: -1.0, ..Default::default() }.check()), "bound_scale");
+        assert_eq!(bad(ParticleSwarmParams { social: 0.0, ..Default::default() }.check()), "social");
+        assert_eq!(bad(SimulatedAnnealingParams { cooling: 1.0, ..Default::default() }.check()), "cooling");
+        assert_eq!(bad(SimulatedAnnealingParams { initial_temperature: 0.0, ..Default::default() }.check()), "initial_temperature");
+        assert_eq!(bad(SimulatedAnnealingParams { stall_best: 0, ..Default::default() }.check()), "stall_best");
+    }
+
+    #[test]
+    fn central_differences_fall_back_to_one_side_and_to_zero() {
+        let f = |xy: [f64; 2]| {
+            let v = 3.0 * xy[0] + 2.0 * xy[1];
+            (v, xy[0] < 1.5)
+        };
+        // Both sides on x and y; then only the minus side on x.
+        assert_eq!(central_differences([0.0, 0.0], 1.0, f), [3.0, 2.0]);
+        assert_eq!(central_differences([1.0, 0.0], 1.0, f), [3.0, 2.0]);
+        // No data at the centre or on either side: zero.
+        assert_eq!(central_differences([5.0, 0.0], 1.0, f), [0.0, 0.0]);
     }
 }

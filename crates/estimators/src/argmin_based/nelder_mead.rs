@@ -1,10 +1,8 @@
 //! `nelder-mead`: argmin's Nelder-Mead simplex around the start.
 
-use super::{finish, status_of, status_of_error, Frame, Objective, TrajectoryObserver};
+use super::{run_solver, Frame, Objective, Problem};
 use crate::core::{Estimate, Estimator, EstimatorError, ParamError, SearchInput};
 use crate::search::{in_range, positive, Search};
-use argmin::core::observers::ObserverMode;
-use argmin::core::{CostFunction, Error, Executor, State};
 use argmin::solver::neldermead::NelderMead;
 use serde::{Deserialize, Serialize};
 
@@ -64,18 +62,6 @@ impl NelderMeadEstimator {
     }
 }
 
-/// The argmin problem: Phi at `[x, y]` in inches.
-struct Problem<'o, 'a>(&'o Objective<'a>);
-
-impl CostFunction for Problem<'_, '_> {
-    type Param = Vec<f64>;
-    type Output = f64;
-
-    fn cost(&self, p: &Vec<f64>) -> Result<f64, Error> {
-        Ok(self.0.cost([p[0], p[1]]))
-    }
-}
-
 impl Estimator for NelderMeadEstimator {
     fn name(&self) -> &'static str {
         "nelder-mead"
@@ -94,30 +80,8 @@ impl Estimator for NelderMeadEstimator {
             })
             .collect();
         let solver = NelderMead::new(simplex).with_sd_tolerance(p.sd_tolerance).map_err(|e| EstimatorError::Solver(e.to_string()))?;
+        // Phi at `[x, y]` in inches.
         let objective = Objective::new(input.criterion, frame, input.start, phi0);
-        let (observer, points) = TrajectoryObserver::new(frame);
-        let result = Executor::new(Problem(&objective), solver)
-            .configure(|s| s.max_iters(p.max_iters))
-            .add_observer(observer, ObserverMode::Always)
-            .run();
-        // On a solver error the best point evaluated so far still stands.
-        let (iterations, status) = match result {
-            Ok(r) => (r.state.get_iter(), status_of(r.state.get_termination_reason())),
-            Err(e) => (points.borrow().len() as u64, status_of_error(&e)),
-        };
-        Ok(finish(search, &points, input.start, objective.best(), iterations, status))
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn bad_params_are_rejected_by_name() {
-        let bad = |p: NelderMeadParams| p.check().unwrap_err().param;
-        assert_eq!(bad(NelderMeadParams { sigma_scale: 0.0, ..Default::default() }), "sigma_scale");
-        assert_eq!(bad(NelderMeadParams { max_iters: 0, ..Default::default() }), "max_iters");
-        assert_eq!(bad(NelderMeadParams { sd_tolerance: -1.0, ..Default::default() }), "sd_tolerance");
+        Ok(run_solver(search, Problem { objective: &objective, extra: () }, solver, p.max_iters, |s| s))
     }
 }

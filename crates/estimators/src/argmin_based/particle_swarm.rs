@@ -1,10 +1,9 @@
 //! `particle-swarm`: argmin's particle swarm in a box around the start.
 
-use super::{finish, status_of_error, Frame, Objective, TrajectoryObserver};
+use super::{run_solver, Extra, Frame, Objective, Problem};
 use crate::core::{Estimate, Estimator, EstimatorError, ParamError, SearchInput, Status};
 use crate::search::{in_range, positive, Search};
-use argmin::core::observers::ObserverMode;
-use argmin::core::{CostFunction, Error, Executor, State};
+use argmin::core::TerminationReason;
 use argmin::solver::particleswarm::ParticleSwarm;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -72,15 +71,14 @@ impl ParticleSwarmEstimator {
     }
 }
 
-/// The argmin problem: Phi at `[x, y]` in inches.
-struct Problem<'o, 'a>(&'o Objective<'a>);
+/// The swarm's [`Problem`] extra: Phi at `[x, y]` in inches, nothing more;
+/// `max_iters` is the swarm's only stopping rule, so reaching it is
+/// convergence.
+struct Swarm;
 
-impl CostFunction for Problem<'_, '_> {
-    type Param = Vec<f64>;
-    type Output = f64;
-
-    fn cost(&self, p: &Vec<f64>) -> Result<f64, Error> {
-        Ok(self.0.cost([p[0], p[1]]))
+impl Extra for Swarm {
+    fn status(_reason: Option<&TerminationReason>) -> Status {
+        Status::Converged
     }
 }
 
@@ -102,28 +100,6 @@ impl Estimator for ParticleSwarmEstimator {
             .and_then(|s| s.with_social_factor(p.social))
             .map_err(|e| EstimatorError::Solver(e.to_string()))?
             .with_rng_generator(ChaCha8Rng::seed_from_u64(input.seed));
-        let (observer, points) = TrajectoryObserver::new(frame);
-        let result = Executor::new(Problem(&objective), solver)
-            .configure(|s| s.max_iters(p.max_iters))
-            .add_observer(observer, ObserverMode::Always)
-            .run();
-        let (iterations, status) = match result {
-            Ok(r) => (r.state.get_iter(), Status::Converged),
-            Err(e) => (0, status_of_error(&e)),
-        };
-        Ok(finish(search, &points, input.start, objective.best(), iterations, status))
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn bad_params_are_rejected_by_name() {
-        let bad = |p: ParticleSwarmParams| p.check().unwrap_err().param;
-        assert_eq!(bad(ParticleSwarmParams { particles: 1, ..Default::default() }), "particles");
-        assert_eq!(bad(ParticleSwarmParams { bound_scale: -1.0, ..Default::default() }), "bound_scale");
-        assert_eq!(bad(ParticleSwarmParams { social: 0.0, ..Default::default() }), "social");
+        Ok(run_solver(search, Problem { objective: &objective, extra: Swarm }, solver, p.max_iters, |s| s))
     }
 }

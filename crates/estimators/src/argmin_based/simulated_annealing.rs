@@ -1,10 +1,9 @@
 //! `simulated-annealing`: argmin's simulated annealing with seeded RNGs.
 
-use super::{finish, status_of, status_of_error, Frame, Objective, TrajectoryObserver};
+use super::{run_solver, Extra, Frame, Objective, Problem};
 use crate::core::{Estimate, Estimator, EstimatorError, ParamError, SearchInput};
 use crate::search::{in_range, positive, Search};
-use argmin::core::observers::ObserverMode;
-use argmin::core::{CostFunction, Error, Executor, State};
+use argmin::core::Error;
 use argmin::solver::simulatedannealing::{Anneal, SATempFunc, SimulatedAnnealing};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -76,32 +75,25 @@ impl SimulatedAnnealingEstimator {
     }
 }
 
-/// The argmin problem: Phi at `[x, y]` in inches, and the moves.
-struct Problem<'o, 'a> {
-    objective: &'o Objective<'a>,
+/// The annealing [`Problem`]'s extra (Phi at `[x, y]` in inches): the moves.
+struct Moves {
     rng: RefCell<ChaCha8Rng>,
     t0: f64,
     step_in: f64,
     min_step_in: f64,
 }
 
-impl CostFunction for Problem<'_, '_> {
-    type Param = Vec<f64>;
-    type Output = f64;
+impl Extra for Moves {}
 
-    fn cost(&self, p: &Vec<f64>) -> Result<f64, Error> {
-        Ok(self.objective.cost([p[0], p[1]]))
-    }
-}
-
-impl Anneal for Problem<'_, '_> {
+impl Anneal for Problem<'_, '_, Moves> {
     type Param = Vec<f64>;
     type Output = Vec<f64>;
     type Float = f64;
 
     fn anneal(&self, p: &Vec<f64>, temperature: f64) -> Result<Vec<f64>, Error> {
-        let step = (self.step_in * temperature / self.t0).max(self.min_step_in);
-        let mut rng = self.rng.borrow_mut();
+        let m = &self.extra;
+        let step = (m.step_in * temperature / m.t0).max(m.min_step_in);
+        let mut rng = m.rng.borrow_mut();
         Ok(p.iter().map(|x| x + rng.random_range(-step..=step)).collect())
     }
 }
@@ -118,39 +110,12 @@ impl Estimator for SimulatedAnnealingEstimator {
         let objective = Objective::new(input.criterion, frame, input.start, phi0);
         let mut moves = ChaCha8Rng::seed_from_u64(input.seed);
         moves.set_stream(1);
-        let problem = Problem {
-            objective: &objective,
-            rng: RefCell::new(moves),
-            t0: p.initial_temperature,
-            step_in: p.step_scale * input.sigma_in,
-            min_step_in: p.min_step_in,
-        };
+        let moves = Moves { rng: RefCell::new(moves), t0: p.initial_temperature, step_in: p.step_scale * input.sigma_in, min_step_in: p.min_step_in };
         let solver = SimulatedAnnealing::new_with_rng(p.initial_temperature, ChaCha8Rng::seed_from_u64(input.seed))
             .map_err(|e| EstimatorError::Solver(e.to_string()))?
             .with_temp_func(SATempFunc::Exponential(p.cooling))
             .with_stall_best(p.stall_best);
-        let (observer, points) = TrajectoryObserver::new(frame);
-        let result = Executor::new(problem, solver)
-            .configure(|s| s.param(input.start.to_vec()).cost(frame.cost(phi0)).max_iters(p.max_iters))
-            .add_observer(observer, ObserverMode::Always)
-            .run();
-        let (iterations, status) = match result {
-            Ok(r) => (r.state.get_iter(), status_of(r.state.get_termination_reason())),
-            Err(e) => (0, status_of_error(&e)),
-        };
-        Ok(finish(search, &points, input.start, objective.best(), iterations, status))
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn bad_params_are_rejected_by_name() {
-        let bad = |p: SimulatedAnnealingParams| p.check().unwrap_err().param;
-        assert_eq!(bad(SimulatedAnnealingParams { cooling: 1.0, ..Default::default() }), "cooling");
-        assert_eq!(bad(SimulatedAnnealingParams { initial_temperature: 0.0, ..Default::default() }), "initial_temperature");
-        assert_eq!(bad(SimulatedAnnealingParams { stall_best: 0, ..Default::default() }), "stall_best");
+        let problem = Problem { objective: &objective, extra: moves };
+        Ok(run_solver(search, problem, solver, p.max_iters, |s| s.param(input.start.to_vec()).cost(frame.cost(phi0))))
     }
 }

@@ -15,9 +15,10 @@ pub struct Evaluation {
 }
 
 /// A criterion over horizontal positions. Every call of
-/// [`value`](Criterion::value), [`gradient`](Criterion::gradient) and
-/// [`residuals`](Criterion::residuals) is counted in
-/// [`evaluations`](Criterion::evaluations).
+/// [`value`](Criterion::value) and [`residuals`](Criterion::residuals), and
+/// of [`gradient`](Criterion::gradient) where the criterion has an analytic
+/// one, is counted in [`evaluations`](Criterion::evaluations); a criterion
+/// without one answers `None` at no cost, uncounted.
 pub trait Criterion {
     /// `range` or `height`.
     fn name(&self) -> &'static str;

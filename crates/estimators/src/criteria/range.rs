@@ -89,9 +89,9 @@ impl Criterion for RangeCriterion<'_> {
         Evaluation { phi: self.scale(used).map_or(f64::INFINITY, |s| s * sum), beams: used }
     }
 
-    /// No analytic gradient: the re-ranged prediction has none.
+    /// No analytic gradient: the re-ranged prediction has none. Asking
+    /// evaluates nothing, so it does not count as an evaluation.
     fn gradient(&self, _xy: [f64; 2]) -> Option<[f64; 2]> {
-        self.evaluations.set(self.evaluations.get() + 1);
         None
     }
 
@@ -149,7 +149,7 @@ mod tests {
         assert!((r.iter().map(|r| r * r).sum::<f64>() - phi).abs() < 1e-9 * phi);
         assert_eq!(c.evaluations(), 2);
         assert_eq!(c.gradient([153.0, -301.0]), None);
-        assert_eq!(c.evaluations(), 3);
+        assert_eq!(c.evaluations(), 2);
     }
 
     #[test]

@@ -88,6 +88,8 @@ impl ThesisTerrain {
         let mut alt = Vec::with_capacity(n * n);
         for j in 0..n {
             for i in 0..n {
+                // 6.2832 is the listing's own constant, not TAU: kept for its values.
+                #[allow(clippy::approx_constant)]
                 let v = if self.single_precision {
                     // x, y, t1, w are floats; sqrt, cos and the constants are double.
                     let x = (d.rand1 - i as i32) as f32;
