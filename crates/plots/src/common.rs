@@ -381,6 +381,12 @@ pub(crate) fn fmt_log_tick(v: f64, lo: f64, hi: f64) -> String {
         }
         return format!("1e{}", e).replace('-', "\u{2212}");
     }
+    // Over one to two decades, label only the mantissas 1, 2 and 5 so
+    // that 70, 80, 90 and 100 do not run into each other.
+    let mantissa = v / 10f64.powf((v.log10() + 1e-9).floor());
+    if decades >= 1.0 && ![1.0, 2.0, 5.0].iter().any(|k| (mantissa - k).abs() < 1e-6) {
+        return String::new();
+    }
     let d = if v >= 10.0 {
         0
     } else {
@@ -868,6 +874,10 @@ mod tests {
         assert_eq!(fmt_log_tick(10.0, 0.005, 20.0), "10");
         assert_eq!(fmt_log_tick(1e-5, 1e-6, 1e2), "1e\u{2212}5");
         assert_eq!(fmt_log_tick(100.0, 1e-6, 1e2), "1e2");
+        // One to two decades: only mantissas 1, 2, 5 are labelled.
+        assert_eq!(fmt_log_tick(50.0, 10.0, 550.0), "50");
+        assert_eq!(fmt_log_tick(80.0, 10.0, 550.0), "");
+        assert_eq!(fmt_log_tick(7.0, 5.0, 9.0), "7.0");
         assert_eq!(padded(Some((3.0, 3.0)), false, 0.05), (2.7, 3.3));
         assert_eq!(padded(Some((0.0, 0.0)), false, 0.05), (-1.0, 1.0));
     }
