@@ -51,7 +51,7 @@ fn main() {
         }
     };
     let result = match cli.command {
-        None => commands::run::run(commands::run::RunArgs { out: "results".into(), ..Default::default() }).map(|_| ()),
+        None => commands::run::run(commands::run::RunArgs::default()).map(|_| ()),
         Some(Command::Terrain(a)) => commands::terrain::run(a),
         Some(Command::Scan(a)) => commands::scan::run(a),
         Some(Command::Estimate(a)) => commands::estimate::run(a),

@@ -18,9 +18,11 @@ pub const DEFAULT_SUITE: &[(&str, &str)] = &[
 pub struct RunArgs {
     /// Experiment files (TOML). None: the embedded default suite.
     pub experiments: Vec<PathBuf>,
-    /// Parent directory of the results: each experiment writes OUT/[SUITE/]NAME/.
-    #[arg(long, default_value = "results")]
-    pub out: PathBuf,
+    /// Parent directory of the results: each experiment writes OUT/[SUITE/]NAME/
+    /// (default `results`, or `results/quick` with --quick, so that a smoke
+    /// run never meets a full run's directory).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
     /// Worker threads (default: every core).
     #[arg(long)]
     pub threads: Option<usize>,
@@ -36,6 +38,12 @@ pub struct RunArgs {
     /// Shrink every experiment to a smoke run (see README).
     #[arg(long)]
     pub quick: bool,
+}
+
+/// The parent of the results directories: `--out`, else `results` (or
+/// `results/quick` with `--quick`).
+pub fn out_root(args: &RunArgs) -> PathBuf {
+    args.out.clone().unwrap_or_else(|| if args.quick { PathBuf::from("results/quick") } else { PathBuf::from("results") })
 }
 
 /// Loads and validates every experiment before anything runs.
@@ -58,7 +66,7 @@ pub fn load_all(args: &RunArgs) -> Result<Vec<LoadedExperiment>> {
         if args.quick {
             crate::quick::shrink(&mut experiment);
         }
-        let dir = output_dir(&experiment, &args.out);
+        let dir = output_dir(&experiment, &out_root(args));
         if !dirs.insert(dir.clone()) {
             bail!("{source}: another experiment also writes {}; give each a different `name`", dir.display());
         }
@@ -74,7 +82,7 @@ pub fn run(args: RunArgs) -> Result<Vec<PathBuf>> {
     }
     let shard = args.shard.as_deref().map(Shard::parse).transpose()?;
     let loaded = load_all(&args)?;
-    let opts = RunOptions { out: args.out.clone(), threads: args.threads, shard, resume: args.resume, force: args.force, quick: args.quick };
+    let opts = RunOptions { out: out_root(&args), threads: args.threads, shard, resume: args.resume, force: args.force, quick: args.quick };
     // Plan (build terrains, sample poses, check estimators) for every experiment before any output.
     for l in &loaded {
         if let Experiment::LockIn(c) = &l.experiment {
