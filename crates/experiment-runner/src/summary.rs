@@ -110,7 +110,7 @@ pub fn summarise(rows: &[Row], grid: bool) -> Vec<SummaryRow> {
                 estimator: g[0].get("estimator").to_string(),
                 terrain: k.1.clone(),
                 sigma_in: g[0].num("sigma_in"),
-                offset_in: if grid { g[0].num("offset_in") } else { g[0].num("offset_in") },
+                offset_in: g[0].num("offset_in"),
                 offset: grid.then(|| [g[0].num("offset_dx_in"), g[0].num("offset_dy_in")]),
                 trials: n,
                 locked,
@@ -163,7 +163,7 @@ pub fn to_csv(rows: &[SummaryRow]) -> Result<Vec<u8>> {
             format!("{}", r.median_evaluations),
         ])?;
     }
-    Ok(w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?)
+    w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))
 }
 
 #[cfg(test)]
