@@ -188,6 +188,15 @@ pub struct LockInConfig {
     /// Offsets on a grid instead of magnitudes and directions.
     #[serde(default)]
     pub offset_grid: Option<OffsetGrid>,
+    /// Explicit offsets `[[dx, dy], ...]`, inches: a third way to give
+    /// offsets (instead of `offsets_in` or `offset_grid`).
+    #[serde(default)]
+    pub offsets_xy_in: Vec<[f64; 2]>,
+    /// Extra trials per axis point at the reference pose (150, -303.125,
+    /// -120), after the `trials` on the sampled or listed poses: the
+    /// thesis's pose is reported beside the many-pose figure.
+    #[serde(default)]
+    pub reference_trials: usize,
     /// Estimators.
     pub estimators: EstimatorsConfig,
     /// Frames per trial; each search starts from the last estimate.
@@ -198,6 +207,9 @@ pub struct LockInConfig {
     /// Lock-in tolerance on each axis, inches.
     #[serde(default = "three")]
     pub tolerance_in: f64,
+    /// Claims checked against the results (see [`crate::claims`]).
+    #[serde(default)]
+    pub claims: Vec<ClaimConfig>,
 }
 
 fn thesis_list() -> Vec<String> {
@@ -255,6 +267,21 @@ pub struct MappingConfig {
     /// For a walker whose pose is corrected by an estimator before each fusion.
     #[serde(default)]
     pub correction: Option<CorrectionConfig>,
+    /// More true poses (a list or `{ sample = N, seed = S }`), run after
+    /// `pose`; omit for `pose` alone. The pictures show the first run
+    /// (`pose`, repeat 0); `runs.csv` and the claims cover every run.
+    #[serde(default)]
+    pub poses: Option<PosesConfig>,
+    /// Runs per pose, each with its own noise seed (default 1).
+    #[serde(default = "one_usize")]
+    pub repeats: usize,
+    /// Claims checked against the runs (see [`crate::claims`]).
+    #[serde(default)]
+    pub claims: Vec<ClaimConfig>,
+}
+
+fn one_usize() -> usize {
+    1
 }
 
 fn reference_pose() -> Vec<f64> {
@@ -277,6 +304,222 @@ pub struct CorrectionConfig {
     /// Criterion.
     #[serde(default)]
     pub criterion: CriterionKind,
+}
+
+/// What a claim measures. Lock-in: `lock-rate` (locked-in fraction after
+/// `scan`, Wilson 95% interval), `stay-rate` (fraction whose final estimate
+/// is the INS position, Wilson), `median-error` (median error norm after
+/// `scan`, inches, bootstrap interval), `radius50` (the offset magnitude at
+/// which the lock-in rate first falls below 50%, interpolated, bootstrap
+/// interval). Mapping (means over runs, t interval): `cell-error` (signed
+/// filtered error at `cell` after `scan`), `cell-abs-error`,
+/// `mean-abs-cell-error` (|error| averaged over the tracked cells),
+/// `raw-sd` (raw altitude scatter over all scans of a run), `map-bias`,
+/// `map-rms`, `position-error` (believed minus true position after `scan`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Metric {
+    /// Locked-in fraction.
+    LockRate,
+    /// Fraction that never left the INS position.
+    StayRate,
+    /// Median error norm.
+    MedianError,
+    /// 50% lock-in radius.
+    Radius50,
+    /// Signed cell error.
+    CellError,
+    /// Absolute cell error.
+    CellAbsError,
+    /// Mean absolute error over the tracked cells.
+    MeanAbsCellError,
+    /// Raw altitude scatter.
+    RawSd,
+    /// Map bias.
+    MapBias,
+    /// Map rms error.
+    MapRms,
+    /// Position error of the believed pose.
+    PositionError,
+}
+
+impl Metric {
+    /// The kebab-case name.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Metric::LockRate => "lock-rate",
+            Metric::StayRate => "stay-rate",
+            Metric::MedianError => "median-error",
+            Metric::Radius50 => "radius50",
+            Metric::CellError => "cell-error",
+            Metric::CellAbsError => "cell-abs-error",
+            Metric::MeanAbsCellError => "mean-abs-cell-error",
+            Metric::RawSd => "raw-sd",
+            Metric::MapBias => "map-bias",
+            Metric::MapRms => "map-rms",
+            Metric::PositionError => "position-error",
+        }
+    }
+
+    /// Whether the metric applies to lock-in sweeps (else to mapping runs).
+    pub fn is_lockin(&self) -> bool {
+        matches!(self, Metric::LockRate | Metric::StayRate | Metric::MedianError | Metric::Radius50)
+    }
+
+    /// Whether the value is a fraction (shown as a percentage).
+    pub fn is_rate(&self) -> bool {
+        matches!(self, Metric::LockRate | Metric::StayRate)
+    }
+}
+
+/// Which true poses a claim covers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PoseSelect {
+    /// Every trial or run.
+    #[default]
+    All,
+    /// All but those at the reference pose (the many-pose figure).
+    Sampled,
+    /// Only those at the reference pose (150, -303.125, -120).
+    Reference,
+}
+
+/// A claim's role: a thesis claim (verdict reproduced / not reproduced /
+/// explained) or a driftlock hypothesis that explains one (confirmed / refuted).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ClaimRole {
+    /// A claim of the thesis.
+    #[default]
+    Thesis,
+    /// An explanation driftlock offers.
+    Explanation,
+}
+
+/// One claim: what the thesis says, which trials or runs measure it, the
+/// metric, the range of values that would reproduce it, and the
+/// explanation shown when the result differs. Every selector is optional;
+/// an omitted one selects everything. Offset bounds are inclusive.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ClaimConfig {
+    /// Short id, e.g. `3a`; the verdict table is sorted by it.
+    pub id: String,
+    /// The claim, in words.
+    pub text: String,
+    /// The thesis's figure, as text (e.g. "locked in after scan 1 (Fig. 16a)").
+    pub thesis: String,
+    /// `thesis` (default) or `explanation`.
+    #[serde(default)]
+    pub role: ClaimRole,
+    /// What is measured.
+    pub metric: Metric,
+    /// Lock-in: the estimator label.
+    #[serde(default)]
+    pub estimator: Option<String>,
+    /// Lock-in: the sigma, inches.
+    #[serde(default)]
+    pub sigma_in: Option<f64>,
+    /// Lock-in: smallest offset magnitude, inches.
+    #[serde(default)]
+    pub offset_min_in: Option<f64>,
+    /// Lock-in: largest offset magnitude, inches.
+    #[serde(default)]
+    pub offset_max_in: Option<f64>,
+    /// Lock-in: smallest offset / sigma.
+    #[serde(default)]
+    pub ratio_min: Option<f64>,
+    /// Lock-in: largest offset / sigma.
+    #[serde(default)]
+    pub ratio_max: Option<f64>,
+    /// Lock-in: exactly this offset `[dx, dy]`, inches.
+    #[serde(default)]
+    pub offset_xy_in: Option<[f64; 2]>,
+    /// The scan after which to measure (1-based; default the last).
+    #[serde(default)]
+    pub scan: Option<u32>,
+    /// Which poses: `all` (default), `sampled` or `reference`.
+    #[serde(default)]
+    pub poses: PoseSelect,
+    /// Mapping: the tracked cell (`beam:N` or `ROW:COL`) for cell metrics.
+    #[serde(default)]
+    pub cell: Option<String>,
+    /// The claim holds when the value is at least this.
+    #[serde(default)]
+    pub expect_min: Option<f64>,
+    /// The claim holds when the value is at most this.
+    #[serde(default)]
+    pub expect_max: Option<f64>,
+    /// Why the result differs from the thesis (turns "not reproduced" into "explained").
+    #[serde(default)]
+    pub explanation: String,
+    /// Experiments (names in the same suite) that show the explanation.
+    #[serde(default)]
+    pub explained_by: Vec<String>,
+}
+
+impl ClaimConfig {
+    fn validate(&self, lockin: bool, scans: u32) -> Result<()> {
+        let id = &self.id;
+        if id.is_empty() || !id.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_' || c == '.') {
+            bail!("`claims`: id {id:?} must be non-empty letters, digits, '-', '_' or '.'");
+        }
+        if self.metric.is_lockin() != lockin {
+            bail!(
+                "`claims` {id}: metric `{}` applies to {} experiments; this is a {} experiment",
+                self.metric.name(),
+                if self.metric.is_lockin() { "lock-in" } else { "mapping" },
+                if lockin { "lock-in" } else { "mapping" }
+            );
+        }
+        if self.expect_min.is_none() && self.expect_max.is_none() {
+            bail!("`claims` {id}: give `expect_min`, `expect_max` or both");
+        }
+        if let (Some(a), Some(b)) = (self.expect_min, self.expect_max) {
+            if a > b {
+                bail!("`claims` {id}: expect_min {a} > expect_max {b}");
+            }
+        }
+        if let Some(k) = self.scan {
+            if k == 0 || k > scans {
+                bail!("`claims` {id}: scan {k} must be in 1..={scans}");
+            }
+        }
+        if !lockin {
+            for (k, set) in [("estimator", self.estimator.is_some()), ("sigma_in", self.sigma_in.is_some()), ("offset_min_in", self.offset_min_in.is_some()), ("offset_max_in", self.offset_max_in.is_some()), ("ratio_min", self.ratio_min.is_some()), ("ratio_max", self.ratio_max.is_some()), ("offset_xy_in", self.offset_xy_in.is_some())] {
+                if set {
+                    bail!("`claims` {id}: `{k}` selects lock-in trials; a mapping experiment has none");
+                }
+            }
+            let needs_cell = matches!(self.metric, Metric::CellError | Metric::CellAbsError);
+            match (&self.cell, needs_cell) {
+                (None, true) => bail!("`claims` {id}: metric `{}` needs `cell`", self.metric.name()),
+                (Some(_), false) => bail!("`claims` {id}: `cell` applies only to cell-error and cell-abs-error"),
+                (Some(c), true) => {
+                    crate::mapping::parse_cell(c).with_context(|| format!("`claims` {id}: `cell`"))?;
+                }
+                _ => {}
+            }
+        } else if self.cell.is_some() {
+            bail!("`claims` {id}: `cell` applies to mapping experiments");
+        }
+        if self.metric == Metric::Radius50 && (self.offset_xy_in.is_some()) {
+            bail!("`claims` {id}: radius50 needs several offset magnitudes; drop `offset_xy_in`");
+        }
+        Ok(())
+    }
+}
+
+fn validate_claims(claims: &[ClaimConfig], lockin: bool, scans: u32) -> Result<()> {
+    let mut seen = std::collections::BTreeSet::new();
+    for c in claims {
+        c.validate(lockin, scans)?;
+        if !seen.insert(c.id.clone()) {
+            bail!("`claims`: id {:?} appears twice", c.id);
+        }
+    }
+    Ok(())
 }
 
 /// Reads and fully validates an experiment file.
@@ -419,9 +662,19 @@ impl LockInConfig {
         for s in &self.sigmas_in {
             positive("sigmas_in", *s)?;
         }
+        let ways = usize::from(self.offset_grid.is_some()) + usize::from(!self.offsets_in.is_empty()) + usize::from(!self.offsets_xy_in.is_empty());
+        if ways > 1 {
+            bail!("give one of `offsets_in` (with `directions`), `offset_grid` and `offsets_xy_in`, not several");
+        }
+        for o in &self.offsets_xy_in {
+            if !o.iter().all(|v| v.is_finite()) {
+                bail!("`offsets_xy_in`: {o:?} must be two finite numbers of inches");
+            }
+        }
         match (&self.offset_grid, self.offsets_in.is_empty()) {
-            (None, true) => bail!("`offsets_in` is empty: give offset magnitudes or an `offset_grid`"),
-            (Some(_), false) => bail!("give either `offsets_in` (with `directions`) or `offset_grid`, not both"),
+            (None, true) if self.offsets_xy_in.is_empty() => bail!("`offsets_in` is empty: give offset magnitudes, an `offset_grid` or `offsets_xy_in`"),
+            (None, true) => {}
+            (Some(_), false) => unreachable!(),
             (Some(g), true) => {
                 positive("offset_grid.step_in", g.step_in)?;
                 if !(g.min_in.is_finite() && g.max_in.is_finite() && g.min_in <= g.max_in) {
@@ -457,25 +710,24 @@ impl LockInConfig {
         for (label, e) in &estimators {
             e.build().with_context(|| format!("`estimators`: `{label}`"))?;
         }
-        match &self.poses {
-            PosesConfig::Named(n) if n != "reference" => bail!("`poses` = {n:?}: must be \"reference\", a list of poses or {{ sample = N, seed = S }}"),
-            PosesConfig::List(l) if l.is_empty() => bail!("`poses` is empty"),
-            PosesConfig::List(l) => {
-                for p in l {
-                    pose_from_vec(p).context("`poses`")?;
+        validate_poses(Some(&self.poses))?;
+        if self.reference_trials > 0 && matches!(self.poses, PosesConfig::Named(_)) {
+            bail!("`reference_trials` adds reference-pose trials to sampled or listed `poses`; with poses = \"reference\" use `trials`");
+        }
+        validate_claims(&self.claims, true, self.scans)?;
+        for c in &self.claims {
+            if let Some(e) = &c.estimator {
+                if !estimators.iter().any(|(l, _)| l == e) {
+                    bail!("`claims` {}: estimator `{e}` is not among the experiment's estimators ({})", c.id, estimators.iter().map(|(l, _)| l.as_str()).collect::<Vec<_>>().join(", "));
                 }
             }
-            PosesConfig::Sample(s) => {
-                if s.sample == 0 || s.sample > 100_000 {
-                    bail!("`poses.sample` = {}: must be in 1..=100000", s.sample);
-                }
-                if !s.z_in.is_finite() || !s.margin_in.is_finite() || s.margin_in < 0.0 {
-                    bail!("`poses`: z_in and margin_in must be finite, margin_in >= 0");
-                }
-            }
-            _ => {}
         }
         Ok(())
+    }
+
+    /// Whether offsets are given as `[dx, dy]` points (a grid or a list).
+    pub fn xy_offsets(&self) -> bool {
+        self.offset_grid.is_some() || !self.offsets_xy_in.is_empty()
     }
 
     /// The estimators with their labels (a table may carry `label = "..."`
@@ -521,6 +773,34 @@ impl LockInConfig {
     }
 }
 
+fn parse_cell_eq(a: &str, b: &str) -> bool {
+    matches!((crate::mapping::parse_cell(a), crate::mapping::parse_cell(b)), (Ok(x), Ok(y)) if x == y)
+}
+
+/// Checks a `poses` value (lock-in or mapping).
+pub fn validate_poses(poses: Option<&PosesConfig>) -> Result<()> {
+    match poses {
+        None => {}
+        Some(PosesConfig::Named(n)) if n != "reference" => bail!("`poses` = {n:?}: must be \"reference\", a list of poses or {{ sample = N, seed = S }}"),
+        Some(PosesConfig::List(l)) if l.is_empty() => bail!("`poses` is empty"),
+        Some(PosesConfig::List(l)) => {
+            for p in l {
+                pose_from_vec(p).context("`poses`")?;
+            }
+        }
+        Some(PosesConfig::Sample(s)) => {
+            if s.sample == 0 || s.sample > 100_000 {
+                bail!("`poses.sample` = {}: must be in 1..=100000", s.sample);
+            }
+            if !s.z_in.is_finite() || !s.margin_in.is_finite() || s.margin_in < 0.0 {
+                bail!("`poses`: z_in and margin_in must be finite, margin_in >= 0");
+            }
+        }
+        _ => {}
+    }
+    Ok(())
+}
+
 /// A pose from `[x, y, z]` or `[x, y, z, az, el, roll]`.
 pub fn pose_from_vec(v: &[f64]) -> Result<Pose> {
     let text = v.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(",");
@@ -552,6 +832,18 @@ impl MappingConfig {
         if let Some(c) = &self.correction {
             EstimatorConfig::parse(&c.estimator).context("`correction.estimator`")?.build().context("`correction.estimator`")?;
             positive("correction.sigma_in", c.sigma_in)?;
+        }
+        if self.repeats == 0 || self.repeats > 10_000 {
+            bail!("`repeats` = {}: must be in 1..=10000", self.repeats);
+        }
+        validate_poses(self.poses.as_ref())?;
+        validate_claims(&self.claims, false, self.scans)?;
+        for c in &self.claims {
+            if let Some(cell) = &c.cell {
+                if !self.cells.iter().any(|t| parse_cell_eq(t, cell)) {
+                    bail!("`claims` {}: cell `{cell}` is not among the tracked `cells` ({})", c.id, self.cells.join(", "));
+                }
+            }
         }
         Ok(())
     }

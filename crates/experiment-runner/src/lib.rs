@@ -5,6 +5,7 @@
 //!
 //! | module | what |
 //! |---|---|
+//! | [`claims`] | `[[claims]]` of an experiment: metric, 95% interval, verdict, `claims.json` |
 //! | [`commands`] | one module per subcommand: `terrain`, `scan`, `estimate`, `map`, `run`, `list`, `plot`, `merge` |
 //! | [`common`] | options shared by the simulating commands (terrain, pose, pattern, ranging, noise, seed) |
 //! | [`config`] | experiment files (`lock-in`, `mapping`), validated before anything runs |
@@ -17,6 +18,7 @@
 //! | [`progress`], [`output`], [`quick`] | progress bar, atomic writes, `--quick` |
 #![warn(missing_docs)]
 
+pub mod claims;
 pub mod commands;
 pub mod common;
 pub mod config;

@@ -120,13 +120,23 @@ impl MappingSetup {
 
     /// Runs the walker: believing the INS pose, or the estimate of the correction.
     pub fn run(&self) -> Result<WalkerResult> {
+        self.run_walker(&self.walker)
+    }
+
+    /// Runs this setup's walker from another true pose with another seed.
+    pub fn run_at(&self, pose: Pose, seed: u64) -> Result<WalkerResult> {
+        let walker = WalkerConfig { true_pose: pose, seed, ..self.walker.clone() };
+        self.run_walker(&walker)
+    }
+
+    fn run_walker(&self, walker: &WalkerConfig) -> Result<WalkerResult> {
         let result = match &self.correction {
-            None => run_walker(&self.walker, &self.truth),
+            None => run_walker(walker, &self.truth),
             Some(corr) => {
                 let mut last: Option<[f64; 2]> = None;
-                let step = self.walker.step_in;
-                let seed = self.walker.seed;
-                run_walker_with(&self.walker, &self.truth, |ctx| {
+                let step = walker.step_in;
+                let seed = walker.seed;
+                run_walker_with(walker, &self.truth, |ctx| {
                     let start = match last {
                         None => [ctx.ins_pose.x_in, ctx.ins_pose.y_in],
                         Some(p) => [p[0] + step[0], p[1] + step[1]],
@@ -428,17 +438,214 @@ pub fn run_mapping(c: &MappingConfig, loaded: &LoadedExperiment, dir: &Path, opt
         trials: u64::from(c.scans),
     };
     manifest.write(dir)?;
+    let runs = mapping_runs(c, &setup)?;
+    manifest.trials = runs.len() as u64;
+    let threads = opts.threads.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
+    manifest.threads = threads;
+    manifest.write(dir)?;
     let result = setup.run()?;
     write_walker_files(dir, &setup, &result)?;
-    write_walker_report(dir, &setup.truth, &c.header.name, &c.header.description)?;
+    if runs.len() > 1 || !c.claims.is_empty() {
+        use rayon::prelude::*;
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().context("cannot start worker threads")?;
+        let progress = crate::progress::Progress::new(&c.header.name, runs.len() as u64, 1);
+        let results: Vec<Result<Vec<Vec<String>>>> = pool.install(|| {
+            runs.par_iter()
+                .enumerate()
+                .map(|(i, run)| {
+                    let rows = if i == 0 { run_rows(run, &result) } else { run_rows(run, &setup.run_at(run.pose, run.seed)?) };
+                    if i > 0 {
+                        progress.inc();
+                    }
+                    Ok(rows)
+                })
+                .collect()
+        });
+        progress.finish();
+        let mut w = csv::Writer::from_writer(Vec::new());
+        let mut header: Vec<String> = RUNS_COLUMNS.iter().map(|s| s.to_string()).collect();
+        header.extend(result.tracked.iter().map(|t| crate::claims::cell_column(&t.cell)));
+        w.write_record(&header)?;
+        for rows in results {
+            for row in rows? {
+                w.write_record(&row)?;
+            }
+        }
+        crate::output::write_atomic(&dir.join("runs.csv"), &w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?)?;
+    }
+    write_mapping_report(dir, c, &setup.truth)?;
     manifest.finished = crate::manifest::now_rfc3339();
     manifest.write(dir)
+}
+
+/// One walker run of a mapping experiment.
+#[derive(Debug, Clone)]
+pub struct MappingRun {
+    /// `reference` (the experiment's `pose`) or `sampled` (from `poses`).
+    pub pose_set: &'static str,
+    /// Index within its set.
+    pub pose_index: usize,
+    /// The true pose.
+    pub pose: Pose,
+    /// Repeat at this pose.
+    pub repeat: usize,
+    /// The run's seed (run 0 keeps the experiment seed).
+    pub seed: u64,
+}
+
+/// The runs: `pose` x `repeats`, then each of `poses` x `repeats`.
+pub fn mapping_runs(c: &MappingConfig, setup: &MappingSetup) -> Result<Vec<MappingRun>> {
+    let scanner = Scanner::new(terrain_sim::ScanPattern::parse(&c.world.pattern).map_err(anyhow::Error::msg)?, c.world.ranging);
+    let mut sets: Vec<(&'static str, Vec<Pose>)> = vec![("reference", vec![setup.walker.true_pose])];
+    if let Some(p) = &c.poses {
+        sets.push(("sampled", crate::sweep::poses_of(p, &setup.truth, &scanner, 0)?));
+    }
+    let mut runs = Vec::new();
+    for (set, poses) in sets {
+        for (pi, pose) in poses.into_iter().enumerate() {
+            for repeat in 0..c.repeats {
+                let i = runs.len() as u64;
+                let seed = if i == 0 { c.header.seed } else { mix_seed(c.header.seed, i) };
+                runs.push(MappingRun { pose_set: set, pose_index: pi, pose, repeat, seed });
+            }
+        }
+    }
+    Ok(runs)
+}
+
+/// The fixed columns of `runs.csv`; one `error_<cell>_in` column per tracked cell follows.
+pub const RUNS_COLUMNS: &[&str] = &[
+    "run_seed",
+    "pose_set",
+    "pose_index",
+    "repeat",
+    "true_x_in",
+    "true_y_in",
+    "scan",
+    "believed_dx_in",
+    "believed_dy_in",
+    "position_error_in",
+    "map_cells",
+    "map_bias_in",
+    "map_rms_in",
+    "raw_sd_in",
+    "raw_mean_in",
+];
+
+/// A run's rows of `runs.csv`, one per scan. `true_x_in`, `true_y_in` are
+/// the run's starting true position; `raw_sd_in` and `raw_mean_in` are over
+/// all scans of the run.
+fn run_rows(run: &MappingRun, r: &WalkerResult) -> Vec<Vec<String>> {
+    r.scans
+        .iter()
+        .map(|s| {
+            let (dx, dy) = (s.believed_pose.x_in - s.true_pose.x_in, s.believed_pose.y_in - s.true_pose.y_in);
+            let mut row = vec![
+                run.seed.to_string(),
+                run.pose_set.to_string(),
+                run.pose_index.to_string(),
+                run.repeat.to_string(),
+                run.pose.x_in.to_string(),
+                run.pose.y_in.to_string(),
+                s.scan.to_string(),
+                format!("{dx:.6}"),
+                format!("{dy:.6}"),
+                format!("{:.6}", dx.hypot(dy)),
+                s.map_error.count.to_string(),
+                format!("{:.6}", s.map_error.mean_in),
+                format!("{:.6}", s.map_error.rms_in),
+                format!("{:.6}", r.raw_scatter.std_in),
+                format!("{:.6}", r.raw_scatter.mean_in),
+            ];
+            for t in &r.tracked {
+                let e = r.samples.iter().find(|x| x.scan == s.scan && x.cell == t.cell).and_then(|x| x.filtered_altitude_in.map(|f| f - x.true_altitude_in));
+                row.push(e.map_or(String::new(), |e| format!("{e:.6}")));
+            }
+            row
+        })
+        .collect()
+}
+
+/// Draws the pictures and writes `report.md` of a mapping directory: the
+/// first run's walker report, then, with `runs.csv`, the claims and the
+/// statistics over runs.
+pub fn write_mapping_report(dir: &Path, c: &MappingConfig, truth: &Terrain) -> Result<()> {
+    let path = dir.join("summary.json");
+    let text = std::fs::read_to_string(&path).with_context(|| format!("cannot read {}", path.display()))?;
+    let summary: serde_json::Value = serde_json::from_str(&text).with_context(|| format!("{}: not JSON", path.display()))?;
+    let figures = draw_walker_plots(dir, truth, &subtitle(&summary))?;
+    let mut report = walker_report(&c.header.name, &c.header.description, &summary, &figures);
+    let runs_path = dir.join("runs.csv");
+    if runs_path.is_file() {
+        let runs = crate::claims::read_runs(&runs_path)?;
+        let claims = crate::claims::evaluate_mapping(&c.claims, &runs, &c.header.name, c.scans);
+        if !claims.is_empty() {
+            crate::claims::write(dir, &claims)?;
+        }
+        // The walker report opens with the first run; put the claims first.
+        let (head, rest) = report.split_once("\n\n").map_or((report.clone(), String::new()), |(h, r)| (h.to_string(), r.to_string()));
+        let mut out = format!("{head}\n\n");
+        let sets: Vec<&str> = ["reference", "sampled"].into_iter().filter(|s| runs.iter().any(|r| r.get("pose_set").map(String::as_str) == Some(*s))).collect();
+        let n_runs = |set: &str| runs.iter().filter(|r| r.get("pose_set").map(String::as_str) == Some(set) && r.get("scan").map(String::as_str) == Some("1")).count();
+        let _ = writeln!(
+            out,
+            "{} walker runs: {}. Each run has its own noise seed; figures below the statistics are from the first run (the reference pose, repeat 0).\n",
+            sets.iter().map(|s| n_runs(s)).sum::<usize>(),
+            sets.iter().map(|s| format!("{} at {}", n_runs(s), if *s == "reference" { "the experiment's `pose`".to_string() } else { format!("{} other poses", runs.iter().filter(|r| r.get("pose_set").map(String::as_str) == Some("sampled")).map(|r| r.get("pose_index").cloned().unwrap_or_default()).collect::<std::collections::BTreeSet<_>>().len()) })).collect::<Vec<_>>().join(", ")
+        );
+        out += &crate::claims::section(&claims);
+        out += &runs_statistics(&runs, c.scans, &sets);
+        out += "## First run\n\n";
+        out += &rest;
+        report = out;
+    }
+    crate::output::write_atomic(&dir.join("report.md"), report.as_bytes())
+}
+
+/// Means over runs with Student-t 95% intervals, per pose set, at the last scan.
+fn runs_statistics(runs: &[crate::claims::RunRow], scans: u32, sets: &[&str]) -> String {
+    let last = scans.to_string();
+    let cols: Vec<String> = runs.first().map(|r| r.keys().filter(|k| k.starts_with("error_") && k.ends_with("_in")).cloned().collect()).unwrap_or_default();
+    let mut metrics: Vec<(String, String)> = cols.iter().map(|c| (format!("filtered error, {}", c.trim_start_matches("error_").trim_end_matches("_in")), c.clone())).collect();
+    metrics.extend([
+        ("raw altitude scatter (sd over all scans)".to_string(), "raw_sd_in".to_string()),
+        ("map bias (mean error)".to_string(), "map_bias_in".to_string()),
+        ("map rms error".to_string(), "map_rms_in".to_string()),
+        ("believed position error".to_string(), "position_error_in".to_string()),
+    ]);
+    let mut s = format!("## Over runs, after scan {scans}\n\n| quantity (in) |");
+    for set in sets {
+        let _ = write!(s, " {set} poses: mean [95% CI] | mean abs |");
+    }
+    s += "\n|---|";
+    s += &"---:|---:|".repeat(sets.len());
+    s += "\n";
+    for (label, col) in &metrics {
+        let _ = write!(s, "| {label} |");
+        for set in sets {
+            let v: Vec<f64> = runs
+                .iter()
+                .filter(|r| r.get("pose_set").map(String::as_str) == Some(*set) && r.get("scan") == Some(&last))
+                .filter_map(|r| r.get(col).and_then(|v| v.parse::<f64>().ok()))
+                .collect();
+            let (m, (lo, hi)) = crate::claims::mean_t(&v);
+            let abs = crate::claims::mean_t(&v.iter().map(|x| x.abs()).collect::<Vec<_>>()).0;
+            if lo.is_nan() {
+                let _ = write!(s, " {m:.3} (n = {}) | {abs:.3} |", v.len());
+            } else {
+                let _ = write!(s, " {m:.3} [{lo:.3}, {hi:.3}] (n = {}) | {abs:.3} |", v.len());
+            }
+        }
+        s += "\n";
+    }
+    s += "\n";
+    s
 }
 
 /// Redraws a mapping directory's pictures and report from its files.
 pub fn redraw_mapping(dir: &Path, c: &MappingConfig) -> Result<()> {
     let truth = TerrainSpec::parse(&c.terrain)?.build().context("`terrain`")?;
-    write_walker_report(dir, &truth, &c.header.name, &c.header.description)
+    write_mapping_report(dir, c, &truth)
 }
 
 #[cfg(test)]

@@ -106,7 +106,7 @@ pub fn prepare_dir(dir: &Path, hash: &str, opts: &RunOptions, estimators: usize)
         bail!("{} exists and is not a driftlock results directory; use --force or another --out", dir.display());
     }
     if dir.exists() {
-        for name in ["trials.csv", "summary.csv", "manifest.json", "report.md", "cells.csv", "summary.json"] {
+        for name in ["trials.csv", "summary.csv", "manifest.json", "report.md", "cells.csv", "summary.json", "runs.csv", "claims.json"] {
             let _ = std::fs::remove_file(dir.join(name));
         }
         let _ = std::fs::remove_dir_all(dir.join("plots"));
@@ -226,10 +226,11 @@ fn run_one(c: &LockInConfig, plan: &LockInPlan, t: &TrialPoint) -> Vec<Vec<Strin
         .iter()
         .enumerate()
         .map(|(ei, est)| {
-            let (estimate, evaluations, iterations, status, wall_s) = match search(&setup, &frames, est.as_ref()) {
-                Ok(o) => (o.estimate, o.evaluations, o.iterations, o.status.name().to_string(), o.wall_s),
-                Err(_) => (ins, 0, 0, "error".to_string(), 0.0),
+            let (estimate, evaluations, iterations, status, wall_s, per_scan) = match search(&setup, &frames, est.as_ref()) {
+                Ok(o) => (o.estimate, o.evaluations, o.iterations, o.status.name().to_string(), o.wall_s, o.error_per_scan_in.into_iter().zip(o.locked_per_scan).collect::<Vec<_>>()),
+                Err(_) => (ins, 0, 0, "error".to_string(), 0.0, Vec::new()),
             };
+            let first = per_scan.first().copied();
             let err = [estimate[0] - truth[0], estimate[1] - truth[1]];
             let locked = err[0].abs() <= c.tolerance_in && err[1].abs() <= c.tolerance_in;
             vec![
@@ -262,6 +263,10 @@ fn run_one(c: &LockInConfig, plan: &LockInPlan, t: &TrialPoint) -> Vec<Vec<Strin
                 evaluations.to_string(),
                 iterations.to_string(),
                 status,
+                first.map_or(String::new(), |f| f.0.to_string()),
+                first.map_or(String::new(), |f| f.1.to_string()),
+                per_scan.iter().map(|p| if p.1 { '1' } else { '0' }).collect::<String>(),
+                per_scan.iter().map(|p| format!("{:.4}", p.0)).collect::<Vec<_>>().join(";"),
                 format!("{:.3}", wall_s * 1e3),
             ]
         })

@@ -52,11 +52,15 @@ pub fn offset_points(c: &LockInConfig) -> Vec<(f64, Option<[f64; 2]>)> {
             }
             pts
         }
+        None if !c.offsets_xy_in.is_empty() => c.offsets_xy_in.iter().map(|&d| (d[0].hypot(d[1]), Some(d))).collect(),
         None => c.offsets_in.iter().map(|&m| (m, None)).collect(),
     }
 }
 
-/// Every trial of the sweep, given the number of poses per terrain.
+/// Every trial of the sweep, given the number of poses per terrain (with
+/// `reference_trials`, the reference pose is the last pose of each terrain:
+/// repetitions `trials..trials + reference_trials` use it, with directions
+/// `(rep - trials) mod N`).
 pub fn trials(c: &LockInConfig, poses_per_terrain: &[usize]) -> Vec<TrialPoint> {
     let points = offset_points(c);
     let even = match c.directions {
@@ -65,22 +69,26 @@ pub fn trials(c: &LockInConfig, poses_per_terrain: &[usize]) -> Vec<TrialPoint> 
     };
     let mut out = Vec::new();
     let mut index = 0u64;
-    for (t, &n_poses) in poses_per_terrain.iter().enumerate() {
+    for (t, &n_all) in poses_per_terrain.iter().enumerate() {
+        let n_poses = if c.reference_trials > 0 { n_all - 1 } else { n_all };
         for &sigma_in in &c.sigmas_in {
             for &(magnitude, grid) in &points {
-                for rep in 0..c.trials {
+                for rep in 0..c.trials + c.reference_trials {
                     let seed = mix_seed(c.header.seed, index);
+                    let at_reference = rep >= c.trials;
+                    let r = if at_reference { rep - c.trials } else { rep };
                     let (direction_deg, offset, pose) = match (grid, even) {
-                        (Some(d), _) => (d[1].atan2(d[0]).to_degrees(), d, rep % n_poses),
+                        (Some(d), _) => (d[1].atan2(d[0]).to_degrees(), d, r % n_poses),
                         (None, Some(n)) => {
-                            let a = 360.0 * (rep % n) as f64 / n as f64;
-                            (a, polar(magnitude, a), (rep / n) % n_poses)
+                            let a = 360.0 * (r % n) as f64 / n as f64;
+                            (a, polar(magnitude, a), (r / n) % n_poses)
                         }
                         (None, None) => {
                             let a = ChaCha8Rng::seed_from_u64(mix_seed(seed, 0xD1EC)).random_range(0.0..360.0);
-                            (a, polar(magnitude, a), rep % n_poses)
+                            (a, polar(magnitude, a), r % n_poses)
                         }
                     };
+                    let pose = if at_reference { n_poses } else { pose };
                     out.push(TrialPoint { index, terrain: t, pose, sigma_in, offset_in: magnitude, direction_deg, offset, rep, seed });
                     index += 1;
                 }
@@ -101,7 +109,16 @@ fn polar(m: f64, deg: f64) -> [f64; 2] {
 /// seeded sample whose noise-free scan has every beam on the map. Every pose
 /// must have at least one beam on the map.
 pub fn poses_for(c: &LockInConfig, terrain: &Terrain, scanner: &Scanner, terrain_index: usize) -> Result<Vec<Pose>> {
-    let poses = match &c.poses {
+    let mut poses = poses_of(&c.poses, terrain, scanner, terrain_index)?;
+    if c.reference_trials > 0 {
+        poses.push(Pose::reference());
+    }
+    Ok(poses)
+}
+
+/// The poses a `poses` value names on a terrain (see [`poses_for`]).
+pub fn poses_of(which: &PosesConfig, terrain: &Terrain, scanner: &Scanner, terrain_index: usize) -> Result<Vec<Pose>> {
+    let poses = match which {
         PosesConfig::Named(_) => vec![Pose::reference()],
         PosesConfig::List(l) => l.iter().map(|p| pose_from_vec(p)).collect::<Result<_>>()?,
         PosesConfig::Sample(s) => {

@@ -86,6 +86,20 @@ pub fn draw_all(rows: &[SummaryRow], grid: bool, ctx: &PlotContext, plots_dir: &
     Ok(out)
 }
 
+/// Only the cost-against-benefit plot (for explicit offset lists, where
+/// rate-against-offset lines would mix directions).
+pub fn draw_cost_benefit(rows: &[SummaryRow], ctx: &PlotContext, plots_dir: &Path) -> Result<Vec<(PathBuf, String)>> {
+    std::fs::create_dir_all(plots_dir)?;
+    let mut m = BTreeMap::new();
+    for r in rows {
+        m.entry(r.estimator_index).or_insert_with(|| r.estimator.clone());
+    }
+    let estimators: Vec<(usize, String)> = m.into_iter().collect();
+    let base = plots_dir.join("cost_benefit");
+    cost_benefit(rows, &estimators, ctx, &base)?;
+    Ok(vec![(rel(&base, plots_dir), "Cost against benefit: median criterion evaluations per trial against overall lock-in rate".into())])
+}
+
 fn rel(base: &Path, dir: &Path) -> PathBuf {
     base.strip_prefix(dir).unwrap_or(base).with_extension("png")
 }

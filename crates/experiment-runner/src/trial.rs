@@ -89,6 +89,8 @@ pub struct TrialOutcome {
     pub locked_in: bool,
     /// Error norm after each scan.
     pub error_per_scan_in: Vec<f64>,
+    /// Whether the estimate was locked in after each scan.
+    pub locked_per_scan: Vec<bool>,
     /// Criterion evaluations over all scans.
     pub evaluations: u64,
     /// Iterations over all scans.
@@ -111,6 +113,7 @@ pub fn search(setup: &TrialSetup, frames: &TrialFrames, estimator: &dyn Estimato
     let mut status = Status::Converged;
     let mut trajectory = Vec::new();
     let mut error_per_scan_in = Vec::with_capacity(frames.frames.len());
+    let mut locked_per_scan = Vec::with_capacity(frames.frames.len());
     for (k, measured) in frames.frames.iter().enumerate() {
         let criterion = setup.criterion.build(setup.map, &frames.prepared, measured, setup.true_pose.z_in, setup.dropouts);
         let input = SearchInput { criterion: criterion.as_ref(), start: position, sigma_in: setup.sigma_in, seed: mix_seed(setup.seed, 1 + k as u64) };
@@ -121,6 +124,7 @@ pub fn search(setup: &TrialSetup, frames: &TrialFrames, estimator: &dyn Estimato
         status = est.status;
         trajectory.extend(est.trajectory);
         error_per_scan_in.push((position[0] - truth[0]).hypot(position[1] - truth[1]));
+        locked_per_scan.push((position[0] - truth[0]).abs() <= setup.tolerance_in && (position[1] - truth[1]).abs() <= setup.tolerance_in);
     }
     let error_in = [position[0] - truth[0], position[1] - truth[1]];
     Ok(TrialOutcome {
@@ -131,6 +135,7 @@ pub fn search(setup: &TrialSetup, frames: &TrialFrames, estimator: &dyn Estimato
         error_norm_in: error_in[0].hypot(error_in[1]),
         locked_in: error_in[0].abs() <= setup.tolerance_in && error_in[1].abs() <= setup.tolerance_in,
         error_per_scan_in,
+        locked_per_scan,
         evaluations,
         iterations,
         status,

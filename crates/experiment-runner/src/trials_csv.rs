@@ -12,6 +12,8 @@ use std::io::Write;
 use std::path::Path;
 
 /// The header, in column order. `wall_ms` is the only timing column.
+/// `locked_per_scan` is one character per scan, `1` locked in and `0` not;
+/// `error_per_scan_in` the error norms after each scan, `;`-separated.
 pub const COLUMNS: &[&str] = &[
     "trial",
     "seed",
@@ -42,6 +44,10 @@ pub const COLUMNS: &[&str] = &[
     "evaluations",
     "iterations",
     "status",
+    "error_first_scan_in",
+    "locked_in_first_scan",
+    "locked_per_scan",
+    "error_per_scan_in",
     "wall_ms",
 ];
 

@@ -1,0 +1,101 @@
+//! The thesis-reproduction suite (`experiments/thesis/`) and its committed
+//! report (`results/thesis/`).
+//!
+//! `the_committed_claims_agree_with_a_quick_rerun` reruns the whole suite
+//! with `--quick` (fewer poses, trials and repeats, but the same claims on
+//! the same quantities) and checks every committed claim against it: the
+//! committed and quick 95% intervals must overlap (for a claim without an
+//! interval, one run, the other's point figure must lie in the interval
+//! that exists). Two independent estimates of one quantity have
+//! non-overlapping 95% intervals with probability well under 1%, so the
+//! check fails when the code changes what a claim measures, not by chance;
+//! and since every seed is fixed the outcome is deterministic. It also
+//! checks that the committed report opens with the verdict table of the
+//! committed claims.
+
+use driftlock_e2e::ok;
+use std::path::{Path, PathBuf};
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf()
+}
+
+fn claims(dir: &Path) -> Vec<serde_json::Value> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path().join("claims.json");
+        if p.is_file() {
+            let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&p).unwrap()).unwrap();
+            out.extend(v.as_array().unwrap().iter().cloned());
+        }
+    }
+    out.sort_by_key(|c| c["id"].as_str().unwrap().to_string());
+    out
+}
+
+fn f(v: &serde_json::Value) -> f64 {
+    v.as_f64().unwrap_or(f64::NAN)
+}
+
+#[test]
+fn the_committed_claims_agree_with_a_quick_rerun() {
+    let root = root();
+    let committed = claims(&root.join("results/thesis"));
+    assert!(committed.len() >= 30, "committed claims missing: {}", committed.len());
+    let mut files: Vec<String> = std::fs::read_dir(root.join("experiments/thesis"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .map(|p| p.display().to_string())
+        .collect();
+    files.sort();
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let mut args = vec!["run"];
+    args.extend(files.iter().map(String::as_str));
+    args.extend(["--quick", "--out", out.to_str().unwrap()]);
+    ok(tmp.path(), &args);
+    let quick = claims(&out.join("thesis"));
+    let ids = |v: &[serde_json::Value]| v.iter().map(|c| c["id"].as_str().unwrap().to_string()).collect::<Vec<_>>();
+    assert_eq!(ids(&committed), ids(&quick), "the committed claims are not the suite's claims: rerun the suite");
+    let mut bad = Vec::new();
+    for (c, q) in committed.iter().zip(&quick) {
+        let (cv, cl, ch) = (f(&c["value"]), f(&c["lo"]), f(&c["hi"]));
+        let (qv, ql, qh) = (f(&q["value"]), f(&q["lo"]), f(&q["hi"]));
+        if q["n"].as_u64() == Some(0) {
+            bad.push(format!("{}: the quick run selects nothing", c["id"]));
+            continue;
+        }
+        let eps = 1e-9;
+        let agree = match (cl.is_nan(), ql.is_nan()) {
+            (false, false) => cl <= qh + eps && ql <= ch + eps,
+            (true, false) => cv >= ql - eps && cv <= qh + eps,
+            (false, true) => qv >= cl - eps && qv <= ch + eps,
+            (true, true) => (cv - qv).abs() < 1e-6,
+        };
+        if !agree {
+            bad.push(format!("{}: committed {cv} [{cl}, {ch}], quick {qv} [{ql}, {qh}]", c["id"]));
+        }
+    }
+    assert!(bad.is_empty(), "committed claims disagree with the quick rerun:\n{}", bad.join("\n"));
+    // The committed report opens with the verdict table of these claims.
+    let report = std::fs::read_to_string(root.join("results/thesis/report.md")).unwrap();
+    let table = report.split("## Verdicts").nth(1).expect("verdict table").split("\n\n").nth(1).unwrap();
+    for c in &committed {
+        let row = format!("| {} |", c["id"].as_str().unwrap());
+        assert!(table.lines().any(|l| l.starts_with(&row) && l.contains(c["verdict"].as_str().unwrap())), "{row} missing or with another verdict in the committed report");
+    }
+}
+
+#[test]
+fn the_listing_grid_search_as_printed_never_leaves_the_ins_position() {
+    let tmp = tempfile::tempdir().unwrap();
+    for (offset, sigma, pose) in [("5,-4", "6", "150,-303.125,-120"), ("18,-17", "12", "150,-303.125,-120"), ("-21,19", "12", "300,-400,-120"), ("0.5,7", "6", "250,-200,-120")] {
+        let out = ok(tmp.path(), &["estimate", "--estimator", "listing-grid", "--offset", offset, "--sigma", sigma, "--pose", pose, "--scans", "3", "--format", "json"]);
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        let want: Vec<f64> = offset.split(',').map(|x| x.parse().unwrap()).collect();
+        let err: Vec<f64> = v["error_in"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+        assert!((err[0] - want[0]).abs() < 1e-9 && (err[1] - want[1]).abs() < 1e-9, "listing-grid moved from offset {offset}: error {err:?}");
+        assert_eq!(v["estimate"], v["ins_position"], "offset {offset}");
+    }
+}
