@@ -12,6 +12,7 @@ pub struct Progress {
     bar: Option<ProgressBar>,
     plain: Mutex<(Instant, u64)>,
     started: Instant,
+    resumed: u64,
     total: u64,
     label: String,
     every: Duration,
@@ -29,9 +30,10 @@ impl Progress {
             );
             b.set_message(label.to_string());
             b.set_position(done);
+            b.reset_eta();
             b
         });
-        Progress { bar, plain: Mutex::new((Instant::now(), done)), started: Instant::now(), total, label: label.to_string(), every: Duration::from_secs(5) }
+        Progress { bar, plain: Mutex::new((Instant::now(), done)), started: Instant::now(), resumed: done, total, label: label.to_string(), every: Duration::from_secs(5) }
     }
 
     /// One more item done.
@@ -44,8 +46,11 @@ impl Progress {
         g.1 += 1;
         if g.0.elapsed() >= self.every || g.1 == self.total {
             g.0 = Instant::now();
+            // The rate counts only the trials run now, not those resumed.
             let secs = self.started.elapsed().as_secs_f64().max(1e-9);
-            eprintln!("{}: {}/{} trials ({:.1}/s)", self.label, g.1, self.total, g.1 as f64 / secs);
+            let rate = (g.1 - self.resumed) as f64 / secs;
+            let eta = if rate > 0.0 { format!(", ETA {:.0} s", (self.total - g.1) as f64 / rate) } else { String::new() };
+            eprintln!("{}: {}/{} trials ({rate:.1}/s{eta})", self.label, g.1, self.total);
         }
     }
 
