@@ -315,7 +315,7 @@ pub fn evaluate_lockin(claims: &[ClaimConfig], rows: &[Row], experiment: &str, s
                 }
                 Metric::MedianError => {
                     let e: Vec<f64> = sel.iter().map(|r| error(r)).collect();
-                    let ci = if e.is_empty() { (f64::NAN, f64::NAN) } else { bootstrap(&[e.clone()], &c.id, |g| quantile(&g[0], 0.5)) };
+                    let ci = if e.is_empty() { (f64::NAN, f64::NAN) } else { bootstrap(std::slice::from_ref(&e), &c.id, |g| quantile(&g[0], 0.5)) };
                     result(c, experiment, scans, quantile(&e, 0.5), ci, n)
                 }
                 Metric::Radius50 => {

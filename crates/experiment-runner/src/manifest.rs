@@ -85,6 +85,31 @@ pub fn now_rfc3339() -> String {
 }
 
 impl Manifest {
+    /// The manifest of a run starting now: the experiment and its text from
+    /// `loaded`, identified by `hash`, run with `opts` on `threads` threads,
+    /// `trials` trials (or scans) in this directory.
+    pub fn begin(loaded: &crate::run::LoadedExperiment, hash: String, opts: &crate::run::RunOptions, threads: usize, trials: u64) -> Manifest {
+        let header = loaded.experiment.header();
+        Manifest {
+            experiment: header.name.clone(),
+            kind: loaded.experiment.kind().into(),
+            experiment_file: loaded.source.clone(),
+            experiment_text: loaded.text.clone(),
+            experiment_sha256: hash,
+            quick: opts.quick,
+            seed: header.seed,
+            git_revision: git_revision(),
+            driftlock_version: env!("CARGO_PKG_VERSION").into(),
+            threads,
+            shard: opts.shard.map(|s| format!("{}/{}", s.k, s.n)),
+            merged_from: Vec::new(),
+            started: now_rfc3339(),
+            finished: String::new(),
+            host: host(),
+            trials,
+        }
+    }
+
     /// Reads `dir/manifest.json`, `None` when absent.
     pub fn read(dir: &Path) -> Result<Option<Manifest>> {
         let p = dir.join("manifest.json");

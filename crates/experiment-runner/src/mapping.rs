@@ -46,8 +46,7 @@ pub fn map_params(variance: &str, gate: Option<f64>) -> Result<ElevationMapParam
     };
     let params = match gate {
         None => params,
-        Some(g) if g == 0.0 => params.gate_sigma(None),
-        Some(g) => params.gate_sigma(Some(g)),
+        Some(g) => params.gate_sigma((g > 0.0).then_some(g)),
     };
     params.check_ref().map_err(|e| anyhow::anyhow!("{e}"))?;
     Ok(params)
@@ -164,7 +163,7 @@ pub fn stored_map(spec: &str, truth: &Terrain, scanner: &Scanner, noise: &RangeN
         return Ok(truth.clone());
     }
     let n: usize = spec.strip_prefix("built:").and_then(|n| n.parse().ok()).with_context(|| format!("map `{spec}`: must be truth or built:N"))?;
-    let setup = MappingSetup::new(truth.clone(), scanner, *noise, *pose, n, "listing", None, &[], mix_seed(seed, 0x6d61_70))?;
+    let setup = MappingSetup::new(truth.clone(), scanner, *noise, *pose, n, "listing", None, &[], mix_seed(seed, 0x006d_6170))?;
     Ok(setup.run()?.map.to_terrain(UnobservedCells::Zero))
 }
 
@@ -419,24 +418,7 @@ pub fn run_mapping(c: &MappingConfig, loaded: &LoadedExperiment, dir: &Path, opt
     let hash = experiment_hash(&loaded.text, opts.quick);
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     prepare_dir(dir, &hash, opts, 1)?;
-    let mut manifest = Manifest {
-        experiment: c.header.name.clone(),
-        kind: "mapping".into(),
-        experiment_file: loaded.source.clone(),
-        experiment_text: loaded.text.clone(),
-        experiment_sha256: hash,
-        quick: opts.quick,
-        seed: c.header.seed,
-        git_revision: crate::manifest::git_revision(),
-        driftlock_version: env!("CARGO_PKG_VERSION").into(),
-        threads: 1,
-        shard: None,
-        merged_from: Vec::new(),
-        started: crate::manifest::now_rfc3339(),
-        finished: String::new(),
-        host: crate::manifest::host(),
-        trials: u64::from(c.scans),
-    };
+    let mut manifest = Manifest::begin(loaded, hash, opts, 1, u64::from(c.scans));
     manifest.write(dir)?;
     let runs = mapping_runs(c, &setup)?;
     manifest.trials = runs.len() as u64;

@@ -187,7 +187,7 @@ pub fn write_suite_report(suite_dir: &Path, title: &str, experiments: &[String])
     }
     let mut out = format!("# Suite `{title}`\n\n");
     if !claims.is_empty() {
-        claims.sort_by(|a, b| natural_key(&a.id).cmp(&natural_key(&b.id)));
+        claims.sort_by_key(|c| natural_key(&c.id));
         let anchor = |e: &str| format!("#{}", e.to_lowercase());
         out += "## Verdicts\n\n";
         out += &crate::claims::table(&claims, Some(&anchor));

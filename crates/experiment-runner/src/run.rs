@@ -158,24 +158,7 @@ pub fn run_lockin(c: &LockInConfig, loaded: &LoadedExperiment, dir: &Path, opts:
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let done = prepare_dir(dir, &hash, opts, plan.estimators.len())?;
     let threads = opts.threads.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
-    let mut manifest = Manifest {
-        experiment: c.header.name.clone(),
-        kind: "lock-in".into(),
-        experiment_file: loaded.source.clone(),
-        experiment_text: loaded.text.clone(),
-        experiment_sha256: hash,
-        quick: opts.quick,
-        seed: c.header.seed,
-        git_revision: crate::manifest::git_revision(),
-        driftlock_version: env!("CARGO_PKG_VERSION").into(),
-        threads,
-        shard: opts.shard.map(|s| format!("{}/{}", s.k, s.n)),
-        merged_from: Vec::new(),
-        started: crate::manifest::now_rfc3339(),
-        finished: String::new(),
-        host: crate::manifest::host(),
-        trials: mine.len() as u64,
-    };
+    let mut manifest = Manifest::begin(loaded, hash, opts, threads, mine.len() as u64);
     manifest.write(dir)?;
     let trials_path = dir.join("trials.csv");
     // Rewrite what is complete (dropping torn or partial trials), then append.

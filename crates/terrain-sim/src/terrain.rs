@@ -200,8 +200,8 @@ impl Terrain {
         if !(c >= 0.0 && r >= 0.0 && c < self.cols as f64 && r < self.rows as f64) {
             return None;
         }
-        let (i0, i1, u, du) = Self::axis(c - 0.5, self.cols);
-        let (j0, j1, v, dv) = Self::axis(r - 0.5, self.rows);
+        let (i0, i1, u, du) = bilinear_axis(c - 0.5, self.cols);
+        let (j0, j1, v, dv) = bilinear_axis(r - 0.5, self.rows);
         let h00 = self.cell_altitude_raw(j0, i0);
         let h10 = self.cell_altitude_raw(j0, i1);
         let h01 = self.cell_altitude_raw(j1, i0);
@@ -214,20 +214,6 @@ impl Terrain {
         let dh_dv = (h01 - h00) * (1.0 - u) + (h11 - h10) * u;
         // col grows with x; row grows with -y.
         Some((h, dh_du * du / self.cell_in, -dh_dv * dv / self.cell_in))
-    }
-
-    /// Patch indices, local coordinate and whether the coordinate moves with
-    /// the point (1) or is clamped (0), along one axis of centre coordinates.
-    #[inline]
-    fn axis(g: f64, n: usize) -> (usize, usize, f64, f64) {
-        if n == 1 || g <= 0.0 {
-            (0, 0, 0.0, 0.0)
-        } else if g >= (n - 1) as f64 {
-            (n - 1, n - 1, 0.0, 0.0)
-        } else {
-            let i = g as usize;
-            (i, i + 1, g - i as f64, 1.0)
-        }
     }
 
     /// Statistics over cells with data (holes excluded). Sums are in double.
@@ -303,5 +289,23 @@ mod tests {
         assert_eq!(t.altitude_bilinear(3.0, -3.0), Some(1.0));
         let s = t.stats();
         assert_eq!((s.cells, s.holes), (3, 1));
+    }
+}
+
+/// One axis of the bilinear look-up over cell centres: for a centre
+/// coordinate `g` (grid units, centres at integers) on an axis of `n`
+/// cells, the two patch indices, the local coordinate in the patch and
+/// whether the coordinate moves with the point (1) or is clamped at the
+/// border (0). Shared by [`Terrain::altitude_bilinear_with_gradient`] and
+/// the height criterion, which inlines it per beam.
+#[inline]
+pub fn bilinear_axis(g: f64, n: usize) -> (usize, usize, f64, f64) {
+    if n == 1 || g <= 0.0 {
+        (0, 0, 0.0, 0.0)
+    } else if g >= (n - 1) as f64 {
+        (n - 1, n - 1, 0.0, 0.0)
+    } else {
+        let i = g as usize;
+        (i, i + 1, g - i as f64, 1.0)
     }
 }

@@ -70,19 +70,6 @@ impl<'a> Bilinear<'a> {
         ((xy[0] - self.x0_in) * self.inv_cell, (self.y0_in - xy[1]) * self.inv_cell)
     }
 
-    /// Patch indices, local coordinate and whether it moves with the point.
-    #[inline(always)]
-    fn axis(g: f64, n: usize) -> (usize, usize, f64, f64) {
-        if n == 1 || g <= 0.0 {
-            (0, 0, 0.0, 0.0)
-        } else if g >= (n - 1) as f64 {
-            (n - 1, n - 1, 0.0, 0.0)
-        } else {
-            let i = g as usize;
-            (i, i + 1, g - i as f64, 1.0)
-        }
-    }
-
     /// Altitude and `(dh/dcol, dh/drow)` at grid point `(c, r)`; `None` off
     /// the map or over a hole.
     #[inline(always)]
@@ -90,8 +77,8 @@ impl<'a> Bilinear<'a> {
         if !(c >= 0.0 && r >= 0.0 && c < self.cols as f64 && r < self.rows as f64) {
             return None;
         }
-        let (i0, i1, u, du) = Self::axis(c - 0.5, self.cols);
-        let (j0, j1, v, dv) = Self::axis(r - 0.5, self.rows);
+        let (i0, i1, u, du) = terrain_sim::terrain::bilinear_axis(c - 0.5, self.cols);
+        let (j0, j1, v, dv) = terrain_sim::terrain::bilinear_axis(r - 0.5, self.rows);
         let (row0, row1) = (j0 * self.cols, j1 * self.cols);
         let (h00, h10, h01, h11) = (self.alt[row0 + i0], self.alt[row0 + i1], self.alt[row1 + i0], self.alt[row1 + i1]);
         let h = h00 * (1.0 - u) * (1.0 - v) + h10 * u * (1.0 - v) + h01 * (1.0 - u) * v + h11 * u * v;
