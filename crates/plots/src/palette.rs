@@ -42,9 +42,25 @@ pub const NO_DATA: RGBColor = RGBColor(0xC8, 0xC8, 0xC8);
 /// Colour of reference lines, grid accents and similar neutral marks.
 pub const NEUTRAL: RGBColor = RGBColor(0x55, 0x55, 0x55);
 
-/// The `i`-th categorical colour (cycles after eight).
+/// Four more colours for more than eight series, from Paul Tol's "muted"
+/// scheme, chosen to stay apart from the Okabe–Ito eight: indigo, wine,
+/// olive and a mid grey.
+pub const EXTRA: [RGBColor; 4] = [
+    RGBColor(0x33, 0x22, 0x88), // indigo
+    RGBColor(0x88, 0x22, 0x55), // wine
+    RGBColor(0x99, 0x99, 0x33), // olive
+    RGBColor(0x77, 0x77, 0x77), // grey
+];
+
+/// The `i`-th categorical colour: the eight Okabe–Ito colours, then the
+/// four [`EXTRA`] ones (cycles after twelve).
 pub fn categorical(i: usize) -> RGBColor {
-    OKABE_ITO[i % OKABE_ITO.len()]
+    let i = i % (OKABE_ITO.len() + EXTRA.len());
+    if i < OKABE_ITO.len() {
+        OKABE_ITO[i]
+    } else {
+        EXTRA[i - OKABE_ITO.len()]
+    }
 }
 
 /// viridis (matplotlib), 16 evenly spaced stops.
@@ -173,8 +189,14 @@ mod tests {
     }
 
     #[test]
-    fn categorical_cycles() {
-        assert_eq!(categorical(0), categorical(8));
-        assert_ne!(categorical(0), categorical(1));
+    fn categorical_has_twelve_distinct_colours_then_cycles() {
+        let first: Vec<RGBColor> = (0..12).map(categorical).collect();
+        for (i, a) in first.iter().enumerate() {
+            for b in &first[i + 1..] {
+                assert_ne!(a, b);
+            }
+        }
+        assert_eq!(categorical(0), categorical(12));
+        assert_eq!(categorical(8), EXTRA[0]);
     }
 }
