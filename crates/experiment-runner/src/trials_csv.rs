@@ -107,6 +107,21 @@ pub fn read_rows(path: &Path) -> Result<Vec<Row>> {
     // A torn last line has no newline: cut it.
     let end = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
     let mut r = csv::ReaderBuilder::new().has_headers(true).flexible(true).from_reader(&bytes[..end]);
+    // A file with other columns (another driftlock version) is an error, not
+    // an empty result: its rows would all be dropped as torn below.
+    if end > 0 {
+        let header = r.headers().with_context(|| format!("{}: unreadable header", path.display()))?;
+        if header.iter().ne(COLUMNS.iter().copied()) {
+            let missing: Vec<&str> = COLUMNS.iter().copied().filter(|c| !header.iter().any(|h| h == *c)).collect();
+            let extra: Vec<&str> = header.iter().filter(|h| !COLUMNS.contains(h)).collect();
+            anyhow::bail!(
+                "{}: its columns are not this driftlock's (missing: [{}], unexpected: [{}]); it was written by another version: rerun the experiment (with --force) instead of resuming or redrawing it",
+                path.display(),
+                missing.join(", "),
+                extra.join(", ")
+            );
+        }
+    }
     let mut rows = Vec::new();
     for rec in r.records() {
         let Ok(rec) = rec else { continue };
@@ -198,6 +213,19 @@ mod tests {
         assert_eq!(rows.len(), 5);
         let done = complete_trials(rows, 2);
         assert_eq!(done.keys().copied().collect::<Vec<_>>(), vec![0, 2]);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_file_with_other_columns_is_an_error_naming_them() {
+        let dir = std::env::temp_dir().join(format!("driftlock-trials-cols-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("trials.csv");
+        std::fs::write(&p, "trial,seed,old_column\n0,1,2\n").unwrap();
+        let e = read_rows(&p).unwrap_err().to_string();
+        assert!(e.contains("old_column") && e.contains("estimator_index") && e.contains("another version"), "{e}");
+        std::fs::write(&p, "").unwrap();
+        assert!(read_rows(&p).unwrap().is_empty(), "an empty file is a run that has not written its header yet");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
