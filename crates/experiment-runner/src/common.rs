@@ -12,7 +12,7 @@ pub struct WorldArgs {
     /// options as NAME:key=value,... (e.g. ripples:count=8 or dem:FILE.asc,cell_in=12).
     #[arg(long, default_value = "thesis")]
     pub terrain: String,
-    /// True pose X,Y,Z[,AZ,EL,ROLL] in inches and degrees (z down).
+    /// True pose X,Y,Z or X,Y,Z,AZ,EL,ROLL in inches and degrees (z down).
     #[arg(long, default_value = "150,-303.125,-120", allow_hyphen_values = true)]
     pub pose: String,
     /// Scan pattern: thesis, erim or rect:ROWSxCOLS,EL0,EL1,AZ0,AZ1.

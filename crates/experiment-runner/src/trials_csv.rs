@@ -2,7 +2,7 @@
 //!
 //! Rows are appended (one `write` per trial, then a flush) as trials finish,
 //! so after a crash the file holds every finished trial plus at most one
-//! torn line. [`read_rows`] drops torn or partial lines; [`finish`] rewrites
+//! torn line. [`read_rows`] drops torn or partial lines; [`write_sorted`] rewrites
 //! the file sorted by trial and estimator, so its bytes do not depend on
 //! the order trials finished in (timing column aside).
 
