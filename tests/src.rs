@@ -15,7 +15,11 @@ pub fn binary() -> PathBuf {
     // target/<profile>/deps/<test> -> target/<profile>/driftlock
     let profile_dir = exe.parent().and_then(Path::parent).expect("target/<profile>");
     let bin = profile_dir.join(format!("driftlock{}", std::env::consts::EXE_SUFFIX));
-    assert!(bin.is_file(), "{} not built; run `cargo build --release -p experiment-runner` or set DRIFTLOCK_BIN", bin.display());
+    assert!(
+        bin.is_file(),
+        "{} not built; run `cargo build --release -p experiment-runner` or set DRIFTLOCK_BIN",
+        bin.display()
+    );
     bin
 }
 

@@ -25,7 +25,10 @@ fn scan_writes_one_row_per_beam_and_rejects_bad_poses() {
     let mut lines = csv.lines();
     assert_eq!(lines.next(), Some("beam,elevation_deg,azimuth_deg,range_in,x_in,y_in,z_in,row,col,hit"));
     assert_eq!(lines.count(), 385);
-    let json = ok(tmp.path(), &["scan", "--pose", "150,-303.125,-120", "--pattern", "erim", "--ranging", "exact", "--format", "json"]);
+    let json = ok(
+        tmp.path(),
+        &["scan", "--pose", "150,-303.125,-120", "--pattern", "erim", "--ranging", "exact", "--format", "json"],
+    );
     let v: serde_json::Value = serde_json::from_str(&json).unwrap();
     assert!(v.to_string().contains("range_in"));
     fails(tmp.path(), &["scan", "--pose", "150,nan,-120"], &["--pose"]);
@@ -43,16 +46,67 @@ fn scan_writes_one_row_per_beam_and_rejects_bad_poses() {
 #[test]
 fn estimate_locks_in_from_the_readme_example() {
     let tmp = tempfile::tempdir().unwrap();
-    let json = ok(tmp.path(), &["estimate", "--estimator", "thesis-grid", "--offset", "18,-17", "--sigma", "12", "--pose", "150,-303.125,-120", "--noise", "none", "--format", "json"]);
+    let json = ok(
+        tmp.path(),
+        &[
+            "estimate",
+            "--estimator",
+            "thesis-grid",
+            "--offset",
+            "18,-17",
+            "--sigma",
+            "12",
+            "--pose",
+            "150,-303.125,-120",
+            "--noise",
+            "none",
+            "--format",
+            "json",
+        ],
+    );
     let v: serde_json::Value = serde_json::from_str(&json).unwrap();
     assert_eq!(v["locked_in"], true, "{json}");
-    for key in ["estimator", "params", "true_position", "ins_position", "estimate", "error_in", "error_norm_in", "tolerance_in", "evaluations", "iterations", "status", "trajectory"] {
+    for key in [
+        "estimator",
+        "params",
+        "true_position",
+        "ins_position",
+        "estimate",
+        "error_in",
+        "error_norm_in",
+        "tolerance_in",
+        "evaluations",
+        "iterations",
+        "status",
+        "trajectory",
+    ] {
         assert!(v.get(key).is_some(), "{key} missing");
     }
     assert_eq!(v["error_norm_in"], 0.0);
-    ok(tmp.path(), &["estimate", "--estimator", "nelder-mead:max_iters=50", "--offset", "5,-4", "--sigma", "12", "--criterion", "height", "--scans", "2", "--plot", "phi.png"]);
+    ok(
+        tmp.path(),
+        &[
+            "estimate",
+            "--estimator",
+            "nelder-mead:max_iters=50",
+            "--offset",
+            "5,-4",
+            "--sigma",
+            "12",
+            "--criterion",
+            "height",
+            "--scans",
+            "2",
+            "--plot",
+            "phi.png",
+        ],
+    );
     assert!(tmp.path().join("phi.png").is_file());
-    fails(tmp.path(), &["estimate", "--estimator", "thesis-grd", "--offset", "1,1", "--sigma", "12"], &["thesis-grd", "did you mean `thesis-grid`", "nelder-mead"]);
+    fails(
+        tmp.path(),
+        &["estimate", "--estimator", "thesis-grd", "--offset", "1,1", "--sigma", "12"],
+        &["thesis-grd", "did you mean `thesis-grid`", "nelder-mead"],
+    );
     fails(tmp.path(), &["estimate", "--estimator", "grid:levels=0", "--offset", "1,1", "--sigma", "12"], &["levels"]);
     fails(tmp.path(), &["estimate", "--estimator", "grid:speed=3", "--offset", "1,1", "--sigma", "12"], &["speed"]);
     fails(tmp.path(), &["estimate", "--estimator", "grid", "--offset", "1,1", "--sigma", "-12"], &["--sigma"]);
@@ -64,18 +118,33 @@ fn map_writes_every_file() {
     let out = tmp.path().join("map8");
     let text = ok(tmp.path(), &["map", "--scans", "8", "--pose", "150,-303.125,-120", "--out", out.to_str().unwrap()]);
     assert!(text.contains("beam61") && text.contains("raw altitude error"), "{text}");
-    for f in ["cells.csv", "summary.json", "cells.png", "cells.svg", "map_error.png", "map_error.svg", "map_std.png", "map.csv", "report.md"] {
+    for f in [
+        "cells.csv",
+        "summary.json",
+        "cells.png",
+        "cells.svg",
+        "map_error.png",
+        "map_error.svg",
+        "map_std.png",
+        "map.csv",
+        "report.md",
+    ] {
         assert!(out.join(f).is_file(), "{f} missing");
     }
     let cells = std::fs::read_to_string(out.join("cells.csv")).unwrap();
     assert!(cells.starts_with("scan,cell,row,col,filtered_altitude,variance,true_altitude,raw_altitude\n"));
     assert_eq!(cells.lines().count(), 1 + 8 * 3);
-    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["tracked"].as_array().unwrap().len(), 3);
     assert!(summary["raw_altitude_error"]["std_in"].as_f64().unwrap() > 0.5);
     assert!(summary["map_error"]["rms_in"].as_f64().unwrap().is_finite());
     let bad = tmp.path().join("bad");
-    fails(tmp.path(), &["map", "--scans", "4", "--variance", "kalman", "--out", bad.to_str().unwrap()], &["kalman", "listing"]);
+    fails(
+        tmp.path(),
+        &["map", "--scans", "4", "--variance", "kalman", "--out", bad.to_str().unwrap()],
+        &["kalman", "listing"],
+    );
     fails(tmp.path(), &["map", "--scans", "4", "--cells", "beam:9999", "--out", bad.to_str().unwrap()], &["9999"]);
     assert!(!bad.exists());
 }
@@ -84,7 +153,20 @@ fn map_writes_every_file() {
 fn list_names_every_estimator() {
     let tmp = tempfile::tempdir().unwrap();
     let text = ok(tmp.path(), &["list", "estimators"]);
-    for name in ["thesis-grid", "listing-grid", "grid", "expanding-grid", "thesis-newton", "newton", "exhaustive", "nelder-mead", "lbfgs", "gauss-newton", "particle-swarm", "simulated-annealing"] {
+    for name in [
+        "thesis-grid",
+        "listing-grid",
+        "grid",
+        "expanding-grid",
+        "thesis-newton",
+        "newton",
+        "exhaustive",
+        "nelder-mead",
+        "lbfgs",
+        "gauss-newton",
+        "particle-swarm",
+        "simulated-annealing",
+    ] {
         assert!(text.contains(name), "{name} not listed");
     }
     for what in ["terrains", "patterns", "experiments"] {

@@ -37,7 +37,8 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// Manifest fields that say when, where and by which build a run happened.
-const VOLATILE_MANIFEST_KEYS: &[&str] = &["started", "finished", "host", "git_revision", "git_dirty", "driftlock_version", "threads"];
+const VOLATILE_MANIFEST_KEYS: &[&str] =
+    &["started", "finished", "host", "git_revision", "git_dirty", "driftlock_version", "threads"];
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf()
@@ -117,7 +118,12 @@ fn committed_files(root: &Path, dir: &str) -> Vec<String> {
         .output()
         .expect("git runs");
     assert!(out.status.success(), "git ls-files failed: {}", String::from_utf8_lossy(&out.stderr));
-    String::from_utf8(out.stdout).unwrap().lines().filter(|l| !l.ends_with(".gitignore") && !l.ends_with("README.md")).map(String::from).collect()
+    String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .filter(|l| !l.ends_with(".gitignore") && !l.ends_with("README.md"))
+        .map(String::from)
+        .collect()
 }
 
 #[test]
@@ -152,7 +158,9 @@ fn the_committed_reference_results_regenerate_byte_for_byte() {
 
     if std::env::var_os("DRIFTLOCK_BLESS").is_some() {
         write_digests(&digest_file, &now);
-        for (dir, from) in [("results/default", out.join("default-run/default")), ("results/thesis", thesis_out.join("thesis"))] {
+        for (dir, from) in
+            [("results/default", out.join("default-run/default")), ("results/thesis", thesis_out.join("thesis"))]
+        {
             // Copy over what is committed; git's ignore files decide what of the rest is committed.
             let mut files = Vec::new();
             files_under(&from, &mut files);
@@ -184,7 +192,9 @@ fn the_committed_reference_results_regenerate_byte_for_byte() {
         for f in committed_files(&root, dir) {
             match want.get(&f) {
                 None => bad.push(format!("committed but not written by the reference runs: {f}")),
-                Some(h) if *h != sha256(&normalised(&root.join(&f))) => bad.push(format!("committed file differs from its digest: {f}")),
+                Some(h) if *h != sha256(&normalised(&root.join(&f))) => {
+                    bad.push(format!("committed file differs from its digest: {f}"))
+                }
                 _ => {}
             }
         }

@@ -20,7 +20,15 @@ fn one_and_two_threads_give_identical_trials() {
     let (ta, tb) = (trials(&a), trials(&b));
     assert_eq!(ta.lines().count(), 1 + 16 * 2, "16 trials x 2 estimators");
     assert_eq!(ta, tb);
-    for f in ["summary.csv", "manifest.json", "report.md", "plots/lockin_vs_offset.png", "plots/lockin_vs_offset.svg", "plots/cost_benefit.png", "plots/lockin_vs_ratio.svg"] {
+    for f in [
+        "summary.csv",
+        "manifest.json",
+        "report.md",
+        "plots/lockin_vs_offset.png",
+        "plots/lockin_vs_offset.svg",
+        "plots/cost_benefit.png",
+        "plots/lockin_vs_ratio.svg",
+    ] {
         assert!(a.join(f).is_file(), "{f} missing");
     }
     assert_eq!(std::fs::read(a.join("summary.csv")).unwrap(), std::fs::read(b.join("summary.csv")).unwrap());
@@ -38,7 +46,11 @@ fn shards_merged_equal_the_unsharded_run() {
     assert_eq!(trials(&merged), trials(&whole));
     assert_eq!(std::fs::read(merged.join("summary.csv")).unwrap(), std::fs::read(whole.join("summary.csv")).unwrap());
     // The same shard twice is refused.
-    fails(tmp.path(), &["merge", s1.to_str().unwrap(), s1.to_str().unwrap(), "--out", tmp.path().join("m2").to_str().unwrap()], &["more than one shard"]);
+    fails(
+        tmp.path(),
+        &["merge", s1.to_str().unwrap(), s1.to_str().unwrap(), "--out", tmp.path().join("m2").to_str().unwrap()],
+        &["more than one shard"],
+    );
 }
 
 #[test]
@@ -46,10 +58,15 @@ fn a_run_killed_mid_way_and_resumed_equals_an_uninterrupted_one() {
     let tmp = tempfile::tempdir().unwrap();
     // Slow enough to be killed part-way: the exhaustive search re-ranges a
     // 73 x 73 window per trial.
-    let slow = SMALL.replace("[\"thesis-grid\", \"nelder-mead\"]", "[\"thesis-grid\", \"exhaustive\"]").replace("trials = 4", "trials = 6");
+    let slow = SMALL
+        .replace("[\"thesis-grid\", \"nelder-mead\"]", "[\"thesis-grid\", \"exhaustive\"]")
+        .replace("trials = 4", "trials = 6");
     let file = write(tmp.path(), "slow.toml", &slow);
     let killed_dir = tmp.path().join("killed").join("small");
-    let mut child = driftlock_e2e::command(tmp.path(), &["run", &file, "--out", "killed", "--threads", "1"]).stderr(std::process::Stdio::null()).spawn().unwrap();
+    let mut child = driftlock_e2e::command(tmp.path(), &["run", &file, "--out", "killed", "--threads", "1"])
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
     let csv = killed_dir.join("trials.csv");
     let started = std::time::Instant::now();
     loop {
@@ -87,15 +104,31 @@ fn bad_experiment_files_give_one_line_and_leave_nothing() {
     let d = tmp.path();
     let cases: Vec<(&str, String, Vec<&str>)> = vec![
         ("syntax", SMALL.replace("trials = 4", "trials = = 4"), vec!["syntax.toml", "line"]),
-        ("unknown_key", SMALL.replace("trials = 4", "trials = 4\ntrails = 3"), vec!["unknown_key.toml", "trails", "trials"]),
-        ("unknown_estimator", SMALL.replace("\"nelder-mead\"", "\"nelder-mad\""), vec!["nelder-mad", "did you mean `nelder-mead`"]),
+        (
+            "unknown_key",
+            SMALL.replace("trials = 4", "trials = 4\ntrails = 3"),
+            vec!["unknown_key.toml", "trails", "trials"],
+        ),
+        (
+            "unknown_estimator",
+            SMALL.replace("\"nelder-mead\"", "\"nelder-mad\""),
+            vec!["nelder-mad", "did you mean `nelder-mead`"],
+        ),
         ("empty_axis", SMALL.replace("offsets_in = [0, 10]", "offsets_in = []"), vec!["offsets_in", "empty"]),
         ("negative_sigma", SMALL.replace("sigmas_in = [6, 12]", "sigmas_in = [-6]"), vec!["sigmas_in", "-6"]),
         ("nan_sigma", SMALL.replace("sigmas_in = [6, 12]", "sigmas_in = [nan]"), vec!["sigmas_in", "NaN"]),
         ("zero_trials", SMALL.replace("trials = 4", "trials = 0"), vec!["trials", "at least 1"]),
-        ("pose_off_map", SMALL.replace("poses = { sample = 2, seed = 3 }", "poses = [[5000, 5000, -120]]"), vec!["pose", "map"]),
+        (
+            "pose_off_map",
+            SMALL.replace("poses = { sample = 2, seed = 3 }", "poses = [[5000, 5000, -120]]"),
+            vec!["pose", "map"],
+        ),
         ("bad_pattern", format!("{SMALL}\n[world]\npattern = \"spiral\"\n"), vec!["world.pattern", "spiral", "thesis"]),
-        ("unknown_world_key", format!("{SMALL}\n[world]\npatern = \"erim\"\n"), vec!["world.patern", "pattern", "ranging"]),
+        (
+            "unknown_world_key",
+            format!("{SMALL}\n[world]\npatern = \"erim\"\n"),
+            vec!["world.patern", "pattern", "ranging"],
+        ),
     ];
     for (name, text, needles) in cases {
         let file = write(d, &format!("{name}.toml"), &text);

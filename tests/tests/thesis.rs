@@ -83,19 +83,47 @@ fn the_committed_claims_agree_with_a_quick_rerun() {
     let table = report.split("## Verdicts").nth(1).expect("verdict table").split("\n\n").nth(1).unwrap();
     for c in &committed {
         let row = format!("| {} |", c["id"].as_str().unwrap());
-        assert!(table.lines().any(|l| l.starts_with(&row) && l.contains(c["verdict"].as_str().unwrap())), "{row} missing or with another verdict in the committed report");
+        assert!(
+            table.lines().any(|l| l.starts_with(&row) && l.contains(c["verdict"].as_str().unwrap())),
+            "{row} missing or with another verdict in the committed report"
+        );
     }
 }
 
 #[test]
 fn the_listing_grid_search_as_printed_never_leaves_the_ins_position() {
     let tmp = tempfile::tempdir().unwrap();
-    for (offset, sigma, pose) in [("5,-4", "6", "150,-303.125,-120"), ("18,-17", "12", "150,-303.125,-120"), ("-21,19", "12", "300,-400,-120"), ("0.5,7", "6", "250,-200,-120")] {
-        let out = ok(tmp.path(), &["estimate", "--estimator", "listing-grid", "--offset", offset, "--sigma", sigma, "--pose", pose, "--scans", "3", "--format", "json"]);
+    for (offset, sigma, pose) in [
+        ("5,-4", "6", "150,-303.125,-120"),
+        ("18,-17", "12", "150,-303.125,-120"),
+        ("-21,19", "12", "300,-400,-120"),
+        ("0.5,7", "6", "250,-200,-120"),
+    ] {
+        let out = ok(
+            tmp.path(),
+            &[
+                "estimate",
+                "--estimator",
+                "listing-grid",
+                "--offset",
+                offset,
+                "--sigma",
+                sigma,
+                "--pose",
+                pose,
+                "--scans",
+                "3",
+                "--format",
+                "json",
+            ],
+        );
         let v: serde_json::Value = serde_json::from_str(&out).unwrap();
         let want: Vec<f64> = offset.split(',').map(|x| x.parse().unwrap()).collect();
         let err: Vec<f64> = v["error_in"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
-        assert!((err[0] - want[0]).abs() < 1e-9 && (err[1] - want[1]).abs() < 1e-9, "listing-grid moved from offset {offset}: error {err:?}");
+        assert!(
+            (err[0] - want[0]).abs() < 1e-9 && (err[1] - want[1]).abs() < 1e-9,
+            "listing-grid moved from offset {offset}: error {err:?}"
+        );
         assert_eq!(v["estimate"], v["ins_position"], "offset {offset}");
     }
 }

@@ -23,7 +23,11 @@ fn fusion(c: &mut Criterion) {
         let hits = ranges.iter().flatten().count();
         // A map that has already seen a few frames, so that updates (and the
         // gate) run, not only first measurements.
-        for (name, params) in [("listing", ElevationMapParams::listing()), ("text", ElevationMapParams::text()), ("propagated", ElevationMapParams::default())] {
+        for (name, params) in [
+            ("listing", ElevationMapParams::listing()),
+            ("text", ElevationMapParams::text()),
+            ("propagated", ElevationMapParams::default()),
+        ] {
             let mut warm = params.build(&truth).unwrap();
             for k in 1..4 {
                 warm.update(&beams, &pose, &scanner.measure(&truth, &pose, &RangeNoise::default(), 1, k)).unwrap();

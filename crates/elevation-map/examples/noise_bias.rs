@@ -15,13 +15,23 @@ fn main() {
     let truth = TerrainSpec::default().build().expect("thesis terrain");
 
     println!("{scans} scans, listing filter; bias = mean(final - truth) over observed cells; tracked = final error at beams 61/204/336");
-    println!("{:8} {:9} {:>4} {:>5} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}", "ranging", "noise", "seed", "cells", "bias", "rms", "raw_mean", "b61", "b204", "b336");
+    println!(
+        "{:8} {:9} {:>4} {:>5} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}",
+        "ranging", "noise", "seed", "cells", "bias", "rms", "raw_mean", "b61", "b204", "b336"
+    );
     for ranging in [Ranging::March, Ranging::Exact] {
         for kind in [NoiseKind::Listing, NoiseKind::Gaussian, NoiseKind::None] {
             let n_seeds = if kind == NoiseKind::Gaussian { seeds } else { 1 };
             let mut biases = Vec::new();
             for seed in 1..=n_seeds {
-                let cfg = WalkerConfig { scans, seed, ranging, noise: RangeNoise::of_kind(kind), map: ElevationMapParams::listing(), ..Default::default() };
+                let cfg = WalkerConfig {
+                    scans,
+                    seed,
+                    ranging,
+                    noise: RangeNoise::of_kind(kind),
+                    map: ElevationMapParams::listing(),
+                    ..Default::default()
+                };
                 let r = run_walker(&cfg, &truth).expect("walker run");
                 let t: Vec<f64> = r.tracked.iter().map(|t| t.final_error_in.unwrap_or(f64::NAN)).collect();
                 biases.push((r.map_error.mean_in, t.clone()));
@@ -41,8 +51,12 @@ fn main() {
             }
             if n_seeds > 1 {
                 let max_bias = biases.iter().map(|b| b.0.abs()).fold(0.0, f64::max);
-                let mean_tracked: Vec<f64> = (0..3).map(|j| biases.iter().map(|b| b.1[j]).sum::<f64>() / n_seeds as f64).collect();
-                println!("  -> max |bias| {max_bias:.4}; tracked error averaged over seeds {:.3} {:.3} {:.3}", mean_tracked[0], mean_tracked[1], mean_tracked[2]);
+                let mean_tracked: Vec<f64> =
+                    (0..3).map(|j| biases.iter().map(|b| b.1[j]).sum::<f64>() / n_seeds as f64).collect();
+                println!(
+                    "  -> max |bias| {max_bias:.4}; tracked error averaged over seeds {:.3} {:.3} {:.3}",
+                    mean_tracked[0], mean_tracked[1], mean_tracked[2]
+                );
             }
         }
     }
@@ -62,7 +76,10 @@ fn main() {
             }
         }
     }
-    println!("listing noise: mean range error over {scans} scans x 385 beams = {:.4} in (negative = short = altitude high)", sum / n as f64);
+    println!(
+        "listing noise: mean range error over {scans} scans x 385 beams = {:.4} in (negative = short = altitude high)",
+        sum / n as f64
+    );
 
     // March minus exact range, noise-free.
     let exact = Scanner::new(ScanPattern::thesis(), Ranging::Exact).ranges(&truth, &pose);

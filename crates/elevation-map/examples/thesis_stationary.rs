@@ -13,7 +13,13 @@ fn main() {
     println!("noise     scans  cell     theta7  row col   true     final    error   raw_std | map: cells   bias     rms      max  | raw scatter: mean std");
     for kind in [NoiseKind::Listing, NoiseKind::Gaussian] {
         for scans in [8, 40] {
-            let cfg = WalkerConfig { scans, seed, noise: RangeNoise::of_kind(kind), map: ElevationMapParams::listing(), ..Default::default() };
+            let cfg = WalkerConfig {
+                scans,
+                seed,
+                noise: RangeNoise::of_kind(kind),
+                map: ElevationMapParams::listing(),
+                ..Default::default()
+            };
             let r = run_walker(&cfg, &truth).expect("walker run");
             for t in &r.tracked {
                 println!(

@@ -22,7 +22,11 @@ impl FusionBeams {
     }
 
     /// Uses an already prepared scan; `pattern` must be the one it was prepared from.
-    pub fn from_prepared(prepared: &PreparedScan, pattern: &ScanPattern, attitude: &Pose) -> Result<Self, ElevationMapError> {
+    pub fn from_prepared(
+        prepared: &PreparedScan,
+        pattern: &ScanPattern,
+        attitude: &Pose,
+    ) -> Result<Self, ElevationMapError> {
         if prepared.len() != pattern.len() {
             return Err(ElevationMapError::PatternMismatch { pattern: pattern.len(), prepared: prepared.len() });
         }

@@ -31,7 +31,8 @@ pub struct Cell {
 impl Cell {
     /// A cell that has never been observed. Its variance is infinity, not
     /// `NaN`, so that `==` on cells and maps is reflexive.
-    pub const UNOBSERVED: Cell = Cell { altitude_in: PRIOR_ALTITUDE_IN, variance_in2: f64::INFINITY, count: 0, rejected: 0, inflated: 0 };
+    pub const UNOBSERVED: Cell =
+        Cell { altitude_in: PRIOR_ALTITUDE_IN, variance_in2: f64::INFINITY, count: 0, rejected: 0, inflated: 0 };
 
     /// Whether at least one measurement was applied.
     #[inline]

@@ -18,7 +18,13 @@ impl ElevationMap {
         let mut w = csv::Writer::from_writer(writer);
         w.write_record(MAP_CSV_HEADER)?;
         for c in self.cells() {
-            w.write_record([c.row.to_string(), c.col.to_string(), c.cell.altitude_in.to_string(), c.cell.variance_in2.to_string(), c.cell.count.to_string()])?;
+            w.write_record([
+                c.row.to_string(),
+                c.col.to_string(),
+                c.cell.altitude_in.to_string(),
+                c.cell.variance_in2.to_string(),
+                c.cell.count.to_string(),
+            ])?;
         }
         w.flush().map_err(csv::Error::from)?;
         Ok(())

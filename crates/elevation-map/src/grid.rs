@@ -24,7 +24,13 @@ pub struct MapGeometry {
 impl MapGeometry {
     /// The grid of a terrain.
     pub fn of(terrain: &Terrain) -> Self {
-        MapGeometry { rows: terrain.rows(), cols: terrain.cols(), cell_in: terrain.cell_in(), x0_in: terrain.x0_in(), y0_in: terrain.y0_in() }
+        MapGeometry {
+            rows: terrain.rows(),
+            cols: terrain.cols(),
+            cell_in: terrain.cell_in(),
+            x0_in: terrain.x0_in(),
+            y0_in: terrain.y0_in(),
+        }
     }
 
     /// Number of cells.

@@ -113,7 +113,13 @@ pub struct ElevationMap {
 
 impl ElevationMap {
     pub(crate) fn new(params: ElevationMapValidParams, geometry: MapGeometry) -> Self {
-        ElevationMap { params, geometry, cells: vec![Cell::UNOBSERVED; geometry.len()], slope_terrain: None, totals: FrameReport::default() }
+        ElevationMap {
+            params,
+            geometry,
+            cells: vec![Cell::UNOBSERVED; geometry.len()],
+            slope_terrain: None,
+            totals: FrameReport::default(),
+        }
     }
 
     /// Gives the propagated model a stored terrain whose bilinear gradient
@@ -181,7 +187,11 @@ impl ElevationMap {
     /// The observed cells in row-major order.
     pub fn cells(&self) -> impl Iterator<Item = CellEstimate> + '_ {
         let cols = self.geometry.cols;
-        self.cells.iter().enumerate().filter(|(_, c)| c.is_observed()).map(move |(i, c)| CellEstimate { row: i / cols, col: i % cols, cell: *c })
+        self.cells.iter().enumerate().filter(|(_, c)| c.is_observed()).map(move |(i, c)| CellEstimate {
+            row: i / cols,
+            col: i % cols,
+            cell: *c,
+        })
     }
 
     /// The map's altitude at a world point (blocky: the estimate of the cell
@@ -209,9 +219,16 @@ impl ElevationMap {
 
     /// Applies one measurement `z` (altitude, inches) of variance `r` to a
     /// cell, with the model's prior, process noise and gate.
-    pub fn update_cell(&mut self, row: usize, col: usize, altitude_in: f64, variance_in2: f64) -> Result<UpdateOutcome, ElevationMapError> {
+    pub fn update_cell(
+        &mut self,
+        row: usize,
+        col: usize,
+        altitude_in: f64,
+        variance_in2: f64,
+    ) -> Result<UpdateOutcome, ElevationMapError> {
         let g = &self.geometry;
-        let idx = g.index(row, col).ok_or(ElevationMapError::CellOutOfRange { row, col, rows: g.rows, cols: g.cols })?;
+        let idx =
+            g.index(row, col).ok_or(ElevationMapError::CellOutOfRange { row, col, rows: g.rows, cols: g.cols })?;
         if !(altitude_in.is_finite() && variance_in2.is_finite() && variance_in2 > 0.0) {
             return Err(ElevationMapError::InvalidMeasurement { altitude_in, variance_in2 });
         }
@@ -221,7 +238,12 @@ impl ElevationMap {
     /// Fuses a frame: each beam with a range gives the altitude of its tip
     /// at the `believed` pose to the cell under that tip. `beams` must have
     /// been prepared for the believed pose's attitude.
-    pub fn update(&mut self, beams: &FusionBeams, believed: &Pose, ranges: &[Option<f64>]) -> Result<FrameReport, ElevationMapError> {
+    pub fn update(
+        &mut self,
+        beams: &FusionBeams,
+        believed: &Pose,
+        ranges: &[Option<f64>],
+    ) -> Result<FrameReport, ElevationMapError> {
         self.update_with(beams, believed, ranges, |_| {})
     }
 
@@ -252,7 +274,8 @@ impl ElevationMap {
             let ray = beams.ray(i);
             let tip = position + ray.origin + ray.direction * range_in;
             let altitude_in = -tip.z;
-            let mut fusion = BeamFusion { beam: i, range_in, tip, altitude_in, cell: None, variance_in2: None, outcome: None };
+            let mut fusion =
+                BeamFusion { beam: i, range_in, tip, altitude_in, cell: None, variance_in2: None, outcome: None };
             if let Some((row, col)) = self.geometry.cell_at(tip.x, tip.y) {
                 let r = self.measurement_variance(beams, i, range_in, row, col, &tip).max(MIN_MEASUREMENT_VARIANCE_IN2);
                 let outcome = self.apply(row * self.geometry.cols + col, altitude_in, r);
@@ -277,19 +300,37 @@ impl ElevationMap {
     /// Prepares a scanner's beams for the believed attitude and fuses the
     /// frame. Preparing costs trigonometry per beam: reuse a
     /// [`FusionBeams`] with [`update`](Self::update) when the attitude repeats.
-    pub fn fuse_scan(&mut self, scanner: &Scanner, believed: &Pose, ranges: &[Option<f64>]) -> Result<FrameReport, ElevationMapError> {
+    pub fn fuse_scan(
+        &mut self,
+        scanner: &Scanner,
+        believed: &Pose,
+        ranges: &[Option<f64>],
+    ) -> Result<FrameReport, ElevationMapError> {
         self.update(&FusionBeams::new(scanner, believed), believed, ranges)
     }
 
     /// The model's measurement variance R for beam `i` at measured range `range_in`.
-    fn measurement_variance(&self, beams: &FusionBeams, i: usize, range_in: f64, row: usize, col: usize, tip: &Vector3<f64>) -> f64 {
+    fn measurement_variance(
+        &self,
+        beams: &FusionBeams,
+        i: usize,
+        range_in: f64,
+        row: usize,
+        col: usize,
+        tip: &Vector3<f64>,
+    ) -> f64 {
         let sigma_scan_sq = self.params.range_variance().variance(range_in);
         match self.params.variance_model() {
             VarianceModel::Listing => listing_variance(sigma_scan_sq, beams.sin2_theta7(i)),
             VarianceModel::Text => text_variance(sigma_scan_sq, beams.sin2_theta7(i)),
             VarianceModel::Propagated => {
                 let dalt_drange = crate::variance::altitude_range_derivative(&beams.ray(i).direction);
-                propagated_variance(sigma_scan_sq, dalt_drange, self.slope_sq(row, col, tip), self.params.horizontal_variance_in2())
+                propagated_variance(
+                    sigma_scan_sq,
+                    dalt_drange,
+                    self.slope_sq(row, col, tip),
+                    self.params.horizontal_variance_in2(),
+                )
             }
         }
     }
@@ -298,7 +339,9 @@ impl ElevationMap {
     /// gradient at the tip if there is one and it has data there, else the
     /// map's own differences, each axis without information `fallback_slope_sq`.
     pub fn slope_sq(&self, row: usize, col: usize, tip: &Vector3<f64>) -> f64 {
-        if let Some((_, gx, gy)) = self.slope_terrain.as_ref().and_then(|t| t.altitude_bilinear_with_gradient(tip.x, tip.y)) {
+        if let Some((_, gx, gy)) =
+            self.slope_terrain.as_ref().and_then(|t| t.altitude_bilinear_with_gradient(tip.x, tip.y))
+        {
             return gx * gx + gy * gy;
         }
         let fallback = self.params.fallback_slope_sq();

@@ -253,7 +253,9 @@ mod gate_serde {
             Some(Repr::Number(g)) => Ok(Some(g)),
             Some(Repr::Text(t)) if t == "off" || t == "none" => Ok(None),
             Some(Repr::Flag(true)) => Ok(Some(crate::variance::DEFAULT_GATE_SIGMA)),
-            Some(Repr::Text(t)) => Err(serde::de::Error::custom(format!("gate_sigma `{t}`: give a number of standard deviations or \"off\""))),
+            Some(Repr::Text(t)) => Err(serde::de::Error::custom(format!(
+                "gate_sigma `{t}`: give a number of standard deviations or \"off\""
+            ))),
         }
     }
 }
@@ -276,7 +278,10 @@ mod tests {
     #[test]
     fn thesis_presets_have_no_gate() {
         let l = ElevationMapParams::listing().check().unwrap();
-        assert_eq!((l.variance_model(), l.gate_sigma(), l.prior_variance_in2()), (VarianceModel::Listing, None, 144_000.0));
+        assert_eq!(
+            (l.variance_model(), l.gate_sigma(), l.prior_variance_in2()),
+            (VarianceModel::Listing, None, 144_000.0)
+        );
         let t = ElevationMapParams::text().check().unwrap();
         assert_eq!((t.variance_model(), t.gate_sigma(), t.process_variance_in2()), (VarianceModel::Text, None, 0.232));
     }
@@ -284,13 +289,28 @@ mod tests {
     #[test]
     fn each_rule_has_its_error() {
         let e = ElevationMapParams::new().gate_sigma(Some(0.0)).check().unwrap_err();
-        assert_eq!(e.to_string(), "elevation map: gate_sigma = 0 must be finite and > 0 (or unset to turn the gate off)");
-        assert_eq!(ElevationMapParams::new().prior_variance_in2(Some(-1.0)).check().unwrap_err(), ElevationMapParamsError::PriorVariance(-1.0));
+        assert_eq!(
+            e.to_string(),
+            "elevation map: gate_sigma = 0 must be finite and > 0 (or unset to turn the gate off)"
+        );
+        assert_eq!(
+            ElevationMapParams::new().prior_variance_in2(Some(-1.0)).check().unwrap_err(),
+            ElevationMapParamsError::PriorVariance(-1.0)
+        );
         assert!(ElevationMapParams::new().prior_variance_in2(Some(f64::INFINITY)).check().is_ok());
-        assert!(matches!(ElevationMapParams::new().horizontal_variance_in2(f64::NAN).check(), Err(ElevationMapParamsError::HorizontalVariance(_))));
-        assert!(matches!(ElevationMapParams::new().fallback_slope_sq(-0.1).check(), Err(ElevationMapParamsError::FallbackSlope(_))));
+        assert!(matches!(
+            ElevationMapParams::new().horizontal_variance_in2(f64::NAN).check(),
+            Err(ElevationMapParamsError::HorizontalVariance(_))
+        ));
+        assert!(matches!(
+            ElevationMapParams::new().fallback_slope_sq(-0.1).check(),
+            Err(ElevationMapParamsError::FallbackSlope(_))
+        ));
         let rv = RangeVariance { sigma0_sq: -1.0, sigma1_sq: 0.0 };
-        assert!(matches!(ElevationMapParams::new().range_variance(rv).check(), Err(ElevationMapParamsError::RangeVariance(..))));
+        assert!(matches!(
+            ElevationMapParams::new().range_variance(rv).check(),
+            Err(ElevationMapParamsError::RangeVariance(..))
+        ));
     }
 
     #[test]

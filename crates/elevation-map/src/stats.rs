@@ -52,7 +52,13 @@ impl ErrorAccumulator {
     /// The statistics so far.
     pub fn stats(&self) -> ErrorStats {
         if self.count == 0 {
-            return ErrorStats { count: 0, mean_in: f64::NAN, std_in: f64::NAN, rms_in: f64::NAN, max_abs_in: f64::NAN };
+            return ErrorStats {
+                count: 0,
+                mean_in: f64::NAN,
+                std_in: f64::NAN,
+                rms_in: f64::NAN,
+                max_abs_in: f64::NAN,
+            };
         }
         let n = self.count as f64;
         ErrorStats {

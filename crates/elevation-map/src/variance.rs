@@ -140,7 +140,12 @@ pub fn text_variance(sigma_scan_sq_in2: f64, sin2_theta7: f64) -> f64 {
 /// The propagated measurement variance
 /// `(dalt/dR)^2 sigma_scan^2 + slope_sq sigma_xy^2`, with `slope_sq = |grad h|^2`.
 #[inline]
-pub fn propagated_variance(sigma_scan_sq_in2: f64, dalt_drange: f64, slope_sq: f64, horizontal_variance_in2: f64) -> f64 {
+pub fn propagated_variance(
+    sigma_scan_sq_in2: f64,
+    dalt_drange: f64,
+    slope_sq: f64,
+    horizontal_variance_in2: f64,
+) -> f64 {
     dalt_drange * dalt_drange * sigma_scan_sq_in2 + slope_sq * horizontal_variance_in2
 }
 
@@ -202,7 +207,8 @@ mod tests {
     /// sin(theta7).
     #[test]
     fn propagated_derivative_matches_finite_difference_on_tilted_pose() {
-        let pose = Pose { x_in: 150.0, y_in: -303.125, z_in: -120.0, azimuth_deg: 17.0, elevation_deg: -8.0, roll_deg: 6.0 };
+        let pose =
+            Pose { x_in: 150.0, y_in: -303.125, z_in: -120.0, azimuth_deg: 17.0, elevation_deg: -8.0, roll_deg: 6.0 };
         let frame = BodyFrame::new(&pose);
         for (th7, th8) in [(-26.0, 0.0), (-41.0, 4.0), (-61.0, -5.0), (-15.0, 40.0)] {
             let ray = frame.beam(th7, th8);

@@ -22,8 +22,13 @@ fn a_map_fused_at_a_wrong_pose_is_worse_than_at_the_true_pose() {
             let cfg = WalkerConfig { ins_offset_in: offset, ..config(seed) };
             let wrong = run_walker(&cfg, &truth).unwrap();
             let ratio = wrong.map_error.rms_in / at_truth;
-            assert!(ratio >= min_ratio, "seed {seed}, offset {offset:?}: rms {:.3} vs {at_truth:.3} (x{ratio:.2} < x{min_ratio})", wrong.map_error.rms_in);
-            assert!(wrong.scans.iter().all(|s| s.believed_pose.x_in - s.true_pose.x_in == offset[0] && s.believed_pose.y_in - s.true_pose.y_in == offset[1]));
+            assert!(
+                ratio >= min_ratio,
+                "seed {seed}, offset {offset:?}: rms {:.3} vs {at_truth:.3} (x{ratio:.2} < x{min_ratio})",
+                wrong.map_error.rms_in
+            );
+            assert!(wrong.scans.iter().all(|s| s.believed_pose.x_in - s.true_pose.x_in == offset[0]
+                && s.believed_pose.y_in - s.true_pose.y_in == offset[1]));
         }
     }
 }

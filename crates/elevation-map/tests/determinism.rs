@@ -22,7 +22,15 @@ fn same_seed_runs_are_bitwise_identical() {
         (Ranging::Exact, NoiseKind::Gaussian, ElevationMapParams::text()),
         (Ranging::March, NoiseKind::Listing, ElevationMapParams::listing()),
     ] {
-        let cfg = WalkerConfig { scans: 12, seed: 42, ranging, noise: RangeNoise::of_kind(kind), map, ins_offset_in: [1.5, -2.0], ..Default::default() };
+        let cfg = WalkerConfig {
+            scans: 12,
+            seed: 42,
+            ranging,
+            noise: RangeNoise::of_kind(kind),
+            map,
+            ins_offset_in: [1.5, -2.0],
+            ..Default::default()
+        };
         let a = run_walker(&cfg, &truth).unwrap();
         let b = run_walker(&cfg, &truth).unwrap();
         assert_eq!(fingerprint(&a.map), fingerprint(&b.map), "{ranging:?} {kind:?}");

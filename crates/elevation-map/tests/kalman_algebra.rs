@@ -33,7 +33,8 @@ fn assert_close(got: f64, want: f64, what: &str) {
 fn cell_ends_at_the_inverse_variance_weighted_mean_with_a_flat_prior() {
     let terrain = TerrainSpec::default().build().unwrap();
     for model in [VarianceModel::Listing, VarianceModel::Propagated] {
-        let params = ElevationMapParams::new().variance_model(model).gate_sigma(None).prior_variance_in2(Some(f64::INFINITY));
+        let params =
+            ElevationMapParams::new().variance_model(model).gate_sigma(None).prior_variance_in2(Some(f64::INFINITY));
         let mut map = params.build(&terrain).unwrap();
         let zs = measurements();
         for (k, &(z, r)) in zs.iter().enumerate() {

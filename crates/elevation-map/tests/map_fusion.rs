@@ -38,7 +38,9 @@ fn cells_no_beam_reaches_stay_unobserved() {
                     assert_eq!(map.altitude(row, col), None, "cell {row}:{col} was never reached");
                     assert_eq!(map.variance(row, col), None);
                     assert_eq!(map.count(row, col), 0);
-                    assert!(map.predict(map.geometry().cell_centre(row, col).0, map.geometry().cell_centre(row, col).1).is_none());
+                    assert!(map
+                        .predict(map.geometry().cell_centre(row, col).0, map.geometry().cell_centre(row, col).1)
+                        .is_none());
                     if (46..=55).contains(&row) && (34..=84).contains(&col) {
                         holes_inside_footprint += 1;
                     }
@@ -62,7 +64,8 @@ fn cells_no_beam_reaches_stay_unobserved() {
 fn propagated_variance_in_the_map_matches_a_finite_difference_of_the_geometry() {
     let truth = TerrainSpec::parse("flat:altitude_in=-5").unwrap().build().unwrap();
     let scanner = Scanner::new(ScanPattern::thesis(), Ranging::Exact);
-    let pose = Pose { x_in: 150.0, y_in: -303.125, z_in: -120.0, azimuth_deg: 12.0, elevation_deg: -7.0, roll_deg: 5.0 };
+    let pose =
+        Pose { x_in: 150.0, y_in: -303.125, z_in: -120.0, azimuth_deg: 12.0, elevation_deg: -7.0, roll_deg: 5.0 };
     let beams = FusionBeams::new(&scanner, &pose);
     let params = ElevationMapParams::new().gate_sigma(None).horizontal_variance_in2(0.0);
     let mut map = params.build(&truth).unwrap();
@@ -100,7 +103,7 @@ fn the_gate_rejects_a_planted_outlier_and_keeps_good_measurements() {
     let beams = FusionBeams::new(&scanner, &pose);
     let noise = RangeNoise::of_kind(NoiseKind::Gaussian);
     let planted = 203; // beam 204, theta7 = -41
-    // Fuses six frames, then frame seven with beam `planted` replaced by `r -> f(r)`.
+                       // Fuses six frames, then frame seven with beam `planted` replaced by `r -> f(r)`.
     let run = |params: ElevationMapParams, plant: &dyn Fn(f64) -> Option<f64>| {
         let mut map = params.build(&truth).unwrap();
         let mut good_rejected = 0;
@@ -136,13 +139,20 @@ fn the_gate_rejects_a_planted_outlier_and_keeps_good_measurements() {
     for r in 0..gated.rows() {
         for c in 0..gated.cols() {
             let (g, d) = (gated.cell(r, c).unwrap(), dropped.cell(r, c).unwrap());
-            assert_eq!((g.altitude_in.to_bits(), g.variance_in2.to_bits(), g.count), (d.altitude_in.to_bits(), d.variance_in2.to_bits(), d.count), "cell {r}:{c}");
+            assert_eq!(
+                (g.altitude_in.to_bits(), g.variance_in2.to_bits(), g.count),
+                (d.altitude_in.to_bits(), d.variance_in2.to_bits(), d.count),
+                "cell {r}:{c}"
+            );
             assert_eq!(g.rejected, d.rejected + u32::from((r, c) == (row, col)), "cell {r}:{c}");
         }
     }
     assert!((gated.altitude(row, col).unwrap() + 5.0).abs() < 1.0, "the cell stays near the truth");
     // 2.5 sigma rejects about 1.2% of Gaussian measurements; allow 3%.
-    assert!((good_rejected as f64) < 0.03 * good_total as f64, "{good_rejected} of {good_total} good measurements rejected");
+    assert!(
+        (good_rejected as f64) < 0.03 * good_total as f64,
+        "{good_rejected} of {good_total} good measurements rejected"
+    );
 
     let (ungated, _, _, _) = run(ElevationMapParams::default().gate_sigma(None), &short);
     let (ungated_dropped, _, _, _) = run(ElevationMapParams::default().gate_sigma(None), &|_| None);

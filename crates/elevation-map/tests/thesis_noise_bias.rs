@@ -24,7 +24,14 @@ const SCANS: usize = 40;
 const GAUSSIAN_SEEDS: std::ops::RangeInclusive<u64> = 1..=5;
 
 fn walk(truth: &Terrain, ranging: Ranging, kind: NoiseKind, seed: u64) -> WalkerResult {
-    let cfg = WalkerConfig { scans: SCANS, seed, ranging, noise: RangeNoise::of_kind(kind), map: ElevationMapParams::listing(), ..Default::default() };
+    let cfg = WalkerConfig {
+        scans: SCANS,
+        seed,
+        ranging,
+        noise: RangeNoise::of_kind(kind),
+        map: ElevationMapParams::listing(),
+        ..Default::default()
+    };
     run_walker(&cfg, truth).unwrap()
 }
 
@@ -56,7 +63,10 @@ fn listing_noise_biases_the_map_high_and_gaussian_noise_does_not() {
     gauss_tracked /= GAUSSIAN_SEEDS.count() as f64;
     assert!(listing_bias - max_gauss >= 0.15, "listing {listing_bias:.4} vs gaussian max |bias| {max_gauss:.4}");
     let listing_tracked = lt.iter().sum::<f64>() / 3.0;
-    assert!(listing_tracked - gauss_tracked >= 0.2, "tracked mean error: listing {listing_tracked:.3}, gaussian {gauss_tracked:.3}");
+    assert!(
+        listing_tracked - gauss_tracked >= 0.2,
+        "tracked mean error: listing {listing_tracked:.3}, gaussian {gauss_tracked:.3}"
+    );
 }
 
 /// The cause: averaged over 40 scans, the listing generator's range error is
@@ -97,7 +107,10 @@ fn march_quantization_is_not_the_source_of_the_bias() {
     }
     let exact_listing = walk(&truth, Ranging::Exact, NoiseKind::Listing, 1).map_error.mean_in;
     assert!(exact_listing >= 0.25, "exact ranging, listing noise: bias {exact_listing:.4}");
-    let avg = |ranging| GAUSSIAN_SEEDS.map(|s| walk(&truth, ranging, NoiseKind::Gaussian, s).map_error.mean_in).sum::<f64>() / GAUSSIAN_SEEDS.count() as f64;
+    let avg = |ranging| {
+        GAUSSIAN_SEEDS.map(|s| walk(&truth, ranging, NoiseKind::Gaussian, s).map_error.mean_in).sum::<f64>()
+            / GAUSSIAN_SEEDS.count() as f64
+    };
     let (m, e) = (avg(Ranging::March), avg(Ranging::Exact));
     assert!((m - e).abs() < 0.1, "gaussian bias: march {m:.4}, exact {e:.4}");
 }

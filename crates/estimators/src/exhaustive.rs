@@ -39,7 +39,11 @@ impl ExhaustiveParams {
         positive(NAME, "resolution_in", self.resolution_in)?;
         positive(NAME, "refine_in", self.refine_in)?;
         if self.refine_in > self.resolution_in {
-            return Err(ParamError::new(NAME, "refine_in", format!("must be at most resolution_in ({}), got {}", self.resolution_in, self.refine_in)));
+            return Err(ParamError::new(
+                NAME,
+                "refine_in",
+                format!("must be at most resolution_in ({}), got {}", self.resolution_in, self.refine_in),
+            ));
         }
         in_range(NAME, "max_points", self.max_points, 9, 100_000_000)?;
         Ok(Exhaustive { params: self.clone() })
@@ -69,7 +73,14 @@ impl Exhaustive {
 
 /// The best point of the square grid `centre + (i, j) spacing`, `|i|, |j| <= n`,
 /// starting from `best` (already evaluated), with ties to the point nearest `anchor`.
-fn scan_square(search: &Search, centre: [f64; 2], spacing: f64, n: i64, anchor: [f64; 2], mut best: ([f64; 2], f64)) -> ([f64; 2], f64) {
+fn scan_square(
+    search: &Search,
+    centre: [f64; 2],
+    spacing: f64,
+    n: i64,
+    anchor: [f64; 2],
+    mut best: ([f64; 2], f64),
+) -> ([f64; 2], f64) {
     let distance = |p: [f64; 2]| (p[0] - anchor[0]).hypot(p[1] - anchor[1]);
     for j in -n..=n {
         for i in -n..=n {
@@ -105,7 +116,8 @@ impl Estimator for Exhaustive {
         let coarse = scan_square(&search, input.start, resolution, n, input.start, (input.start, phi0));
         search.record(coarse.0, coarse.1, resolution);
         let m = (resolution / p.refine_in).round() as i64;
-        let fine = if m > 1 { scan_square(&search, coarse.0, resolution / m as f64, m, input.start, coarse) } else { coarse };
+        let fine =
+            if m > 1 { scan_square(&search, coarse.0, resolution / m as f64, m, input.start, coarse) } else { coarse };
         if fine.0 != coarse.0 {
             search.record(fine.0, fine.1, resolution / m as f64);
         }
@@ -121,6 +133,9 @@ mod tests {
     fn refine_must_not_exceed_resolution() {
         let e = ExhaustiveParams { refine_in: 2.0, ..Default::default() }.check().unwrap_err();
         assert_eq!(e.param, "refine_in");
-        assert_eq!(ExhaustiveParams { window_scale: 0.0, ..Default::default() }.check().unwrap_err().param, "window_scale");
+        assert_eq!(
+            ExhaustiveParams { window_scale: 0.0, ..Default::default() }.check().unwrap_err().param,
+            "window_scale"
+        );
     }
 }

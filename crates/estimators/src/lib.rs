@@ -53,15 +53,18 @@ pub mod registry;
 mod search;
 
 pub use crate::core::{
-    Criterion, CriterionKind, DropoutPolicy, Estimate, Estimator, EstimatorError, Evaluation, ParamError, SearchInput, Status,
-    TrajectoryPoint,
+    Criterion, CriterionKind, DropoutPolicy, Estimate, Estimator, EstimatorError, Evaluation, ParamError, SearchInput,
+    Status, TrajectoryPoint,
 };
 pub use argmin_based::{
-    GaussNewtonEstimator, GaussNewtonParams, LbfgsEstimator, LbfgsParams, LineSearchKind, NelderMeadEstimator, NelderMeadParams,
-    ParticleSwarmEstimator, ParticleSwarmParams, SimulatedAnnealingEstimator, SimulatedAnnealingParams, OFF_MAP_COST,
+    GaussNewtonEstimator, GaussNewtonParams, LbfgsEstimator, LbfgsParams, LineSearchKind, NelderMeadEstimator,
+    NelderMeadParams, ParticleSwarmEstimator, ParticleSwarmParams, SimulatedAnnealingEstimator,
+    SimulatedAnnealingParams, OFF_MAP_COST,
 };
 pub use criteria::{HeightCriterion, RangeCriterion};
 pub use exhaustive::{Exhaustive, ExhaustiveParams};
 pub use gradient::{Newton, NewtonParams, QuadraticFit, ThesisNewton, ThesisNewtonParams};
-pub use grid::{ExpandingGrid, ExpandingGridParams, Grid, GridParams, ListingGrid, ListingGridParams, ThesisGrid, ThesisGridParams};
+pub use grid::{
+    ExpandingGrid, ExpandingGridParams, Grid, GridParams, ListingGrid, ListingGridParams, ThesisGrid, ThesisGridParams,
+};
 pub use registry::{all_defaults, describe, names, registry, EstimatorConfig, RegistryEntry};

@@ -28,7 +28,9 @@
 //! assert!(e.contains("did you mean `thesis-grid`?"), "{e}");
 //! ```
 
-use crate::argmin_based::{GaussNewtonParams, LbfgsParams, NelderMeadParams, ParticleSwarmParams, SimulatedAnnealingParams};
+use crate::argmin_based::{
+    GaussNewtonParams, LbfgsParams, NelderMeadParams, ParticleSwarmParams, SimulatedAnnealingParams,
+};
 use crate::core::{Estimator, EstimatorError};
 use crate::exhaustive::ExhaustiveParams;
 use crate::gradient::{NewtonParams, ThesisNewtonParams};
@@ -260,7 +262,10 @@ fn to_table<P: Serialize>(params: &P) -> toml::Table {
 
 /// Reads params `P` from `table` (no `kind`): an unknown key or a value of the
 /// wrong type is a `BadConfig` naming the key and listing the allowed ones.
-fn params_from_table<P: Default + Serialize + DeserializeOwned>(name: &'static str, table: &toml::Table) -> Result<P, EstimatorError> {
+fn params_from_table<P: Default + Serialize + DeserializeOwned>(
+    name: &'static str,
+    table: &toml::Table,
+) -> Result<P, EstimatorError> {
     let allowed = to_table(&P::default());
     let allowed_list = || allowed.keys().map(|k| format!("`{k}`")).collect::<Vec<_>>().join(", ");
     if let Some(key) = table.keys().find(|k| !allowed.contains_key(k.as_str())) {
@@ -274,7 +279,9 @@ fn params_from_table<P: Default + Serialize + DeserializeOwned>(name: &'static s
         });
         let message = e.to_string().trim().to_string();
         match key {
-            Some((k, v)) => bad(name, format!("parameter `{k}` = {v}: {message}; allowed parameters: {}", allowed_list())),
+            Some((k, v)) => {
+                bad(name, format!("parameter `{k}` = {v}: {message}; allowed parameters: {}", allowed_list()))
+            }
             None => bad(name, format!("{message}; allowed parameters: {}", allowed_list())),
         }
     })
@@ -328,7 +335,10 @@ mod tests {
         let e = EstimatorConfig::parse("grid:stepm=1").unwrap_err().to_string();
         assert!(e.contains("unknown parameter `stepm`") && e.contains("`sigma_scale`"), "{e}");
         // An integer is accepted for a float parameter.
-        assert_eq!(EstimatorConfig::parse("grid:sigma_scale=2").unwrap(), EstimatorConfig::Grid(GridParams { sigma_scale: 2.0, ..Default::default() }));
+        assert_eq!(
+            EstimatorConfig::parse("grid:sigma_scale=2").unwrap(),
+            EstimatorConfig::Grid(GridParams { sigma_scale: 2.0, ..Default::default() })
+        );
     }
 
     #[test]

@@ -16,7 +16,11 @@ impl<'a> Search<'a> {
     /// it as the first trajectory point with step `step_in`, and fails with
     /// [`EstimatorError::NoData`] where the start has no usable beam.
     pub(crate) fn start(input: &SearchInput<'a>, step_in: f64) -> Result<(Self, f64), EstimatorError> {
-        let mut search = Search { criterion: input.criterion, evaluations_before: input.criterion.evaluations(), trajectory: Vec::new() };
+        let mut search = Search {
+            criterion: input.criterion,
+            evaluations_before: input.criterion.evaluations(),
+            trajectory: Vec::new(),
+        };
         let phi = search.phi(input.start);
         if !phi.is_finite() {
             return Err(EstimatorError::NoData { x: input.start[0], y: input.start[1] });
@@ -53,7 +57,14 @@ impl<'a> Search<'a> {
 
     /// The estimate; a non-finite `phi` at the end overrides `status` with
     /// [`Status::LeftMap`].
-    pub(crate) fn finish(self, position: [f64; 2], phi: f64, iterations: u64, status: Status, covariance: Option<[[f64; 2]; 2]>) -> Estimate {
+    pub(crate) fn finish(
+        self,
+        position: [f64; 2],
+        phi: f64,
+        iterations: u64,
+        status: Status,
+        covariance: Option<[[f64; 2]; 2]>,
+    ) -> Estimate {
         let status = if phi.is_finite() { status } else { Status::LeftMap };
         Estimate {
             position,
@@ -86,7 +97,13 @@ pub(crate) fn non_negative(estimator: &'static str, param: &'static str, value: 
 }
 
 /// `value` must lie in `lo..=hi`.
-pub(crate) fn in_range<T: PartialOrd + std::fmt::Display>(estimator: &'static str, param: &'static str, value: T, lo: T, hi: T) -> Result<(), ParamError> {
+pub(crate) fn in_range<T: PartialOrd + std::fmt::Display>(
+    estimator: &'static str,
+    param: &'static str,
+    value: T,
+    lo: T,
+    hi: T,
+) -> Result<(), ParamError> {
     if value >= lo && value <= hi {
         Ok(())
     } else {

@@ -47,7 +47,11 @@ fn every_estimator_finds_the_bowl_minimum_from_inside_its_basin() {
         let e = run(&*config.build().unwrap(), &bowl, 3);
         let d = distance(e.position, MIN);
         if d > tol {
-            failures.push(format!("{}: {:?} is {d:.4} in from the minimum (tolerance {tol})", config.name(), e.position));
+            failures.push(format!(
+                "{}: {:?} is {d:.4} in from the minimum (tolerance {tol})",
+                config.name(),
+                e.position
+            ));
         }
         // The reported Phi and evaluation count are the criterion's own.
         assert_eq!(e.phi, bowl.phi(e.position), "{}", config.name());
@@ -75,7 +79,9 @@ fn same_bits(a: &Estimate, b: &Estimate) -> bool {
         && a.status == b.status
         && a.trajectory.len() == b.trajectory.len()
         && a.trajectory.iter().zip(&b.trajectory).all(|(p, q)| {
-            bits(p.position) == bits(q.position) && p.phi.to_bits() == q.phi.to_bits() && p.step_in.to_bits() == q.step_in.to_bits()
+            bits(p.position) == bits(q.position)
+                && p.phi.to_bits() == q.phi.to_bits()
+                && p.step_in.to_bits() == q.step_in.to_bits()
         })
 }
 
@@ -199,7 +205,13 @@ fn cli_parameters_reach_the_estimator() {
     assert_eq!(e.evaluations, 1 + 8 + 8 * 3);
     assert_eq!(e.iterations, 3);
     let c = EstimatorConfig::parse("lbfgs:line_search=hager-zhang").unwrap();
-    assert_eq!(c, EstimatorConfig::Lbfgs(estimators::LbfgsParams { line_search: estimators::LineSearchKind::HagerZhang, ..Default::default() }));
+    assert_eq!(
+        c,
+        EstimatorConfig::Lbfgs(estimators::LbfgsParams {
+            line_search: estimators::LineSearchKind::HagerZhang,
+            ..Default::default()
+        })
+    );
 }
 
 #[test]

@@ -225,7 +225,8 @@ fn bootstrap(groups: &[Vec<f64>], id: &str, stat: impl Fn(&[Vec<f64>]) -> f64) -
 /// it starts below, the largest when it never falls below. `groups` are the
 /// 0/1 outcomes per offset, `offsets` ascending.
 pub fn radius50(offsets: &[f64], groups: &[Vec<f64>]) -> f64 {
-    let rates: Vec<f64> = groups.iter().map(|g| if g.is_empty() { f64::NAN } else { g.iter().sum::<f64>() / g.len() as f64 }).collect();
+    let rates: Vec<f64> =
+        groups.iter().map(|g| if g.is_empty() { f64::NAN } else { g.iter().sum::<f64>() / g.len() as f64 }).collect();
     if rates.is_empty() {
         return f64::NAN;
     }
@@ -245,7 +246,8 @@ pub fn radius50(offsets: &[f64], groups: &[Vec<f64>]) -> f64 {
 /// The two-sided 97.5% quantile of Student's t with `df` degrees of freedom
 /// (tabulated for df 1 to 10; Hill's series, accurate to about 1e-4, beyond).
 pub fn t975(df: u64) -> f64 {
-    const TABLE: [f64; 10] = [12.706_205, 4.302_653, 3.182_446, 2.776_445, 2.570_582, 2.446_912, 2.364_624, 2.306_004, 2.262_157, 2.228_139];
+    const TABLE: [f64; 10] =
+        [12.706_205, 4.302_653, 3.182_446, 2.776_445, 2.570_582, 2.446_912, 2.364_624, 2.306_004, 2.262_157, 2.228_139];
     match df {
         0 => f64::NAN,
         1..=10 => TABLE[df as usize - 1],
@@ -255,7 +257,8 @@ pub fn t975(df: u64) -> f64 {
             let g1 = (z.powi(3) + z) / 4.0;
             let g2 = (5.0 * z.powi(5) + 16.0 * z.powi(3) + 3.0 * z) / 96.0;
             let g3 = (3.0 * z.powi(7) + 19.0 * z.powi(5) + 17.0 * z.powi(3) - 15.0 * z) / 384.0;
-            let g4 = (79.0 * z.powi(9) + 776.0 * z.powi(7) + 1482.0 * z.powi(5) - 1920.0 * z.powi(3) - 945.0 * z) / 92160.0;
+            let g4 =
+                (79.0 * z.powi(9) + 776.0 * z.powi(7) + 1482.0 * z.powi(5) - 1920.0 * z.powi(3) - 945.0 * z) / 92160.0;
             z + g1 / d + g2 / d.powi(2) + g3 / d.powi(3) + g4 / d.powi(4)
         }
     }
@@ -294,12 +297,16 @@ pub fn evaluate_lockin(claims: &[ClaimConfig], rows: &[Row], experiment: &str, s
                         && c.offset_max_in.is_none_or(|m| off <= m + 1e-9)
                         && c.ratio_min.is_none_or(|m| ratio >= m - 1e-9)
                         && c.ratio_max.is_none_or(|m| ratio <= m + 1e-9)
-                        && c.offset_xy_in.is_none_or(|o| (r.num("offset_dx_in") - o[0]).abs() < 1e-9 && (r.num("offset_dy_in") - o[1]).abs() < 1e-9)
+                        && c.offset_xy_in.is_none_or(|o| {
+                            (r.num("offset_dx_in") - o[0]).abs() < 1e-9 && (r.num("offset_dy_in") - o[1]).abs() < 1e-9
+                        })
                         && poses_ok(c.poses, r.num("true_x_in"), r.num("true_y_in"))
                 })
                 .collect();
             let locked = |r: &Row| r.get("locked_per_scan").as_bytes().get(k - 1) == Some(&b'1');
-            let error = |r: &Row| r.get("error_per_scan_in").split(';').nth(k - 1).and_then(|e| e.parse::<f64>().ok()).unwrap_or(f64::NAN);
+            let error = |r: &Row| {
+                r.get("error_per_scan_in").split(';').nth(k - 1).and_then(|e| e.parse::<f64>().ok()).unwrap_or(f64::NAN)
+            };
             let n = sel.len() as u64;
             match c.metric {
                 Metric::LockRate | Metric::StayRate => {
@@ -307,7 +314,10 @@ pub fn evaluate_lockin(claims: &[ClaimConfig], rows: &[Row], experiment: &str, s
                         .iter()
                         .filter(|r| match c.metric {
                             Metric::LockRate => locked(r),
-                            _ => (r.num("est_x_in") - r.num("ins_x_in")).abs() < 1e-9 && (r.num("est_y_in") - r.num("ins_y_in")).abs() < 1e-9,
+                            _ => {
+                                (r.num("est_x_in") - r.num("ins_x_in")).abs() < 1e-9
+                                    && (r.num("est_y_in") - r.num("ins_y_in")).abs() < 1e-9
+                            }
                         })
                         .count() as u64;
                     let v = if n == 0 { f64::NAN } else { hits as f64 / n as f64 };
@@ -315,19 +325,31 @@ pub fn evaluate_lockin(claims: &[ClaimConfig], rows: &[Row], experiment: &str, s
                 }
                 Metric::MedianError => {
                     let e: Vec<f64> = sel.iter().map(|r| error(r)).collect();
-                    let ci = if e.is_empty() { (f64::NAN, f64::NAN) } else { bootstrap(std::slice::from_ref(&e), &c.id, |g| quantile(&g[0], 0.5)) };
+                    let ci = if e.is_empty() {
+                        (f64::NAN, f64::NAN)
+                    } else {
+                        bootstrap(std::slice::from_ref(&e), &c.id, |g| quantile(&g[0], 0.5))
+                    };
                     result(c, experiment, scans, quantile(&e, 0.5), ci, n)
                 }
                 Metric::Radius50 => {
                     let mut by: BTreeMap<String, (f64, Vec<f64>)> = BTreeMap::new();
                     for r in &sel {
                         let o = r.num("offset_in");
-                        by.entry(format!("{o:020.9}")).or_insert_with(|| (o, Vec::new())).1.push(if locked(r) { 1.0 } else { 0.0 });
+                        by.entry(format!("{o:020.9}")).or_insert_with(|| (o, Vec::new())).1.push(if locked(r) {
+                            1.0
+                        } else {
+                            0.0
+                        });
                     }
                     let offsets: Vec<f64> = by.values().map(|v| v.0).collect();
                     let groups: Vec<Vec<f64>> = by.into_values().map(|v| v.1).collect();
                     let v = radius50(&offsets, &groups);
-                    let ci = if groups.is_empty() { (f64::NAN, f64::NAN) } else { bootstrap(&groups, &c.id, |g| radius50(&offsets, g)) };
+                    let ci = if groups.is_empty() {
+                        (f64::NAN, f64::NAN)
+                    } else {
+                        bootstrap(&groups, &c.id, |g| radius50(&offsets, g))
+                    };
                     result(c, experiment, scans, v, ci, n)
                 }
                 _ => result(c, experiment, scans, f64::NAN, (f64::NAN, f64::NAN), 0),
@@ -375,27 +397,45 @@ pub fn evaluate_mapping(claims: &[ClaimConfig], runs: &[RunRow], experiment: &st
         .iter()
         .map(|c| {
             let k = c.scan.unwrap_or(scans);
-            let sel: Vec<&RunRow> = runs.iter().filter(|r| num(r, "scan") as u32 == k && poses_ok(c.poses, num(r, "true_x_in"), num(r, "true_y_in"))).collect();
-            let cells: Vec<String> = runs.first().map(|r| r.keys().filter(|k| k.starts_with("error_") && k.ends_with("_in")).cloned().collect()).unwrap_or_default();
+            let sel: Vec<&RunRow> = runs
+                .iter()
+                .filter(|r| num(r, "scan") as u32 == k && poses_ok(c.poses, num(r, "true_x_in"), num(r, "true_y_in")))
+                .collect();
+            let cells: Vec<String> = runs
+                .first()
+                .map(|r| r.keys().filter(|k| k.starts_with("error_") && k.ends_with("_in")).cloned().collect())
+                .unwrap_or_default();
             let values: Vec<(String, f64)> = sel
                 .iter()
-                .map(|r| (format!("{}/{}", r.get("pose_set").map_or("", |s| s.as_str()), r.get("pose_index").map_or("", |s| s.as_str())), match c.metric {
-                    Metric::CellError => num(r, &cell_column(&cell_label(c.cell.as_deref().unwrap_or("")))),
-                    Metric::CellAbsError => num(r, &cell_column(&cell_label(c.cell.as_deref().unwrap_or("")))).abs(),
-                    Metric::MeanAbsCellError => {
-                        let v: Vec<f64> = cells.iter().map(|k| num(r, k).abs()).filter(|v| v.is_finite()).collect();
-                        if v.is_empty() {
-                            f64::NAN
-                        } else {
-                            v.iter().sum::<f64>() / v.len() as f64
-                        }
-                    }
-                    Metric::RawSd => num(r, "raw_sd_in"),
-                    Metric::MapBias => num(r, "map_bias_in"),
-                    Metric::MapRms => num(r, "map_rms_in"),
-                    Metric::PositionError => num(r, "position_error_in"),
-                    _ => f64::NAN,
-                }))
+                .map(|r| {
+                    (
+                        format!(
+                            "{}/{}",
+                            r.get("pose_set").map_or("", |s| s.as_str()),
+                            r.get("pose_index").map_or("", |s| s.as_str())
+                        ),
+                        match c.metric {
+                            Metric::CellError => num(r, &cell_column(&cell_label(c.cell.as_deref().unwrap_or("")))),
+                            Metric::CellAbsError => {
+                                num(r, &cell_column(&cell_label(c.cell.as_deref().unwrap_or("")))).abs()
+                            }
+                            Metric::MeanAbsCellError => {
+                                let v: Vec<f64> =
+                                    cells.iter().map(|k| num(r, k).abs()).filter(|v| v.is_finite()).collect();
+                                if v.is_empty() {
+                                    f64::NAN
+                                } else {
+                                    v.iter().sum::<f64>() / v.len() as f64
+                                }
+                            }
+                            Metric::RawSd => num(r, "raw_sd_in"),
+                            Metric::MapBias => num(r, "map_bias_in"),
+                            Metric::MapRms => num(r, "map_rms_in"),
+                            Metric::PositionError => num(r, "position_error_in"),
+                            _ => f64::NAN,
+                        },
+                    )
+                })
                 .filter(|(_, v)| v.is_finite())
                 .collect();
             // Runs at one pose share its terrain: average them, then the
@@ -448,7 +488,16 @@ pub fn table(results: &[ClaimResult], link: Option<&dyn Fn(&str) -> String>) -> 
             "reproduced" | "confirmed" => format!("**{}**", r.verdict),
             v => format!("*{v}*"),
         };
-        let _ = write!(s, "| {} | {} | {} | {} | {} | {} | {verdict} |", r.id, cell(&r.text), cell(&r.thesis), r.figure(), r.n, cell(&r.expected));
+        let _ = write!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {verdict} |",
+            r.id,
+            cell(&r.text),
+            cell(&r.thesis),
+            r.figure(),
+            r.n,
+            cell(&r.expected)
+        );
         if let Some(link) = link {
             let mut links = vec![format!("[{}]({})", r.experiment, link(&r.experiment))];
             for e in &r.explained_by {
@@ -467,7 +516,14 @@ pub fn table(results: &[ClaimResult], link: Option<&dyn Fn(&str) -> String>) -> 
 pub fn explanations(results: &[ClaimResult]) -> String {
     let mut s = String::new();
     for r in results.iter().filter(|r| !r.explanation.is_empty()) {
-        let by = if r.explained_by.is_empty() { String::new() } else { format!(" (shown by {})", r.explained_by.iter().map(|e| format!("[{e}](#{})", e.to_lowercase())).collect::<Vec<_>>().join(", ")) };
+        let by = if r.explained_by.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " (shown by {})",
+                r.explained_by.iter().map(|e| format!("[{e}](#{})", e.to_lowercase())).collect::<Vec<_>>().join(", ")
+            )
+        };
         let _ = writeln!(s, "- **{}** ({}): {}{by}\n", r.id, r.verdict, r.explanation.trim());
     }
     s
@@ -493,7 +549,16 @@ mod tests {
 
     #[test]
     fn t_quantiles_match_tables() {
-        for (df, t) in [(1, 12.7062), (2, 4.3027), (3, 3.1824), (5, 2.5706), (10, 2.2281), (11, 2.2010), (31, 2.0395), (127, 1.9788)] {
+        for (df, t) in [
+            (1, 12.7062),
+            (2, 4.3027),
+            (3, 3.1824),
+            (5, 2.5706),
+            (10, 2.2281),
+            (11, 2.2010),
+            (31, 2.0395),
+            (127, 1.9788),
+        ] {
             assert!((t975(df) - t).abs() < 2e-3, "df {df}: {} vs {t}", t975(df));
         }
     }

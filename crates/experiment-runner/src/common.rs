@@ -76,7 +76,11 @@ impl WorldArgs {
         let terrain = build_terrain(&self.terrain, Some(self.seed))?;
         let mut scanner = Scanner::new(pattern, ranging);
         scanner.max_range_in = self.max_range;
-        let noise = RangeNoise { kind, variance, quantize_in: self.quantize.then_some(terrain_sim::noise::ERIM_RANGE_RESOLUTION_IN) };
+        let noise = RangeNoise {
+            kind,
+            variance,
+            quantize_in: self.quantize.then_some(terrain_sim::noise::ERIM_RANGE_RESOLUTION_IN),
+        };
         let world = World { terrain, scanner, noise, pose, seed: self.seed };
         world.check_pose_sees_the_map()?;
         Ok(world)
@@ -109,7 +113,11 @@ pub fn parse_pair(text: &str, what: &str) -> Result<[f64; 2]> {
     }
     let mut out = [0.0; 2];
     for (o, p) in out.iter_mut().zip(&parts) {
-        *o = p.parse::<f64>().ok().filter(|v| v.is_finite()).with_context(|| format!("{what} `{text}`: `{p}` is not a finite number"))?;
+        *o = p
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .with_context(|| format!("{what} `{text}`: `{p}` is not a finite number"))?;
     }
     Ok(out)
 }

@@ -71,7 +71,13 @@ fn listing() -> String {
 
 impl Default for WorldConfig {
     fn default() -> Self {
-        WorldConfig { pattern: thesis(), ranging: Ranging::March, noise: NoiseKind::Gaussian, noise_constants: listing(), quantize: false }
+        WorldConfig {
+            pattern: thesis(),
+            ranging: Ranging::March,
+            noise: NoiseKind::Gaussian,
+            noise_constants: listing(),
+            quantize: false,
+        }
     }
 }
 
@@ -487,7 +493,15 @@ impl ClaimConfig {
             }
         }
         if !lockin {
-            for (k, set) in [("estimator", self.estimator.is_some()), ("sigma_in", self.sigma_in.is_some()), ("offset_min_in", self.offset_min_in.is_some()), ("offset_max_in", self.offset_max_in.is_some()), ("ratio_min", self.ratio_min.is_some()), ("ratio_max", self.ratio_max.is_some()), ("offset_xy_in", self.offset_xy_in.is_some())] {
+            for (k, set) in [
+                ("estimator", self.estimator.is_some()),
+                ("sigma_in", self.sigma_in.is_some()),
+                ("offset_min_in", self.offset_min_in.is_some()),
+                ("offset_max_in", self.offset_max_in.is_some()),
+                ("ratio_min", self.ratio_min.is_some()),
+                ("ratio_max", self.ratio_max.is_some()),
+                ("offset_xy_in", self.offset_xy_in.is_some()),
+            ] {
                 if set {
                     bail!("`claims` {id}: `{k}` selects lock-in trials; a mapping experiment has none");
                 }
@@ -524,7 +538,8 @@ fn validate_claims(claims: &[ClaimConfig], lockin: bool, scans: u32) -> Result<(
 
 /// Reads and fully validates an experiment file.
 pub fn load(path: &Path) -> Result<Experiment> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("experiment file {}: cannot read", path.display()))?;
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("experiment file {}: cannot read", path.display()))?;
     parse(&text, &path.display().to_string())
 }
 
@@ -546,7 +561,9 @@ fn from_table<T: serde::de::DeserializeOwned>(table: toml::Table, source: &str) 
 
 /// Parses and validates experiment text; `source` names it in errors.
 pub fn parse(text: &str, source: &str) -> Result<Experiment> {
-    let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| anyhow::anyhow!("{source}: TOML syntax error: {}", one_line(&e.to_string())))?;
+    let mut table: toml::Table = text
+        .parse()
+        .map_err(|e: toml::de::Error| anyhow::anyhow!("{source}: TOML syntax error: {}", one_line(&e.to_string())))?;
     let kind = match table.remove("kind") {
         Some(toml::Value::String(k)) => k,
         Some(other) => bail!("{source}: key `kind` = {other}: must be \"lock-in\" or \"mapping\""),
@@ -561,7 +578,8 @@ pub fn parse(text: &str, source: &str) -> Result<Experiment> {
     let header: Header = from_table(head, source)?;
     let with_header_keys = |e: anyhow::Error| {
         let m = e.to_string();
-        let top_level = m.split("key `").nth(1).and_then(|r| r.split('`').next()).is_some_and(|path| !path.contains('.'));
+        let top_level =
+            m.split("key `").nth(1).and_then(|r| r.split('`').next()).is_some_and(|path| !path.contains('.'));
         if m.contains("unknown field") && top_level {
             anyhow::anyhow!("{m} (and the header keys `name`, `suite`, `description`, `seed`, `kind`)")
         } else {
@@ -587,7 +605,11 @@ pub fn parse(text: &str, source: &str) -> Result<Experiment> {
 
 /// Folds a multi-line message (toml's snippets) into one line.
 fn one_line(s: &str) -> String {
-    s.lines().map(str::trim).filter(|l| !l.is_empty() && !l.starts_with('|') && !l.chars().all(|c| c == '^' || c == ' ')).collect::<Vec<_>>().join(" ")
+    s.lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && !l.starts_with('|') && !l.chars().all(|c| c == '^' || c == ' '))
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 fn positive(what: &str, v: f64) -> Result<()> {
@@ -662,7 +684,9 @@ impl LockInConfig {
         for s in &self.sigmas_in {
             positive("sigmas_in", *s)?;
         }
-        let ways = usize::from(self.offset_grid.is_some()) + usize::from(!self.offsets_in.is_empty()) + usize::from(!self.offsets_xy_in.is_empty());
+        let ways = usize::from(self.offset_grid.is_some())
+            + usize::from(!self.offsets_in.is_empty())
+            + usize::from(!self.offsets_xy_in.is_empty());
         if ways > 1 {
             bail!("give one of `offsets_in` (with `directions`), `offset_grid` and `offsets_xy_in`, not several");
         }
@@ -672,7 +696,9 @@ impl LockInConfig {
             }
         }
         match (&self.offset_grid, self.offsets_in.is_empty()) {
-            (None, true) if self.offsets_xy_in.is_empty() => bail!("`offsets_in` is empty: give offset magnitudes, an `offset_grid` or `offsets_xy_in`"),
+            (None, true) if self.offsets_xy_in.is_empty() => {
+                bail!("`offsets_in` is empty: give offset magnitudes, an `offset_grid` or `offsets_xy_in`")
+            }
             (None, true) => {}
             (Some(_), false) => unreachable!(),
             (Some(g), true) => {
@@ -692,7 +718,9 @@ impl LockInConfig {
                 }
                 match &self.directions {
                     Directions::Even(0) => bail!("`directions` = 0: must be at least 1 (or \"random\")"),
-                    Directions::Random(s) if s != "random" => bail!("`directions` = {s:?}: must be a count or \"random\""),
+                    Directions::Random(s) if s != "random" => {
+                        bail!("`directions` = {s:?}: must be a count or \"random\"")
+                    }
                     _ => {}
                 }
             }
@@ -718,7 +746,11 @@ impl LockInConfig {
         for c in &self.claims {
             if let Some(e) = &c.estimator {
                 if !estimators.iter().any(|(l, _)| l == e) {
-                    bail!("`claims` {}: estimator `{e}` is not among the experiment's estimators ({})", c.id, estimators.iter().map(|(l, _)| l.as_str()).collect::<Vec<_>>().join(", "));
+                    bail!(
+                        "`claims` {}: estimator `{e}` is not among the experiment's estimators ({})",
+                        c.id,
+                        estimators.iter().map(|(l, _)| l.as_str()).collect::<Vec<_>>().join(", ")
+                    );
                 }
             }
         }
@@ -781,7 +813,9 @@ fn parse_cell_eq(a: &str, b: &str) -> bool {
 pub fn validate_poses(poses: Option<&PosesConfig>) -> Result<()> {
     match poses {
         None => {}
-        Some(PosesConfig::Named(n)) if n != "reference" => bail!("`poses` = {n:?}: must be \"reference\", a list of poses or {{ sample = N, seed = S }}"),
+        Some(PosesConfig::Named(n)) if n != "reference" => {
+            bail!("`poses` = {n:?}: must be \"reference\", a list of poses or {{ sample = N, seed = S }}")
+        }
         Some(PosesConfig::List(l)) if l.is_empty() => bail!("`poses` is empty"),
         Some(PosesConfig::List(l)) => {
             for p in l {
@@ -830,7 +864,10 @@ impl MappingConfig {
             crate::mapping::parse_cell(cell).context("`cells`")?;
         }
         if let Some(c) = &self.correction {
-            EstimatorConfig::parse(&c.estimator).context("`correction.estimator`")?.build().context("`correction.estimator`")?;
+            EstimatorConfig::parse(&c.estimator)
+                .context("`correction.estimator`")?
+                .build()
+                .context("`correction.estimator`")?;
             positive("correction.sigma_in", c.sigma_in)?;
         }
         if self.repeats == 0 || self.repeats > 10_000 {
@@ -841,7 +878,11 @@ impl MappingConfig {
         for c in &self.claims {
             if let Some(cell) = &c.cell {
                 if !self.cells.iter().any(|t| parse_cell_eq(t, cell)) {
-                    bail!("`claims` {}: cell `{cell}` is not among the tracked `cells` ({})", c.id, self.cells.join(", "));
+                    bail!(
+                        "`claims` {}: cell `{cell}` is not among the tracked `cells` ({})",
+                        c.id,
+                        self.cells.join(", ")
+                    );
                 }
             }
         }

@@ -24,7 +24,12 @@ pub fn sibling(path: &Path, suffix: &str) -> PathBuf {
 }
 
 fn describe(t: &Terrain) -> String {
-    let params: Vec<String> = t.params().iter().filter(|p| p.name.starts_with("rand") || p.name == "seed").map(|p| format!("{}={}", p.name, p.value)).collect();
+    let params: Vec<String> = t
+        .params()
+        .iter()
+        .filter(|p| p.name.starts_with("rand") || p.name == "seed")
+        .map(|p| format!("{}={}", p.name, p.value))
+        .collect();
     if params.is_empty() {
         t.name().to_string()
     } else {
@@ -99,7 +104,13 @@ pub fn terrain_oblique(t: &Terrain, path: &Path) -> Result<()> {
 
 /// log10(1 + Phi) of the first frame on a window around the truth as a colour map,
 /// with the search's trajectory, the truth, the INS start and the estimate.
-pub fn phi_landscape(setup: &TrialSetup, frames: &TrialFrames, outcome: &TrialOutcome, estimator: &str, path: &Path) -> Result<()> {
+pub fn phi_landscape(
+    setup: &TrialSetup,
+    frames: &TrialFrames,
+    outcome: &TrialOutcome,
+    estimator: &str,
+    path: &Path,
+) -> Result<()> {
     let truth = outcome.true_position;
     let reach = outcome
         .trajectory
@@ -110,7 +121,8 @@ pub fn phi_landscape(setup: &TrialSetup, frames: &TrialFrames, outcome: &TrialOu
     let n = ((2.0 * half).min(120.0) as usize) + 1;
     let step = 2.0 * half / (n - 1) as f64;
     let prepared = setup.scanner.prepare(&setup.true_pose);
-    let criterion = setup.criterion.build(setup.map, &prepared, &frames.frames()[0], setup.true_pose.z_in, setup.dropouts);
+    let criterion =
+        setup.criterion.build(setup.map, &prepared, &frames.frames()[0], setup.true_pose.z_in, setup.dropouts);
     let mut values = Vec::with_capacity(n * n);
     for i in 0..n {
         let y = truth[1] - half + i as f64 * step;
@@ -139,8 +151,16 @@ pub fn phi_landscape(setup: &TrialSetup, frames: &TrialFrames, outcome: &TrialOu
         .colormap(ColorMap::Viridis)
         .overlay(Overlay::new(path_points).color(palette::VERMILLION).marker(Marker::Circle).width(3).label(estimator))
         .point(LabelledPoint::new(truth[0], truth[1], "truth").color(palette::SKY_BLUE).marker(Marker::Cross))
-        .point(LabelledPoint::new(outcome.ins_position[0], outcome.ins_position[1], "INS").color(palette::ORANGE).marker(Marker::Square))
-        .point(LabelledPoint::new(outcome.estimate[0], outcome.estimate[1], "estimate").color(palette::VERMILLION).marker(Marker::Triangle))
+        .point(
+            LabelledPoint::new(outcome.ins_position[0], outcome.ins_position[1], "INS")
+                .color(palette::ORANGE)
+                .marker(Marker::Square),
+        )
+        .point(
+            LabelledPoint::new(outcome.estimate[0], outcome.estimate[1], "estimate")
+                .color(palette::VERMILLION)
+                .marker(Marker::Triangle),
+        )
         .size(1200, 1000)
         .save(path)?;
     Ok(())

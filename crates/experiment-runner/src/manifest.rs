@@ -53,7 +53,11 @@ pub fn experiment_hash(text: &str, quick: bool) -> String {
 
 /// The current git revision, if the working directory is in a git repository.
 pub fn git_revision() -> Option<String> {
-    let out = std::process::Command::new("git").args(["rev-parse", "HEAD"]).stderr(std::process::Stdio::null()).output().ok()?;
+    let out = std::process::Command::new("git")
+        .args(["rev-parse", "HEAD"])
+        .stderr(std::process::Stdio::null())
+        .output()
+        .ok()?;
     out.status.success().then(|| String::from_utf8_lossy(&out.stdout).trim().to_string())
 }
 
@@ -88,7 +92,13 @@ impl Manifest {
     /// The manifest of a run starting now: the experiment and its text from
     /// `loaded`, identified by `hash`, run with `opts` on `threads` threads,
     /// `trials` trials (or scans) in this directory.
-    pub fn begin(loaded: &crate::run::LoadedExperiment, hash: String, opts: &crate::run::RunOptions, threads: usize, trials: u64) -> Manifest {
+    pub fn begin(
+        loaded: &crate::run::LoadedExperiment,
+        hash: String,
+        opts: &crate::run::RunOptions,
+        threads: usize,
+        trials: u64,
+    ) -> Manifest {
         let header = loaded.experiment.header();
         Manifest {
             experiment: header.name.clone(),
@@ -114,7 +124,9 @@ impl Manifest {
     pub fn read(dir: &Path) -> Result<Option<Manifest>> {
         let p = dir.join("manifest.json");
         match std::fs::read_to_string(&p) {
-            Ok(t) => Ok(Some(serde_json::from_str(&t).with_context(|| format!("{}: not a driftlock manifest", p.display()))?)),
+            Ok(t) => Ok(Some(
+                serde_json::from_str(&t).with_context(|| format!("{}: not a driftlock manifest", p.display()))?,
+            )),
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
             Err(e) => Err(e).with_context(|| format!("cannot read {}", p.display())),
         }

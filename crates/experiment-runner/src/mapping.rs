@@ -13,7 +13,10 @@ use crate::run::{prepare_dir, scanner_and_noise, LoadedExperiment, RunOptions};
 use crate::trial::mix_seed;
 use anyhow::{bail, Context, Result};
 use driftlock_plots::{palette, ColorMap, HeatMap, LegendPosition, LineChart, Marker, PanelGrid, RefLine, Series};
-use elevation_map::{run_walker, run_walker_with, ElevationMapParams, TrackedCell, UnobservedCells, VarianceModel, WalkerConfig, WalkerResult};
+use elevation_map::{
+    run_walker, run_walker_with, ElevationMapParams, TrackedCell, UnobservedCells, VarianceModel, WalkerConfig,
+    WalkerResult,
+};
 use estimators::{CriterionKind, DropoutPolicy, Estimator, EstimatorConfig, SearchInput};
 use serde_json::json;
 use std::collections::BTreeMap;
@@ -81,7 +84,17 @@ pub struct MappingSetup {
 impl MappingSetup {
     /// Builds a walker from its parts and checks it.
     #[allow(clippy::too_many_arguments)]
-    pub fn new(truth: Terrain, scanner: &Scanner, noise: RangeNoise, pose: Pose, scans: usize, variance: &str, gate: Option<f64>, cells: &[TrackedCell], seed: u64) -> Result<Self> {
+    pub fn new(
+        truth: Terrain,
+        scanner: &Scanner,
+        noise: RangeNoise,
+        pose: Pose,
+        scans: usize,
+        variance: &str,
+        gate: Option<f64>,
+        cells: &[TrackedCell],
+        seed: u64,
+    ) -> Result<Self> {
         let map = map_params(variance, gate)?;
         let gate = map.check_ref().map_err(|e| anyhow::anyhow!("{e}"))?.gate_sigma();
         let walker = WalkerConfig {
@@ -106,7 +119,17 @@ impl MappingSetup {
         let (scanner, noise) = scanner_and_noise(&c.world)?;
         let pose = pose_from_vec(&c.pose).context("`pose`")?;
         let cells = c.cells.iter().map(|s| parse_cell(s)).collect::<Result<Vec<_>>>().context("`cells`")?;
-        let mut setup = MappingSetup::new(truth, &scanner, noise, pose, c.scans as usize, &c.variance, c.gate, &cells, c.header.seed)?;
+        let mut setup = MappingSetup::new(
+            truth,
+            &scanner,
+            noise,
+            pose,
+            c.scans as usize,
+            &c.variance,
+            c.gate,
+            &cells,
+            c.header.seed,
+        )?;
         setup.walker.step_in = c.step_in;
         setup.walker.ins_offset_in = c.ins_offset_in;
         if let Some(k) = &c.correction {
@@ -142,8 +165,19 @@ impl MappingSetup {
                     };
                     // The attitude is known; rays are relative to the position.
                     let prepared = ctx.scanner.prepare(&ctx.ins_pose);
-                    let criterion = corr.criterion.build(&self.truth, &prepared, ctx.ranges, ctx.ins_pose.z_in, DropoutPolicy::default());
-                    let input = SearchInput { criterion: criterion.as_ref(), start, sigma_in: corr.sigma_in, seed: mix_seed(seed, ctx.frame_index) };
+                    let criterion = corr.criterion.build(
+                        &self.truth,
+                        &prepared,
+                        ctx.ranges,
+                        ctx.ins_pose.z_in,
+                        DropoutPolicy::default(),
+                    );
+                    let input = SearchInput {
+                        criterion: criterion.as_ref(),
+                        start,
+                        sigma_in: corr.sigma_in,
+                        seed: mix_seed(seed, ctx.frame_index),
+                    };
                     let position = corr.estimator.estimate(&input).map(|e| e.position).unwrap_or(start);
                     last = Some(position);
                     ctx.ins_pose.with_xy(position[0], position[1])
@@ -158,12 +192,23 @@ impl MappingSetup {
 /// itself, the thesis's pre-stored map) or `built:N` (N stationary scans at
 /// the true pose fused with the listing's filter, unobserved cells read as
 /// altitude 0 as the thesis's no-pre-stored-map run initialised them).
-pub fn stored_map(spec: &str, truth: &Terrain, scanner: &Scanner, noise: &RangeNoise, pose: &Pose, seed: u64) -> Result<Terrain> {
+pub fn stored_map(
+    spec: &str,
+    truth: &Terrain,
+    scanner: &Scanner,
+    noise: &RangeNoise,
+    pose: &Pose,
+    seed: u64,
+) -> Result<Terrain> {
     if spec == "truth" {
         return Ok(truth.clone());
     }
-    let n: usize = spec.strip_prefix("built:").and_then(|n| n.parse().ok()).with_context(|| format!("map `{spec}`: must be truth or built:N"))?;
-    let setup = MappingSetup::new(truth.clone(), scanner, *noise, *pose, n, "listing", None, &[], mix_seed(seed, 0x006d_6170))?;
+    let n: usize = spec
+        .strip_prefix("built:")
+        .and_then(|n| n.parse().ok())
+        .with_context(|| format!("map `{spec}`: must be truth or built:N"))?;
+    let setup =
+        MappingSetup::new(truth.clone(), scanner, *noise, *pose, n, "listing", None, &[], mix_seed(seed, 0x006d_6170))?;
     Ok(setup.run()?.map.to_terrain(UnobservedCells::Zero))
 }
 
@@ -278,15 +323,21 @@ pub fn draw_walker_plots(dir: &Path, truth: &Terrain, subtitle: &str) -> Result<
             .values()
             .map(|(cell, rows)| {
                 let filtered: Vec<(f64, f64)> = rows.iter().filter_map(|r| r.filtered.map(|f| (r.scan, f))).collect();
-                let sd: Vec<f64> = rows.iter().filter(|r| r.filtered.is_some()).map(|r| r.variance.unwrap_or(0.0).sqrt()).collect();
+                let sd: Vec<f64> =
+                    rows.iter().filter(|r| r.filtered.is_some()).map(|r| r.variance.unwrap_or(0.0).sqrt()).collect();
                 let lo = filtered.iter().zip(&sd).map(|((_, f), s)| f - s).collect();
                 let hi = filtered.iter().zip(&sd).map(|((_, f), s)| f + s).collect();
                 let raw: Vec<(f64, f64)> = rows.iter().filter_map(|r| r.raw.map(|v| (r.scan, v))).collect();
                 let truth_alt = rows.first().map_or(f64::NAN, |r| r.truth);
                 let label = cell.replace("beam", "beam ");
-                let mut chart = LineChart::new(format!("cell of {label}")).x_label("scan").y_label("altitude (in)").legend(LegendPosition::UpperRight);
-                chart = chart.series(Series::points("raw measurement", raw).color(palette::SKY_BLUE).marker(Marker::Circle));
-                chart = chart.series(Series::line("filtered (±1 sd)", filtered).band(lo, hi).color(palette::VERMILLION));
+                let mut chart = LineChart::new(format!("cell of {label}"))
+                    .x_label("scan")
+                    .y_label("altitude (in)")
+                    .legend(LegendPosition::UpperRight);
+                chart = chart
+                    .series(Series::points("raw measurement", raw).color(palette::SKY_BLUE).marker(Marker::Circle));
+                chart =
+                    chart.series(Series::line("filtered (±1 sd)", filtered).band(lo, hi).color(palette::VERMILLION));
                 if truth_alt.is_finite() {
                     chart = chart.ref_line(RefLine::horizontal(truth_alt).label("truth"));
                 }
@@ -295,14 +346,19 @@ pub fn draw_walker_plots(dir: &Path, truth: &Terrain, subtitle: &str) -> Result<
             .collect();
         let n = panels.len();
         let cols = n.min(3);
-        let grid = PanelGrid::new(format!("Filtered altitude against scan\n{subtitle}"), cols).panels(panels).size(560 * cols as u32, 440 * n.div_ceil(cols) as u32 + 60);
+        let grid = PanelGrid::new(format!("Filtered altitude against scan\n{subtitle}"), cols)
+            .panels(panels)
+            .size(560 * cols as u32, 440 * n.div_ceil(cols) as u32 + 60);
         grid.save_png_and_svg(dir.join("cells"))?;
         out.push((PathBuf::from("cells.png"), "Filtered altitude of the tracked cells against scan, ±1 filter standard deviation, raw measurements as points and the true altitude as a line (the thesis's Figures 10-15)".to_string()));
     }
 
     let (alt, var) = read_map(&dir.join("map.csv"), truth.rows(), truth.cols())?;
     // Crop to the observed cells, with a margin of two cells.
-    let observed: Vec<(usize, usize)> = (0..truth.rows()).flat_map(|r| (0..truth.cols()).map(move |c| (r, c))).filter(|(r, c)| !alt[r * truth.cols() + c].is_nan()).collect();
+    let observed: Vec<(usize, usize)> = (0..truth.rows())
+        .flat_map(|r| (0..truth.cols()).map(move |c| (r, c)))
+        .filter(|(r, c)| !alt[r * truth.cols() + c].is_nan())
+        .collect();
     if observed.is_empty() {
         return Ok(out);
     }
@@ -311,7 +367,9 @@ pub fn draw_walker_plots(dir: &Path, truth: &Terrain, subtitle: &str) -> Result<
     let c0 = observed.iter().map(|p| p.1).min().unwrap_or(0).saturating_sub(2);
     let c1 = (observed.iter().map(|p| p.1).max().unwrap_or(0) + 3).min(truth.cols());
     let (nr, nc) = (r1 - r0, c1 - c0);
-    let crop = |f: &dyn Fn(usize, usize) -> f64| -> Vec<f64> { (r0..r1).flat_map(|r| (c0..c1).map(move |c| (r, c))).map(|(r, c)| f(r, c)).collect() };
+    let crop = |f: &dyn Fn(usize, usize) -> f64| -> Vec<f64> {
+        (r0..r1).flat_map(|r| (c0..c1).map(move |c| (r, c))).map(|(r, c)| f(r, c)).collect()
+    };
     let err = crop(&|r, c| alt[r * truth.cols() + c] - truth.cell_altitude_raw(r, c));
     let sd = crop(&|r, c| var[r * truth.cols() + c].sqrt());
     let cell = truth.cell_in();
@@ -330,7 +388,11 @@ pub fn draw_walker_plots(dir: &Path, truth: &Terrain, subtitle: &str) -> Result<
         .value_range(-max_err, max_err)
         .size(1100, 900)
         .save_png_and_svg(dir.join("map_error"))?;
-    out.push((PathBuf::from("map_error.png"), "Altitude error of the filtered map against the truth over the observed cells (grey: never observed)".to_string()));
+    out.push((
+        PathBuf::from("map_error.png"),
+        "Altitude error of the filtered map against the truth over the observed cells (grey: never observed)"
+            .to_string(),
+    ));
     HeatMap::new(nr, nc, sd)
         .title(format!("Filter standard deviation\n{subtitle}"))
         .extent(x_min, x_max, y_min, y_max)
@@ -342,15 +404,29 @@ pub fn draw_walker_plots(dir: &Path, truth: &Terrain, subtitle: &str) -> Result<
         .colormap(ColorMap::Viridis)
         .size(1100, 900)
         .save_png_and_svg(dir.join("map_std"))?;
-    out.push((PathBuf::from("map_std.png"), "Standard deviation of the filtered altitude, sqrt(P), over the observed cells".to_string()));
+    out.push((
+        PathBuf::from("map_std.png"),
+        "Standard deviation of the filtered altitude, sqrt(P), over the observed cells".to_string(),
+    ));
     Ok(out)
 }
 
 /// A one-line description of the walker for titles.
 pub fn subtitle(summary: &serde_json::Value) -> String {
     let s = |k: &str| summary[k].as_str().unwrap_or("?").to_string();
-    let corr = summary["correction"].get("estimator").and_then(|e| e.as_str()).map(|e| format!(", pose corrected by {e}")).unwrap_or_default();
-    format!("{} scans, {} terrain, {} ranging, {} noise, {} variance{corr}", summary["scans"], s("terrain"), s("ranging"), s("noise"), s("variance"))
+    let corr = summary["correction"]
+        .get("estimator")
+        .and_then(|e| e.as_str())
+        .map(|e| format!(", pose corrected by {e}"))
+        .unwrap_or_default();
+    format!(
+        "{} scans, {} terrain, {} ranging, {} noise, {} variance{corr}",
+        summary["scans"],
+        s("terrain"),
+        s("ranging"),
+        s("noise"),
+        s("variance")
+    )
 }
 
 fn f2(v: &serde_json::Value) -> String {
@@ -358,11 +434,19 @@ fn f2(v: &serde_json::Value) -> String {
 }
 
 /// The walker's report section from `summary.json` and the figures.
-pub fn walker_report(title: &str, description: &str, summary: &serde_json::Value, figures: &[(PathBuf, String)]) -> String {
+pub fn walker_report(
+    title: &str,
+    description: &str,
+    summary: &serde_json::Value,
+    figures: &[(PathBuf, String)],
+) -> String {
     let mut s = format!("# {title}\n\n{description}\n\n{}.\n\n", subtitle(summary));
     s += "| tracked cell | elevation (deg) | true altitude (in) | filtered (in) | final error (in) | filter sd (in) | measurements | raw error sd (in) | thesis final error (in) |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
     for t in summary["tracked"].as_array().into_iter().flatten() {
-        let thesis = t["beam"].as_u64().and_then(|b| THESIS_STATIONARY.0.iter().find(|(n, _)| *n as u64 == b)).map_or("–".into(), |(_, e)| format!("{e}"));
+        let thesis = t["beam"]
+            .as_u64()
+            .and_then(|b| THESIS_STATIONARY.0.iter().find(|(n, _)| *n as u64 == b))
+            .map_or("–".into(), |(_, e)| format!("{e}"));
         let _ = writeln!(
             s,
             "| {} | {} | {} | {} | {} | {} | {} | {} | {thesis} |",
@@ -395,7 +479,12 @@ pub fn walker_report(title: &str, description: &str, summary: &serde_json::Value
         f2(&m["max_abs_in"])
     );
     for (png, caption) in figures {
-        let _ = writeln!(s, "![{caption}]({})\n\n*{caption}.* ([SVG]({}))\n", png.display(), png.with_extension("svg").display());
+        let _ = writeln!(
+            s,
+            "![{caption}]({})\n\n*{caption}.* ([SVG]({}))\n",
+            png.display(),
+            png.with_extension("svg").display()
+        );
     }
     s
 }
@@ -404,9 +493,13 @@ pub fn walker_report(title: &str, description: &str, summary: &serde_json::Value
 pub fn write_walker_report(dir: &Path, truth: &Terrain, title: &str, description: &str) -> Result<()> {
     let path = dir.join("summary.json");
     let text = std::fs::read_to_string(&path).with_context(|| format!("cannot read {}", path.display()))?;
-    let summary: serde_json::Value = serde_json::from_str(&text).with_context(|| format!("{}: not JSON", path.display()))?;
+    let summary: serde_json::Value =
+        serde_json::from_str(&text).with_context(|| format!("{}: not JSON", path.display()))?;
     let figures = draw_walker_plots(dir, truth, &subtitle(&summary))?;
-    crate::output::write_atomic(&dir.join("report.md"), walker_report(title, description, &summary, &figures).as_bytes())
+    crate::output::write_atomic(
+        &dir.join("report.md"),
+        walker_report(title, description, &summary, &figures).as_bytes(),
+    )
 }
 
 /// Runs a mapping experiment into `dir`.
@@ -429,13 +522,15 @@ pub fn run_mapping(c: &MappingConfig, loaded: &LoadedExperiment, dir: &Path, opt
     write_walker_files(dir, &setup, &result)?;
     if runs.len() > 1 || !c.claims.is_empty() {
         use rayon::prelude::*;
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().context("cannot start worker threads")?;
+        let pool =
+            rayon::ThreadPoolBuilder::new().num_threads(threads).build().context("cannot start worker threads")?;
         let progress = crate::progress::Progress::new(&c.header.name, runs.len() as u64, 1);
         let results: Vec<Result<Vec<Vec<String>>>> = pool.install(|| {
             runs.par_iter()
                 .enumerate()
                 .map(|(i, run)| {
-                    let rows = if i == 0 { run_rows(run, &result) } else { run_rows(run, &setup.run_at(run.pose, run.seed)?) };
+                    let rows =
+                        if i == 0 { run_rows(run, &result) } else { run_rows(run, &setup.run_at(run.pose, run.seed)?) };
                     if i > 0 {
                         progress.inc();
                     }
@@ -477,7 +572,8 @@ pub struct MappingRun {
 
 /// The runs: `pose` x `repeats`, then each of `poses` x `repeats`.
 pub fn mapping_runs(c: &MappingConfig, setup: &MappingSetup) -> Result<Vec<MappingRun>> {
-    let scanner = Scanner::new(terrain_sim::ScanPattern::parse(&c.world.pattern).map_err(anyhow::Error::msg)?, c.world.ranging);
+    let scanner =
+        Scanner::new(terrain_sim::ScanPattern::parse(&c.world.pattern).map_err(anyhow::Error::msg)?, c.world.ranging);
     let mut sets: Vec<(&'static str, Vec<Pose>)> = vec![("reference", vec![setup.walker.true_pose])];
     if let Some(p) = &c.poses {
         sets.push(("sampled", crate::sweep::poses_of(p, &setup.truth, &scanner, 0)?));
@@ -540,7 +636,11 @@ fn run_rows(run: &MappingRun, r: &WalkerResult) -> Vec<Vec<String>> {
                 format!("{:.6}", r.raw_scatter.mean_in),
             ];
             for t in &r.tracked {
-                let e = r.samples.iter().find(|x| x.scan == s.scan && x.cell == t.cell).and_then(|x| x.filtered_altitude_in.map(|f| f - x.true_altitude_in));
+                let e = r
+                    .samples
+                    .iter()
+                    .find(|x| x.scan == s.scan && x.cell == t.cell)
+                    .and_then(|x| x.filtered_altitude_in.map(|f| f - x.true_altitude_in));
                 row.push(e.map_or(String::new(), |e| format!("{e:.6}")));
             }
             row
@@ -554,7 +654,8 @@ fn run_rows(run: &MappingRun, r: &WalkerResult) -> Vec<Vec<String>> {
 pub fn write_mapping_report(dir: &Path, c: &MappingConfig, truth: &Terrain) -> Result<()> {
     let path = dir.join("summary.json");
     let text = std::fs::read_to_string(&path).with_context(|| format!("cannot read {}", path.display()))?;
-    let summary: serde_json::Value = serde_json::from_str(&text).with_context(|| format!("{}: not JSON", path.display()))?;
+    let summary: serde_json::Value =
+        serde_json::from_str(&text).with_context(|| format!("{}: not JSON", path.display()))?;
     let figures = draw_walker_plots(dir, truth, &subtitle(&summary))?;
     let mut report = walker_report(&c.header.name, &c.header.description, &summary, &figures);
     let runs_path = dir.join("runs.csv");
@@ -565,10 +666,20 @@ pub fn write_mapping_report(dir: &Path, c: &MappingConfig, truth: &Terrain) -> R
             crate::claims::write(dir, &claims)?;
         }
         // The walker report opens with the first run; put the claims first.
-        let (head, rest) = report.split_once("\n\n").map_or((report.clone(), String::new()), |(h, r)| (h.to_string(), r.to_string()));
+        let (head, rest) =
+            report.split_once("\n\n").map_or((report.clone(), String::new()), |(h, r)| (h.to_string(), r.to_string()));
         let mut out = format!("{head}\n\n");
-        let sets: Vec<&str> = ["reference", "sampled"].into_iter().filter(|s| runs.iter().any(|r| r.get("pose_set").map(String::as_str) == Some(*s))).collect();
-        let n_runs = |set: &str| runs.iter().filter(|r| r.get("pose_set").map(String::as_str) == Some(set) && r.get("scan").map(String::as_str) == Some("1")).count();
+        let sets: Vec<&str> = ["reference", "sampled"]
+            .into_iter()
+            .filter(|s| runs.iter().any(|r| r.get("pose_set").map(String::as_str) == Some(*s)))
+            .collect();
+        let n_runs = |set: &str| {
+            runs.iter()
+                .filter(|r| {
+                    r.get("pose_set").map(String::as_str) == Some(set) && r.get("scan").map(String::as_str) == Some("1")
+                })
+                .count()
+        };
         let _ = writeln!(
             out,
             "{} walker runs: {}. Each run has its own noise seed; figures below the statistics are from the first run (the reference pose, repeat 0).\n",
@@ -587,8 +698,14 @@ pub fn write_mapping_report(dir: &Path, c: &MappingConfig, truth: &Terrain) -> R
 /// Means over runs with Student-t 95% intervals, per pose set, at the last scan.
 fn runs_statistics(runs: &[crate::claims::RunRow], scans: u32, sets: &[&str]) -> String {
     let last = scans.to_string();
-    let cols: Vec<String> = runs.first().map(|r| r.keys().filter(|k| k.starts_with("error_") && k.ends_with("_in")).cloned().collect()).unwrap_or_default();
-    let mut metrics: Vec<(String, String)> = cols.iter().map(|c| (format!("filtered error, {}", c.trim_start_matches("error_").trim_end_matches("_in")), c.clone())).collect();
+    let cols: Vec<String> = runs
+        .first()
+        .map(|r| r.keys().filter(|k| k.starts_with("error_") && k.ends_with("_in")).cloned().collect())
+        .unwrap_or_default();
+    let mut metrics: Vec<(String, String)> = cols
+        .iter()
+        .map(|c| (format!("filtered error, {}", c.trim_start_matches("error_").trim_end_matches("_in")), c.clone()))
+        .collect();
     metrics.extend([
         ("raw altitude scatter (sd over all scans)".to_string(), "raw_sd_in".to_string()),
         ("map bias (mean error)".to_string(), "map_bias_in".to_string()),

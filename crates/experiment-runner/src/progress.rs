@@ -33,7 +33,15 @@ impl Progress {
             b.reset_eta();
             b
         });
-        Progress { bar, plain: Mutex::new((Instant::now(), done)), started: Instant::now(), resumed: done, total, label: label.to_string(), every: Duration::from_secs(5) }
+        Progress {
+            bar,
+            plain: Mutex::new((Instant::now(), done)),
+            started: Instant::now(),
+            resumed: done,
+            total,
+            label: label.to_string(),
+            every: Duration::from_secs(5),
+        }
     }
 
     /// One more item done.
@@ -49,7 +57,8 @@ impl Progress {
             // The rate counts only the trials run now, not those resumed.
             let secs = self.started.elapsed().as_secs_f64().max(1e-9);
             let rate = (g.1 - self.resumed) as f64 / secs;
-            let eta = if rate > 0.0 { format!(", ETA {:.0} s", (self.total - g.1) as f64 / rate) } else { String::new() };
+            let eta =
+                if rate > 0.0 { format!(", ETA {:.0} s", (self.total - g.1) as f64 / rate) } else { String::new() };
             eprintln!("{}: {}/{} trials ({rate:.1}/s{eta})", self.label, g.1, self.total);
         }
     }

@@ -35,15 +35,30 @@ pub fn write_lockin_outputs(dir: &Path, c: &LockInConfig) -> Result<()> {
         let per_point = mine.iter().map(|r| r.trials).max().unwrap_or(0);
         let ctx = PlotContext {
             terrain: terrain.clone(),
-            model: format!("{} criterion, {} ranging, {} noise, {} scan(s)", c.criterion.name(), c.world.ranging.name(), c.world.noise.name(), c.scans),
+            model: format!(
+                "{} criterion, {} ranging, {} noise, {} scan(s)",
+                c.criterion.name(),
+                c.world.ranging.name(),
+                c.world.noise.name(),
+                c.scans
+            ),
             trials_per_point: per_point,
         };
         let plots_dir = if terrains.len() > 1 { dir.join("plots").join(file_safe(terrain)) } else { dir.join("plots") };
-        let figures = if xy && !grid { sweep_plots::draw_cost_benefit(&mine, &ctx, &plots_dir)? } else { sweep_plots::draw_all(&mine, grid, &ctx, &plots_dir)? };
+        let figures = if xy && !grid {
+            sweep_plots::draw_cost_benefit(&mine, &ctx, &plots_dir)?
+        } else {
+            sweep_plots::draw_all(&mine, grid, &ctx, &plots_dir)?
+        };
         let prefix = plots_dir.strip_prefix(dir).unwrap_or(&plots_dir).to_path_buf();
         sections += &lockin_section(c, terrain, &mine, xy, &ctx);
         for (png, caption) in figures {
-            let _ = writeln!(sections, "\n![{caption}]({})\n\n*{caption}.* ([SVG]({}))", prefix.join(&png).display(), prefix.join(png.with_extension("svg")).display());
+            let _ = writeln!(
+                sections,
+                "\n![{caption}]({})\n\n*{caption}.* ([SVG]({}))",
+                prefix.join(&png).display(),
+                prefix.join(png.with_extension("svg")).display()
+            );
         }
     }
     let mut report = format!("# {}\n\n{}\n\n", c.header.name, c.header.description);
@@ -68,7 +83,11 @@ pub fn write_lockin_outputs(dir: &Path, c: &LockInConfig) -> Result<()> {
         c.header.seed
     );
     if c.reference_trials > 0 {
-        let _ = writeln!(report, "Each axis point has {} trials on the sampled poses and {} at the reference pose (150, -303.125, -120).\n", c.trials, c.reference_trials);
+        let _ = writeln!(
+            report,
+            "Each axis point has {} trials on the sampled poses and {} at the reference pose (150, -303.125, -120).\n",
+            c.trials, c.reference_trials
+        );
     }
     report += &crate::claims::section(&claims);
     report += &sections;
@@ -131,12 +150,26 @@ fn lockin_section(_c: &LockInConfig, terrain: &str, rows: &[SummaryRow], grid: b
         sigmas.sort_by(|a, b| a.total_cmp(b));
         sigmas.dedup();
         for sigma in sigmas {
-            let _ = writeln!(s, "**Lock-in rate [95% CI] and median error, sigma = {sigma} in** (offset (dx, dy) in inches)\n");
+            let _ = writeln!(
+                s,
+                "**Lock-in rate [95% CI] and median error, sigma = {sigma} in** (offset (dx, dy) in inches)\n"
+            );
             s += "| estimator | offset | trials | lock-in rate [95% CI] | median error (in) |\n|---|---|---:|---:|---:|\n";
             for group in by_est.values() {
                 for o in &points {
                     if let Some(r) = group.iter().find(|r| r.sigma_in == sigma && r.offset == Some(*o)) {
-                        let _ = writeln!(s, "| {} | ({}, {}) | {} | {} [{}, {}] | {:.2} |", r.estimator, o[0], o[1], r.trials, pct(r.rate()), pct(r.wilson.0), pct(r.wilson.1), r.median_error_in);
+                        let _ = writeln!(
+                            s,
+                            "| {} | ({}, {}) | {} | {} [{}, {}] | {:.2} |",
+                            r.estimator,
+                            o[0],
+                            o[1],
+                            r.trials,
+                            pct(r.rate()),
+                            pct(r.wilson.0),
+                            pct(r.wilson.1),
+                            r.median_error_in
+                        );
                     }
                 }
             }
@@ -163,7 +196,10 @@ fn lockin_section(_c: &LockInConfig, terrain: &str, rows: &[SummaryRow], grid: b
                 for group in by_est.values() {
                     let _ = write!(s, "| {} |", group[0].estimator);
                     for o in &offsets {
-                        let cell = group.iter().find(|r| r.sigma_in == sigma && r.offset_in == *o).map_or("–".into(), |r| pct(r.rate()));
+                        let cell = group
+                            .iter()
+                            .find(|r| r.sigma_in == sigma && r.offset_in == *o)
+                            .map_or("–".into(), |r| pct(r.rate()));
                         let _ = write!(s, " {cell} |");
                     }
                     s += "\n";
@@ -209,14 +245,21 @@ pub fn write_suite_report(suite_dir: &Path, title: &str, experiments: &[String])
             out += &ex;
         }
     }
-    let _ = writeln!(out, "Experiments: {}.\n", experiments.iter().map(|e| format!("[{e}](#{})", e.to_lowercase())).collect::<Vec<_>>().join(", "));
+    let _ = writeln!(
+        out,
+        "Experiments: {}.\n",
+        experiments.iter().map(|e| format!("[{e}](#{})", e.to_lowercase())).collect::<Vec<_>>().join(", ")
+    );
     for name in experiments {
         let text = std::fs::read_to_string(suite_dir.join(name).join("report.md")).unwrap_or_default();
         for line in text.lines() {
             // Demote headings one level and prefix relative links.
             let line = if line.starts_with('#') { format!("#{line}") } else { line.to_string() };
             let line = drop_svg_links(&line);
-            out += &line.replace("](plots/", &format!("]({name}/plots/")).replace("](cells.", &format!("]({name}/cells.")).replace("](map_", &format!("]({name}/map_"));
+            out += &line
+                .replace("](plots/", &format!("]({name}/plots/"))
+                .replace("](cells.", &format!("]({name}/cells."))
+                .replace("](map_", &format!("]({name}/map_"));
             out.push('\n');
         }
         out.push('\n');

@@ -81,14 +81,23 @@ pub fn output_dir(exp: &Experiment, out: &Path) -> PathBuf {
 pub fn scanner_and_noise(w: &crate::config::WorldConfig) -> Result<(Scanner, RangeNoise)> {
     let pattern = ScanPattern::parse(&w.pattern).map_err(anyhow::Error::msg)?;
     let variance = RangeVariance::parse(&w.noise_constants).map_err(anyhow::Error::msg)?;
-    let noise = RangeNoise { kind: w.noise, variance, quantize_in: w.quantize.then_some(terrain_sim::noise::ERIM_RANGE_RESOLUTION_IN) };
+    let noise = RangeNoise {
+        kind: w.noise,
+        variance,
+        quantize_in: w.quantize.then_some(terrain_sim::noise::ERIM_RANGE_RESOLUTION_IN),
+    };
     Ok((Scanner::new(pattern, w.ranging), noise))
 }
 
 /// Prepares `dir` for a run: refuses a directory holding another experiment
 /// unless `force`; without `resume`, clears earlier results of this one.
 /// Returns the trials already complete (resume only).
-pub fn prepare_dir(dir: &Path, hash: &str, opts: &RunOptions, estimators: usize) -> Result<std::collections::BTreeMap<u64, Vec<trials_csv::Row>>> {
+pub fn prepare_dir(
+    dir: &Path,
+    hash: &str,
+    opts: &RunOptions,
+    estimators: usize,
+) -> Result<std::collections::BTreeMap<u64, Vec<trials_csv::Row>>> {
     if let Some(m) = Manifest::read(dir).ok().flatten() {
         if m.experiment_sha256 != hash && !opts.force {
             bail!(
@@ -106,7 +115,16 @@ pub fn prepare_dir(dir: &Path, hash: &str, opts: &RunOptions, estimators: usize)
         bail!("{} exists and is not a driftlock results directory; use --force or another --out", dir.display());
     }
     if dir.exists() {
-        for name in ["trials.csv", "summary.csv", "manifest.json", "report.md", "cells.csv", "summary.json", "runs.csv", "claims.json"] {
+        for name in [
+            "trials.csv",
+            "summary.csv",
+            "manifest.json",
+            "report.md",
+            "cells.csv",
+            "summary.json",
+            "runs.csv",
+            "claims.json",
+        ] {
             let _ = std::fs::remove_file(dir.join(name));
         }
         let _ = std::fs::remove_dir_all(dir.join("plots"));
@@ -137,15 +155,22 @@ pub struct LockInPlan {
 /// Builds a lock-in plan.
 pub fn plan_lockin(c: &LockInConfig) -> Result<LockInPlan> {
     let (scanner, noise) = scanner_and_noise(&c.world)?;
-    let terrains: Vec<Terrain> = c.terrains.iter().map(|t| Ok(TerrainSpec::parse(t)?.build()?)).collect::<Result<_>>()?;
-    let poses: Vec<Vec<Pose>> = terrains.iter().enumerate().map(|(i, t)| sweep::poses_for(c, t, &scanner, i)).collect::<Result<_>>()?;
+    let terrains: Vec<Terrain> =
+        c.terrains.iter().map(|t| Ok(TerrainSpec::parse(t)?.build()?)).collect::<Result<_>>()?;
+    let poses: Vec<Vec<Pose>> =
+        terrains.iter().enumerate().map(|(i, t)| sweep::poses_for(c, t, &scanner, i)).collect::<Result<_>>()?;
     let maps = terrains
         .iter()
         .zip(&poses)
-        .map(|(t, ps)| ps.iter().map(|p| crate::mapping::stored_map(&c.map, t, &scanner, &noise, p, c.header.seed)).collect::<Result<Vec<_>>>())
+        .map(|(t, ps)| {
+            ps.iter()
+                .map(|p| crate::mapping::stored_map(&c.map, t, &scanner, &noise, p, c.header.seed))
+                .collect::<Result<Vec<_>>>()
+        })
         .collect::<Result<_>>()?;
     let configs = c.estimator_configs()?;
-    let estimators = configs.iter().map(|(l, e)| e.build().with_context(|| format!("estimator `{l}`"))).collect::<Result<_>>()?;
+    let estimators =
+        configs.iter().map(|(l, e)| e.build().with_context(|| format!("estimator `{l}`"))).collect::<Result<_>>()?;
     let trials = sweep::trials(c, &poses.iter().map(Vec::len).collect::<Vec<_>>());
     Ok(LockInPlan { terrains, maps, poses, scanner, noise, configs, estimators, trials })
 }
@@ -209,10 +234,18 @@ fn run_one(c: &LockInConfig, plan: &LockInPlan, t: &TrialPoint) -> Vec<Vec<Strin
         .iter()
         .enumerate()
         .map(|(ei, est)| {
-            let (estimate, evaluations, iterations, status, wall_s, per_scan) = match search(&setup, &frames, est.as_ref()) {
-                Ok(o) => (o.estimate, o.evaluations, o.iterations, o.status.name().to_string(), o.wall_s, o.error_per_scan_in.into_iter().zip(o.locked_per_scan).collect::<Vec<_>>()),
-                Err(_) => (ins, 0, 0, "error".to_string(), 0.0, Vec::new()),
-            };
+            let (estimate, evaluations, iterations, status, wall_s, per_scan) =
+                match search(&setup, &frames, est.as_ref()) {
+                    Ok(o) => (
+                        o.estimate,
+                        o.evaluations,
+                        o.iterations,
+                        o.status.name().to_string(),
+                        o.wall_s,
+                        o.error_per_scan_in.into_iter().zip(o.locked_per_scan).collect::<Vec<_>>(),
+                    ),
+                    Err(_) => (ins, 0, 0, "error".to_string(), 0.0, Vec::new()),
+                };
             let first = per_scan.first().copied();
             let err = [estimate[0] - truth[0], estimate[1] - truth[1]];
             let locked = err[0].abs() <= c.tolerance_in && err[1].abs() <= c.tolerance_in;

@@ -89,7 +89,17 @@ pub fn trials(c: &LockInConfig, poses_per_terrain: &[usize]) -> Vec<TrialPoint> 
                         }
                     };
                     let pose = if at_reference { n_poses } else { pose };
-                    out.push(TrialPoint { index, terrain: t, pose, sigma_in, offset_in: magnitude, direction_deg, offset, rep, seed });
+                    out.push(TrialPoint {
+                        index,
+                        terrain: t,
+                        pose,
+                        sigma_in,
+                        offset_in: magnitude,
+                        direction_deg,
+                        offset,
+                        rep,
+                        seed,
+                    });
                     index += 1;
                 }
             }
@@ -145,7 +155,13 @@ pub fn poses_of(which: &PosesConfig, terrain: &Terrain, scanner: &Scanner, terra
     };
     for p in &poses {
         if scanner.ranges(terrain, p).iter().all(|r| r.is_none()) {
-            bail!("`poses`: pose ({}, {}, {}) is off the map of terrain {}: no beam reaches it", p.x_in, p.y_in, p.z_in, terrain.name());
+            bail!(
+                "`poses`: pose ({}, {}, {}) is off the map of terrain {}: no beam reaches it",
+                p.x_in,
+                p.y_in,
+                p.z_in,
+                terrain.name()
+            );
         }
     }
     Ok(poses)

@@ -10,7 +10,9 @@
 
 use crate::summary::SummaryRow;
 use anyhow::Result;
-use driftlock_plots::{palette, ColorMap, HeatMap, LabelledPoint, LegendPosition, LineChart, Marker, PanelGrid, RefLine, Series};
+use driftlock_plots::{
+    palette, ColorMap, HeatMap, LabelledPoint, LegendPosition, LineChart, Marker, PanelGrid, RefLine, Series,
+};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -43,7 +45,12 @@ fn file_safe(s: &str) -> String {
 
 /// Draws every plot that applies into `plots_dir`; returns the PNG paths
 /// (relative to `plots_dir`) with a caption each.
-pub fn draw_all(rows: &[SummaryRow], grid: bool, ctx: &PlotContext, plots_dir: &Path) -> Result<Vec<(PathBuf, String)>> {
+pub fn draw_all(
+    rows: &[SummaryRow],
+    grid: bool,
+    ctx: &PlotContext,
+    plots_dir: &Path,
+) -> Result<Vec<(PathBuf, String)>> {
     std::fs::create_dir_all(plots_dir)?;
     let mut out = Vec::new();
     let estimators: Vec<(usize, String)> = {
@@ -59,19 +66,35 @@ pub fn draw_all(rows: &[SummaryRow], grid: bool, ctx: &PlotContext, plots_dir: &
         for (ei, name) in &estimators {
             let base = plots_dir.join(format!("basin_{}", file_safe(name)));
             for &s in &sigmas {
-                let mine: Vec<&SummaryRow> = rows.iter().filter(|r| r.estimator_index == *ei && r.sigma_in == s).collect();
-                let base = if sigmas.len() > 1 { PathBuf::from(format!("{}_sigma{}", base.display(), s)) } else { base.clone() };
+                let mine: Vec<&SummaryRow> =
+                    rows.iter().filter(|r| r.estimator_index == *ei && r.sigma_in == s).collect();
+                let base = if sigmas.len() > 1 {
+                    PathBuf::from(format!("{}_sigma{}", base.display(), s))
+                } else {
+                    base.clone()
+                };
                 basin(&mine, name, s, ctx, &base)?;
-                out.push((rel(&base, plots_dir), format!("Basin of attraction of {name} (sigma {s} in): median final error for each starting offset")));
+                out.push((
+                    rel(&base, plots_dir),
+                    format!(
+                        "Basin of attraction of {name} (sigma {s} in): median final error for each starting offset"
+                    ),
+                ));
             }
         }
     } else {
         let base = plots_dir.join("lockin_vs_offset");
         lockin_vs_offset(rows, &estimators, &sigmas, ctx, &base)?;
-        out.push((rel(&base, plots_dir), "Lock-in rate against offset magnitude, one panel per sigma, with Wilson 95% bands".into()));
+        out.push((
+            rel(&base, plots_dir),
+            "Lock-in rate against offset magnitude, one panel per sigma, with Wilson 95% bands".into(),
+        ));
         let base = plots_dir.join("lockin_vs_ratio");
         lockin_vs_ratio(rows, &estimators, &sigmas, ctx, &base)?;
-        out.push((rel(&base, plots_dir), "Lock-in rate against offset / sigma, all sigmas overlaid (the thesis's 2-sigma claim)".into()));
+        out.push((
+            rel(&base, plots_dir),
+            "Lock-in rate against offset / sigma, all sigmas overlaid (the thesis's 2-sigma claim)".into(),
+        ));
         if sigmas.len() > 1 && offsets.len() > 1 {
             for (ei, name) in &estimators {
                 let base = plots_dir.join(format!("heatmap_{}", file_safe(name)));
@@ -82,7 +105,10 @@ pub fn draw_all(rows: &[SummaryRow], grid: bool, ctx: &PlotContext, plots_dir: &
     }
     let base = plots_dir.join("cost_benefit");
     cost_benefit(rows, &estimators, ctx, &base)?;
-    out.push((rel(&base, plots_dir), "Cost against benefit: median criterion evaluations per trial against overall lock-in rate".into()));
+    out.push((
+        rel(&base, plots_dir),
+        "Cost against benefit: median criterion evaluations per trial against overall lock-in rate".into(),
+    ));
     Ok(out)
 }
 
@@ -97,7 +123,10 @@ pub fn draw_cost_benefit(rows: &[SummaryRow], ctx: &PlotContext, plots_dir: &Pat
     let estimators: Vec<(usize, String)> = m.into_iter().collect();
     let base = plots_dir.join("cost_benefit");
     cost_benefit(rows, &estimators, ctx, &base)?;
-    Ok(vec![(rel(&base, plots_dir), "Cost against benefit: median criterion evaluations per trial against overall lock-in rate".into())])
+    Ok(vec![(
+        rel(&base, plots_dir),
+        "Cost against benefit: median criterion evaluations per trial against overall lock-in rate".into(),
+    )])
 }
 
 fn rel(base: &Path, dir: &Path) -> PathBuf {
@@ -117,13 +146,26 @@ fn rate_series(name: &str, pts: &[(f64, &SummaryRow)], i: usize) -> Series {
         .marker(Marker::nth(i))
 }
 
-fn lockin_vs_offset(rows: &[SummaryRow], estimators: &[(usize, String)], sigmas: &[f64], ctx: &PlotContext, base: &Path) -> Result<()> {
+fn lockin_vs_offset(
+    rows: &[SummaryRow],
+    estimators: &[(usize, String)],
+    sigmas: &[f64],
+    ctx: &PlotContext,
+    base: &Path,
+) -> Result<()> {
     let panels: Vec<LineChart> = sigmas
         .iter()
         .map(|&s| {
-            let mut chart = LineChart::new(format!("sigma = {s} in")).x_label("offset (in)").y_label("lock-in rate").y_range(0.0, 1.0);
+            let mut chart = LineChart::new(format!("sigma = {s} in"))
+                .x_label("offset (in)")
+                .y_label("lock-in rate")
+                .y_range(0.0, 1.0);
             for (i, (ei, name)) in estimators.iter().enumerate() {
-                let pts: Vec<(f64, &SummaryRow)> = rows.iter().filter(|r| r.estimator_index == *ei && r.sigma_in == s).map(|r| (r.offset_in, r)).collect();
+                let pts: Vec<(f64, &SummaryRow)> = rows
+                    .iter()
+                    .filter(|r| r.estimator_index == *ei && r.sigma_in == s)
+                    .map(|r| (r.offset_in, r))
+                    .collect();
                 chart = chart.series(rate_series(name, &pts, i));
             }
             chart.ref_line(RefLine::vertical(s).label("sigma")).ref_line(RefLine::vertical(2.0 * s).label("2 sigma"))
@@ -139,13 +181,24 @@ fn lockin_vs_offset(rows: &[SummaryRow], estimators: &[(usize, String)], sigmas:
     save(|p| grid.save(p).map(|_| ()), base)
 }
 
-fn lockin_vs_ratio(rows: &[SummaryRow], estimators: &[(usize, String)], sigmas: &[f64], ctx: &PlotContext, base: &Path) -> Result<()> {
+fn lockin_vs_ratio(
+    rows: &[SummaryRow],
+    estimators: &[(usize, String)],
+    sigmas: &[f64],
+    ctx: &PlotContext,
+    base: &Path,
+) -> Result<()> {
     let panels: Vec<LineChart> = estimators
         .iter()
         .map(|(ei, name)| {
-            let mut chart = LineChart::new(name.clone()).x_label("offset / sigma").y_label("lock-in rate").y_range(0.0, 1.0);
+            let mut chart =
+                LineChart::new(name.clone()).x_label("offset / sigma").y_label("lock-in rate").y_range(0.0, 1.0);
             for (i, &s) in sigmas.iter().enumerate() {
-                let pts: Vec<(f64, &SummaryRow)> = rows.iter().filter(|r| r.estimator_index == *ei && r.sigma_in == s).map(|r| (r.offset_in / s, r)).collect();
+                let pts: Vec<(f64, &SummaryRow)> = rows
+                    .iter()
+                    .filter(|r| r.estimator_index == *ei && r.sigma_in == s)
+                    .map(|r| (r.offset_in / s, r))
+                    .collect();
                 chart = chart.series(rate_series(&format!("sigma {s} in"), &pts, i));
             }
             chart.ref_line(RefLine::vertical(2.0).label("2 sigma"))
@@ -162,10 +215,22 @@ fn lockin_vs_ratio(rows: &[SummaryRow], estimators: &[(usize, String)], sigmas: 
 }
 
 #[allow(clippy::too_many_arguments)]
-fn heatmap(rows: &[SummaryRow], ei: usize, name: &str, sigmas: &[f64], offsets: &[f64], ctx: &PlotContext, base: &Path) -> Result<()> {
+fn heatmap(
+    rows: &[SummaryRow],
+    ei: usize,
+    name: &str,
+    sigmas: &[f64],
+    offsets: &[f64],
+    ctx: &PlotContext,
+    base: &Path,
+) -> Result<()> {
     let mut values = vec![f64::NAN; sigmas.len() * offsets.len()];
     for r in rows.iter().filter(|r| r.estimator_index == ei) {
-        let (Some(i), Some(j)) = (sigmas.iter().position(|&s| s == r.sigma_in), offsets.iter().position(|&o| o == r.offset_in)) else { continue };
+        let (Some(i), Some(j)) =
+            (sigmas.iter().position(|&s| s == r.sigma_in), offsets.iter().position(|&o| o == r.offset_in))
+        else {
+            continue;
+        };
         values[i * offsets.len() + j] = r.rate();
     }
     let map = HeatMap::new(sigmas.len(), offsets.len(), values)
@@ -188,7 +253,9 @@ fn basin(rows: &[&SummaryRow], name: &str, sigma: f64, ctx: &PlotContext, base: 
     let mut values = vec![f64::NAN; xs.len() * ys.len()];
     for r in rows {
         let Some(o) = r.offset else { continue };
-        let (Some(j), Some(i)) = (xs.iter().position(|&x| x == o[0]), ys.iter().position(|&y| y == o[1])) else { continue };
+        let (Some(j), Some(i)) = (xs.iter().position(|&x| x == o[0]), ys.iter().position(|&y| y == o[1])) else {
+            continue;
+        };
         values[i * xs.len() + j] = r.median_error_in;
     }
     let hi = values.iter().copied().filter(|v| v.is_finite()).fold(1.0f64, f64::max);
@@ -220,7 +287,10 @@ fn cost_benefit(rows: &[SummaryRow], estimators: &[(usize, String)], ctx: &PlotC
         let x = crate::summary::quantile(&evals, 0.5).max(1.0);
         let y = if n > 0 { k as f64 / n as f64 } else { f64::NAN };
         chart = chart.series(
-            Series::points(name.clone(), vec![(x, y)]).color(palette::categorical(i)).marker(Marker::nth(i)).point_labels([name.clone()]),
+            Series::points(name.clone(), vec![(x, y)])
+                .color(palette::categorical(i))
+                .marker(Marker::nth(i))
+                .point_labels([name.clone()]),
         );
     }
     save(|p| chart.save(p).map(|_| ()), base)

@@ -104,7 +104,11 @@ pub struct TrialOutcome {
 }
 
 /// Runs one estimator over a trial's frames.
-pub fn search(setup: &TrialSetup, frames: &TrialFrames, estimator: &dyn Estimator) -> Result<TrialOutcome, estimators::EstimatorError> {
+pub fn search(
+    setup: &TrialSetup,
+    frames: &TrialFrames,
+    estimator: &dyn Estimator,
+) -> Result<TrialOutcome, estimators::EstimatorError> {
     let truth = [setup.true_pose.x_in, setup.true_pose.y_in];
     let ins = [truth[0] + setup.offset_in[0], truth[1] + setup.offset_in[1]];
     let started = Instant::now();
@@ -115,8 +119,14 @@ pub fn search(setup: &TrialSetup, frames: &TrialFrames, estimator: &dyn Estimato
     let mut error_per_scan_in = Vec::with_capacity(frames.frames.len());
     let mut locked_per_scan = Vec::with_capacity(frames.frames.len());
     for (k, measured) in frames.frames.iter().enumerate() {
-        let criterion = setup.criterion.build(setup.map, &frames.prepared, measured, setup.true_pose.z_in, setup.dropouts);
-        let input = SearchInput { criterion: criterion.as_ref(), start: position, sigma_in: setup.sigma_in, seed: mix_seed(setup.seed, 1 + k as u64) };
+        let criterion =
+            setup.criterion.build(setup.map, &frames.prepared, measured, setup.true_pose.z_in, setup.dropouts);
+        let input = SearchInput {
+            criterion: criterion.as_ref(),
+            start: position,
+            sigma_in: setup.sigma_in,
+            seed: mix_seed(setup.seed, 1 + k as u64),
+        };
         let est = estimator.estimate(&input)?;
         position = est.position;
         evaluations += est.evaluations;
@@ -124,7 +134,10 @@ pub fn search(setup: &TrialSetup, frames: &TrialFrames, estimator: &dyn Estimato
         status = est.status;
         trajectory.extend(est.trajectory);
         error_per_scan_in.push((position[0] - truth[0]).hypot(position[1] - truth[1]));
-        locked_per_scan.push((position[0] - truth[0]).abs() <= setup.tolerance_in && (position[1] - truth[1]).abs() <= setup.tolerance_in);
+        locked_per_scan.push(
+            (position[0] - truth[0]).abs() <= setup.tolerance_in
+                && (position[1] - truth[1]).abs() <= setup.tolerance_in,
+        );
     }
     let error_in = [position[0] - truth[0], position[1] - truth[1]];
     Ok(TrialOutcome {

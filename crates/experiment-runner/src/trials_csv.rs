@@ -166,7 +166,10 @@ pub struct Appender {
 impl Appender {
     /// Opens `path` for appending (it must already hold the header).
     pub fn open(path: &Path) -> Result<Self> {
-        let file = std::fs::OpenOptions::new().append(true).open(path).with_context(|| format!("cannot append to {}", path.display()))?;
+        let file = std::fs::OpenOptions::new()
+            .append(true)
+            .open(path)
+            .with_context(|| format!("cannot append to {}", path.display()))?;
         Ok(Appender { file })
     }
 

@@ -89,11 +89,7 @@ pub(crate) struct AxisMap {
 impl AxisMap {
     pub(crate) fn new(lo: f64, hi: f64, log: bool) -> Self {
         if log {
-            AxisMap {
-                lo: lo.log10(),
-                hi: hi.log10(),
-                log,
-            }
+            AxisMap { lo: lo.log10(), hi: hi.log10(), log }
         } else {
             AxisMap { lo, hi, log }
         }
@@ -122,11 +118,7 @@ impl AxisMap {
 
 /// Clip a polyline to the axes box. Non-finite points (and non-positive
 /// values on log axes) break the line. Returns the visible pieces.
-pub(crate) fn clip_polyline(
-    pts: &[(f64, f64)],
-    xm: &AxisMap,
-    ym: &AxisMap,
-) -> Vec<Vec<(f64, f64)>> {
+pub(crate) fn clip_polyline(pts: &[(f64, f64)], xm: &AxisMap, ym: &AxisMap) -> Vec<Vec<(f64, f64)>> {
     let norm: Vec<Option<(f64, f64)>> = pts
         .iter()
         .map(|&(x, y)| {
@@ -209,12 +201,8 @@ pub(crate) fn clip_polygon(pts: &[(f64, f64)], xm: &AxisMap, ym: &AxisMap) -> Ve
     }
     // Each edge: inside test and intersection.
     type Inside = fn((f64, f64)) -> bool;
-    let edges: [(Inside, usize, f64); 4] = [
-        (|p| p.0 >= 0.0, 0, 0.0),
-        (|p| p.0 <= 1.0, 0, 1.0),
-        (|p| p.1 >= 0.0, 1, 0.0),
-        (|p| p.1 <= 1.0, 1, 1.0),
-    ];
+    let edges: [(Inside, usize, f64); 4] =
+        [(|p| p.0 >= 0.0, 0, 0.0), (|p| p.0 <= 1.0, 0, 1.0), (|p| p.1 >= 0.0, 1, 0.0), (|p| p.1 <= 1.0, 1, 1.0)];
     for (inside, axis, bound) in edges {
         if poly.is_empty() {
             break;
@@ -240,9 +228,7 @@ pub(crate) fn clip_polygon(pts: &[(f64, f64)], xm: &AxisMap, ym: &AxisMap) -> Ve
             }
         }
     }
-    poly.into_iter()
-        .map(|(x, y)| (xm.inv(x), ym.inv(y)))
-        .collect()
+    poly.into_iter().map(|(x, y)| (xm.inv(x), ym.inv(y))).collect()
 }
 
 /// Whether a point is inside the axes box (with a tiny tolerance).
@@ -272,11 +258,7 @@ pub(crate) fn padded(range: Option<(f64, f64)>, log: bool, frac: f64) -> (f64, f
     };
     if log {
         let (a, b) = (lo.log10(), hi.log10());
-        let (a, b) = if b - a < 1e-12 {
-            (a - 0.5, b + 0.5)
-        } else {
-            (a, b)
-        };
+        let (a, b) = if b - a < 1e-12 { (a - 0.5, b + 0.5) } else { (a, b) };
         let pad = (b - a) * frac;
         (10f64.powf(a - pad), 10f64.powf(b + pad))
     } else if hi - lo <= f64::EPSILON * hi.abs().max(lo.abs()).max(1e-300) {
@@ -290,11 +272,7 @@ pub(crate) fn padded(range: Option<(f64, f64)>, log: bool, frac: f64) -> (f64, f
 
 /// Sanitise a user-given fixed range (order it, widen if degenerate, fall
 /// back when non-finite or non-positive on a log axis).
-pub(crate) fn fixed_or(
-    range: Option<(f64, f64)>,
-    log: bool,
-    auto: impl FnOnce() -> (f64, f64),
-) -> (f64, f64) {
+pub(crate) fn fixed_or(range: Option<(f64, f64)>, log: bool, auto: impl FnOnce() -> (f64, f64)) -> (f64, f64) {
     match range {
         Some((a, b)) if a.is_finite() && b.is_finite() && (!log || (a > 0.0 && b > 0.0)) => {
             let (lo, hi) = if a <= b { (a, b) } else { (b, a) };
@@ -317,11 +295,7 @@ pub(crate) fn tick_decimals(lo: f64, hi: f64, n: usize) -> usize {
     }
     let raw = span / n.max(1) as f64;
     let mag = 10f64.powf(raw.log10().floor());
-    let step = [1.0, 2.0, 5.0, 10.0]
-        .iter()
-        .map(|m| m * mag)
-        .find(|s| *s >= raw * 0.999)
-        .unwrap_or(10.0 * mag);
+    let step = [1.0, 2.0, 5.0, 10.0].iter().map(|m| m * mag).find(|s| *s >= raw * 0.999).unwrap_or(10.0 * mag);
     (-step.log10()).ceil().clamp(0.0, 8.0) as usize
 }
 
@@ -333,10 +307,7 @@ pub(crate) fn fmt_tick(v: f64, decimals: usize) -> String {
         return s.replace(".0e", "e");
     }
     let s = format!("{v:.decimals$}");
-    if s.trim_start_matches('-')
-        .chars()
-        .all(|c| c == '0' || c == '.')
-    {
+    if s.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') {
         s.trim_start_matches('-').to_string()
     } else {
         s.replace('-', "\u{2212}")
@@ -387,11 +358,7 @@ pub(crate) fn fmt_log_tick(v: f64, lo: f64, hi: f64) -> String {
     if decades >= 1.0 && ![1.0, 2.0, 5.0].iter().any(|k| (mantissa - k).abs() < 1e-6) {
         return String::new();
     }
-    let d = if v >= 10.0 {
-        0
-    } else {
-        tick_decimals(lo, hi, 10).max(1)
-    };
+    let d = if v >= 10.0 { 0 } else { tick_decimals(lo, hi, 10).max(1) };
     fmt_tick(v, d)
 }
 
@@ -411,9 +378,7 @@ pub(crate) fn tick_samples(lo: f64, hi: f64, log: bool) -> Vec<f64> {
         }
         v
     } else {
-        (0..=20)
-            .map(|k| lo + (hi - lo) * f64::from(k) / 20.0)
-            .collect()
+        (0..=20).map(|k| lo + (hi - lo) * f64::from(k) / 20.0).collect()
     }
 }
 
@@ -462,17 +427,9 @@ pub(crate) fn legend_box_size<DB: DrawingBackend>(
     Ok((w + 2 * PAD, entries.len() as i32 * row_h() + PAD))
 }
 
-fn draw_sample<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    e: &LegendEntry,
-    x: i32,
-    yc: i32,
-) -> DResult {
+fn draw_sample<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, e: &LegendEntry, x: i32, yc: i32) -> DResult {
     if e.band {
-        area.draw(&Rectangle::new(
-            [(x, yc - 9), (x + SAMPLE_W, yc + 9)],
-            e.color.mix(0.22).filled(),
-        ))?;
+        area.draw(&Rectangle::new([(x, yc - 9), (x + SAMPLE_W, yc + 9)], e.color.mix(0.22).filled()))?;
     }
     if e.halo && e.line.is_some() {
         area.draw(&PathElement::new(
@@ -482,18 +439,12 @@ fn draw_sample<DB: DrawingBackend>(
     }
     match e.line {
         Some(LineKind::Solid) => {
-            area.draw(&PathElement::new(
-                vec![(x, yc), (x + SAMPLE_W, yc)],
-                e.color.stroke_width(e.width),
-            ))?;
+            area.draw(&PathElement::new(vec![(x, yc), (x + SAMPLE_W, yc)], e.color.stroke_width(e.width)))?;
         }
         Some(LineKind::Dashed) => {
             for i in 0..3 {
                 let x0 = x + i * 17;
-                area.draw(&PathElement::new(
-                    vec![(x0, yc), (x0 + 10, yc)],
-                    e.color.stroke_width(e.width),
-                ))?;
+                area.draw(&PathElement::new(vec![(x0, yc), (x0 + 10, yc)], e.color.stroke_width(e.width)))?;
             }
         }
         None => {}
@@ -510,17 +461,10 @@ pub(crate) fn draw_legend_box<DB: DrawingBackend>(
     at: (i32, i32),
 ) -> DResult {
     let (w, h) = legend_box_size(area, entries)?;
+    area.draw(&Rectangle::new([at, (at.0 + w, at.1 + h)], WHITE.mix(0.88).filled()))?;
     area.draw(&Rectangle::new(
         [at, (at.0 + w, at.1 + h)],
-        WHITE.mix(0.88).filled(),
-    ))?;
-    area.draw(&Rectangle::new(
-        [at, (at.0 + w, at.1 + h)],
-        ShapeStyle {
-            color: NEUTRAL.mix(0.6),
-            filled: false,
-            stroke_width: 1,
-        },
+        ShapeStyle { color: NEUTRAL.mix(0.6), filled: false, stroke_width: 1 },
     ))?;
     let style = legend_style().pos(Pos::new(HPos::Left, VPos::Center));
     for (i, e) in entries.iter().enumerate() {
@@ -574,12 +518,7 @@ pub(crate) fn legend_rows<DB: DrawingBackend>(
 
 /// Choose the inside corner for a legend of size `size` in a plot of size
 /// `dim`, minimising the number of `points` (local pixels) it would cover.
-pub(crate) fn best_corner(
-    pos: LegendPosition,
-    dim: (u32, u32),
-    size: (i32, i32),
-    points: &[(i32, i32)],
-) -> (i32, i32) {
+pub(crate) fn best_corner(pos: LegendPosition, dim: (u32, u32), size: (i32, i32), points: &[(i32, i32)]) -> (i32, i32) {
     let m = 12;
     let (w, h) = (dim.0 as i32, dim.1 as i32);
     let ur = (w - size.0 - m, m);
@@ -595,12 +534,7 @@ pub(crate) fn best_corner(
             let cost = |c: (i32, i32)| {
                 points
                     .iter()
-                    .filter(|p| {
-                        p.0 >= c.0 - 6
-                            && p.0 <= c.0 + size.0 + 6
-                            && p.1 >= c.1 - 6
-                            && p.1 <= c.1 + size.1 + 6
-                    })
+                    .filter(|p| p.0 >= c.0 - 6 && p.0 <= c.0 + size.0 + 6 && p.1 >= c.1 - 6 && p.1 <= c.1 + size.1 + 6)
                     .count()
             };
             let mut best = ur;
@@ -626,10 +560,7 @@ pub(crate) fn densify(pts: &[(i32, i32)], out: &mut Vec<(i32, i32)>) {
         let n = (len / 15.0) as i32;
         for k in 1..n {
             let t = f64::from(k) / f64::from(n);
-            out.push((
-                a.0 + (t * f64::from(b.0 - a.0)) as i32,
-                a.1 + (t * f64::from(b.1 - a.1)) as i32,
-            ));
+            out.push((a.0 + (t * f64::from(b.0 - a.0)) as i32, a.1 + (t * f64::from(b.1 - a.1)) as i32));
         }
     }
 }
@@ -660,16 +591,10 @@ pub(crate) fn draw_marker<DB: DrawingBackend>(
     let (x, y) = c;
     let rf = f64::from(r);
     let poly = |pts: &[(f64, f64)]| -> Vec<(i32, i32)> {
-        pts.iter()
-            .map(|(dx, dy)| (x + (dx * rf).round() as i32, y + (dy * rf).round() as i32))
-            .collect()
+        pts.iter().map(|(dx, dy)| (x + (dx * rf).round() as i32, y + (dy * rf).round() as i32)).collect()
     };
     let fill = color.filled();
-    let outline_style = outline.map(|o| ShapeStyle {
-        color: o.to_rgba(),
-        filled: false,
-        stroke_width: 2,
-    });
+    let outline_style = outline.map(|o| ShapeStyle { color: o.to_rgba(), filled: false, stroke_width: 2 });
     let closed = |v: &Vec<(i32, i32)>| {
         let mut v = v.clone();
         v.push(v[0]);
@@ -708,15 +633,9 @@ pub(crate) fn draw_marker<DB: DrawingBackend>(
         }
         Marker::Cross | Marker::Plus => {
             let (a, b) = if marker == Marker::Cross {
-                (
-                    poly(&[(-1.0, -1.0), (1.0, 1.0)]),
-                    poly(&[(-1.0, 1.0), (1.0, -1.0)]),
-                )
+                (poly(&[(-1.0, -1.0), (1.0, 1.0)]), poly(&[(-1.0, 1.0), (1.0, -1.0)]))
             } else {
-                (
-                    poly(&[(-1.2, 0.0), (1.2, 0.0)]),
-                    poly(&[(0.0, -1.2), (0.0, 1.2)]),
-                )
+                (poly(&[(-1.2, 0.0), (1.2, 0.0)]), poly(&[(0.0, -1.2), (0.0, 1.2)]))
             };
             if let Some(o) = outline {
                 area.draw(&PathElement::new(a.clone(), o.stroke_width(6)))?;
@@ -754,10 +673,7 @@ pub(crate) fn draw_point_label<DB: DrawingBackend>(
     if y0 < 2 {
         y0 = p.1 + off;
     }
-    area.draw(&Rectangle::new(
-        [(x0, y0), (x0 + bw, y0 + bh)],
-        WHITE.mix(0.8).filled(),
-    ))?;
+    area.draw(&Rectangle::new([(x0, y0), (x0 + bw, y0 + bh)], WHITE.mix(0.8).filled()))?;
     let s = style.pos(Pos::new(HPos::Left, VPos::Center));
     draw_text(area, text, &s, (x0 + pad, y0 + bh / 2))
 }
@@ -770,10 +686,7 @@ pub(crate) fn draw_halo_path<DB: DrawingBackend>(
     width: u32,
 ) -> DResult {
     let halo = contrasting(color);
-    area.draw(&PathElement::new(
-        pts.clone(),
-        halo.mix(0.85).stroke_width(width + 3),
-    ))?;
+    area.draw(&PathElement::new(pts.clone(), halo.mix(0.85).stroke_width(width + 3)))?;
     area.draw(&PathElement::new(pts, color.stroke_width(width)))?;
     Ok(())
 }
@@ -789,7 +702,8 @@ pub(crate) fn split_title<DB: DrawingBackend>(
         return Ok(area.margin(12, 0, 0, 0));
     }
     let (w, _) = area.dim_in_pixel();
-    let lines = wrap_title(title, w.saturating_sub(24), |t| area.estimate_text_size(t, style).map(|(tw, _)| tw).unwrap_or(0));
+    let lines =
+        wrap_title(title, w.saturating_sub(24), |t| area.estimate_text_size(t, style).map(|(tw, _)| tw).unwrap_or(0));
     let size = style.font.get_size();
     let line_h = (size * 1.3).round() as i32;
     let h = line_h * lines.len() as i32 + (size * 0.7).round() as i32;
@@ -838,26 +752,12 @@ mod tests {
     fn clipping_keeps_inside_and_cuts_outside() {
         let xm = AxisMap::new(0.0, 10.0, false);
         let ym = AxisMap::new(0.0, 10.0, false);
-        let pieces = clip_polyline(
-            &[
-                (1.0, 1.0),
-                (5.0, 5.0),
-                (15.0, 5.0),
-                (f64::NAN, 1.0),
-                (2.0, 2.0),
-                (3.0, 3.0),
-            ],
-            &xm,
-            &ym,
-        );
+        let pieces =
+            clip_polyline(&[(1.0, 1.0), (5.0, 5.0), (15.0, 5.0), (f64::NAN, 1.0), (2.0, 2.0), (3.0, 3.0)], &xm, &ym);
         assert_eq!(pieces.len(), 2);
         assert_eq!(pieces[0], vec![(1.0, 1.0), (5.0, 5.0), (10.0, 5.0)]);
         assert_eq!(pieces[1], vec![(2.0, 2.0), (3.0, 3.0)]);
-        let poly = clip_polygon(
-            &[(-5.0, -5.0), (5.0, -5.0), (5.0, 5.0), (-5.0, 5.0)],
-            &xm,
-            &ym,
-        );
+        let poly = clip_polygon(&[(-5.0, -5.0), (5.0, -5.0), (5.0, 5.0), (-5.0, 5.0)], &xm, &ym);
         assert!(poly.iter().all(|p| p.0 >= -1e-9 && p.1 >= -1e-9));
         assert!(!poly.is_empty());
     }

@@ -55,12 +55,7 @@ pub fn ensure_fonts() {
 pub(crate) const PLOTTERS_SIZE_PER_EM: f64 = (2189.0 + 600.0) / 2048.0;
 
 fn style(size_em_px: f64, font_style: FontStyle) -> TextStyle<'static> {
-    FontDesc::new(
-        FontFamily::SansSerif,
-        size_em_px * PLOTTERS_SIZE_PER_EM,
-        font_style,
-    )
-    .color(&BLACK)
+    FontDesc::new(FontFamily::SansSerif, size_em_px * PLOTTERS_SIZE_PER_EM, font_style).color(&BLACK)
 }
 
 /// Bold title style.

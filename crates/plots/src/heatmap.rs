@@ -8,17 +8,15 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::{Color, FontTransform, RGBColor, ShapeStyle, TRANSPARENT};
 
 use crate::common::{
-    best_corner, clip_polyline, densify, draw_halo_path, draw_legend_box, draw_marker,
-    draw_point_label, draw_text, finite_range, fixed_or, fmt_tick, legend_box_size, padded,
-    split_title, tick_decimals, visible, AxisMap, DResult, LegendEntry, LegendPosition, LineKind,
-    Marker,
+    best_corner, clip_polyline, densify, draw_halo_path, draw_legend_box, draw_marker, draw_point_label, draw_text,
+    finite_range, fixed_or, fmt_tick, legend_box_size, padded, split_title, tick_decimals, visible, AxisMap, DResult,
+    LegendEntry, LegendPosition, LineKind, Marker,
 };
 use crate::fonts::{annotation_style, axis_label_style, tick_style, title_style, AXIS_LABEL_PX};
 use crate::line_chart::{configure_axes, x_label_area_height, y_label_area_width};
 use crate::output::{impl_save, DrawError, Figure, DEFAULT_SIZE};
 use crate::palette::{
-    categorical, contrasting, ColorMap, BLACK, BLUISH_GREEN, NO_DATA, ORANGE, REDDISH_PURPLE,
-    SKY_BLUE, WHITE,
+    categorical, contrasting, ColorMap, BLACK, BLUISH_GREEN, NO_DATA, ORANGE, REDDISH_PURPLE, SKY_BLUE, WHITE,
 };
 
 /// A polyline drawn over a [`HeatMap`], e.g. an optimizer's trajectory over
@@ -37,13 +35,7 @@ impl Overlay {
     /// A polyline through `points` (data units). Markers are drawn at every
     /// vertex unless [`Overlay::marker`] is `Marker::None`.
     pub fn new(points: Vec<(f64, f64)>) -> Self {
-        Overlay {
-            points,
-            color: None,
-            marker: None,
-            width: 3,
-            label: None,
-        }
+        Overlay { points, color: None, marker: None, width: 3, label: None }
     }
     /// Line colour (default: white, orange, sky blue, purple for successive
     /// overlays on viridis; black, green, orange, purple on RdBu).
@@ -83,13 +75,7 @@ impl LabelledPoint {
     /// A point at (`x`, `y`) in data units with a text label beside it
     /// (may be empty). Default marker: a star.
     pub fn new(x: f64, y: f64, label: impl Into<String>) -> Self {
-        LabelledPoint {
-            x,
-            y,
-            label: label.into(),
-            color: None,
-            marker: Marker::Star,
-        }
+        LabelledPoint { x, y, label: label.into(), color: None, marker: Marker::Star }
     }
     /// Marker colour (default: Okabe–Ito, one per point).
     pub fn color(mut self, color: RGBColor) -> Self {
@@ -282,10 +268,7 @@ impl HeatMap {
 
     fn validate(&self) -> DResult {
         if self.rows == 0 || self.cols == 0 {
-            return Err(DrawError::InvalidData(format!(
-                "empty grid ({} x {})",
-                self.rows, self.cols
-            )));
+            return Err(DrawError::InvalidData(format!("empty grid ({} x {})", self.rows, self.cols)));
         }
         if self.values.len() != self.rows * self.cols {
             return Err(DrawError::InvalidData(format!(
@@ -309,11 +292,7 @@ impl HeatMap {
     fn overlay_color(&self, i: usize) -> RGBColor {
         const ON_VIRIDIS: [RGBColor; 4] = [WHITE, ORANGE, SKY_BLUE, REDDISH_PURPLE];
         const ON_RDBU: [RGBColor; 4] = [BLACK, BLUISH_GREEN, ORANGE, REDDISH_PURPLE];
-        let table = if self.colormap.is_diverging() {
-            &ON_RDBU
-        } else {
-            &ON_VIRIDIS
-        };
+        let table = if self.colormap.is_diverging() { &ON_RDBU } else { &ON_VIRIDIS };
         self.overlays[i].color.unwrap_or(table[i % table.len()])
     }
 
@@ -342,19 +321,11 @@ impl HeatMap {
         let cd = tick_decimals(vlo, vhi, 8);
         let fc = move |v: &f64| fmt_tick(*v, cd);
         let cb_ticks = y_label_area_width(&body, &fc, (vlo, vhi, false), false)?;
-        let cb_desc = if self.colorbar_label.is_empty() {
-            0
-        } else {
-            (AXIS_LABEL_PX * 1.5) as u32
-        };
+        let cb_desc = if self.colorbar_label.is_empty() { 0 } else { (AXIS_LABEL_PX * 1.5) as u32 };
         let cb_right = cb_ticks + cb_desc;
         let cb_bar = 34;
         let has_nan = self.values.iter().any(|v| v.is_nan());
-        let no_data_w = if has_nan {
-            body.estimate_text_size("no data", &tick_style())?.0 as i32 + 8
-        } else {
-            0
-        };
+        let no_data_w = if has_nan { body.estimate_text_size("no data", &tick_style())?.0 as i32 + 8 } else { 0 };
         let cb_w = 24 + cb_bar + (cb_right as i32).max(no_data_w) + 8;
         let (bw, bh) = body.dim_in_pixel();
         let (main, cb) = body.split_horizontally(bw as i32 - cb_w);
@@ -445,14 +416,7 @@ impl HeatMap {
             }
             let marker = o.marker.unwrap_or_else(|| Marker::nth(i));
             for p in o.points.iter().filter(|p| visible(p.0, p.1, &xm, &ym)) {
-                draw_marker(
-                    &plot,
-                    local(p.0, p.1),
-                    marker,
-                    5,
-                    color,
-                    Some(contrasting(color)),
-                )?;
+                draw_marker(&plot, local(p.0, p.1), marker, 5, color, Some(contrasting(color)))?;
             }
         }
         let label_style = annotation_style();
@@ -475,11 +439,7 @@ impl HeatMap {
         // Frame.
         plot.draw(&Rectangle::new(
             [(0, 0), (dim.0 as i32 - 1, dim.1 as i32 - 1)],
-            ShapeStyle {
-                color: BLACK.to_rgba(),
-                filled: false,
-                stroke_width: 2,
-            },
+            ShapeStyle { color: BLACK.to_rgba(), filled: false, stroke_width: 2 },
         ))?;
 
         // Colour bar aligned with the plotting area.
@@ -519,26 +479,17 @@ impl HeatMap {
         )))?;
         // Colour-bar label, reading bottom to top like the y axis label.
         if !self.colorbar_label.is_empty() {
-            let s = axis_label_style()
-                .transform(FontTransform::Rotate270)
-                .pos(Pos::new(HPos::Center, VPos::Center));
+            let s = axis_label_style().transform(FontTransform::Rotate270).pos(Pos::new(HPos::Center, VPos::Center));
             let x = 24 + cb_bar + cb_ticks as i32 + cb_desc as i32 / 2;
             let y = base.1 - cb_base.1 + dim.1 as i32 / 2;
             draw_text(&cb, &self.colorbar_label, &s, (x, y))?;
         }
         if has_nan {
             let y = base.1 - cb_base.1 + dim.1 as i32 + (AXIS_LABEL_PX * 0.9) as i32;
+            cb.draw(&Rectangle::new([(24, y), (24 + cb_bar, y + 22)], NO_DATA.filled()))?;
             cb.draw(&Rectangle::new(
                 [(24, y), (24 + cb_bar, y + 22)],
-                NO_DATA.filled(),
-            ))?;
-            cb.draw(&Rectangle::new(
-                [(24, y), (24 + cb_bar, y + 22)],
-                ShapeStyle {
-                    color: BLACK.to_rgba(),
-                    filled: false,
-                    stroke_width: 1,
-                },
+                ShapeStyle { color: BLACK.to_rgba(), filled: false, stroke_width: 1 },
             ))?;
             let s = tick_style().pos(Pos::new(HPos::Left, VPos::Center));
             draw_text(&cb, "no data", &s, (24 + cb_bar + 8, y + 11))?;

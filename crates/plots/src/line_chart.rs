@@ -10,14 +10,12 @@ use plotters::series::DashedLineSeries;
 use plotters::style::{Color, RGBColor, ShapeStyle, TRANSPARENT};
 
 use crate::common::{
-    best_corner, clip_polygon, clip_polyline, densify, draw_legend_box, draw_marker,
-    draw_point_label, finite_range, fixed_or, fmt_log_tick, fmt_tick, legend_box_size, legend_rows,
-    padded, split_title, tick_decimals, tick_samples, visible, AxisMap, DResult, LegendEntry,
-    LegendPosition, LineKind, Marker, LINE_WIDTH,
+    best_corner, clip_polygon, clip_polyline, densify, draw_legend_box, draw_marker, draw_point_label, finite_range,
+    fixed_or, fmt_log_tick, fmt_tick, legend_box_size, legend_rows, padded, split_title, tick_decimals, tick_samples,
+    visible, AxisMap, DResult, LegendEntry, LegendPosition, LineKind, Marker, LINE_WIDTH,
 };
 use crate::fonts::{
-    annotation_style, axis_label_style, panel_title_style, tick_style, title_style, AXIS_LABEL_PX,
-    TICK_PX,
+    annotation_style, axis_label_style, panel_title_style, tick_style, title_style, AXIS_LABEL_PX, TICK_PX,
 };
 use crate::output::{impl_save, DrawError, Figure, DEFAULT_SIZE};
 use crate::palette::{categorical, BLACK, NEUTRAL};
@@ -140,21 +138,11 @@ pub struct RefLine {
 impl RefLine {
     /// Horizontal line at y = `y`.
     pub fn horizontal(y: f64) -> Self {
-        RefLine {
-            orientation: Orientation::Horizontal,
-            value: y,
-            label: None,
-            color: NEUTRAL,
-        }
+        RefLine { orientation: Orientation::Horizontal, value: y, label: None, color: NEUTRAL }
     }
     /// Vertical line at x = `x`.
     pub fn vertical(x: f64) -> Self {
-        RefLine {
-            orientation: Orientation::Vertical,
-            value: x,
-            label: None,
-            color: NEUTRAL,
-        }
+        RefLine { orientation: Orientation::Vertical, value: x, label: None, color: NEUTRAL }
     }
     /// Name shown in the legend.
     pub fn label(mut self, label: impl Into<String>) -> Self {
@@ -367,11 +355,7 @@ impl LineChart {
                     color: r.color,
                     line: (s.style != SeriesStyle::Points).then_some(LineKind::Solid),
                     width: s.width,
-                    marker: if s.style == SeriesStyle::Line {
-                        Marker::None
-                    } else {
-                        r.marker
-                    },
+                    marker: if s.style == SeriesStyle::Line { Marker::None } else { r.marker },
                     band: s.band.is_some(),
                     halo: false,
                 }
@@ -393,42 +377,24 @@ impl LineChart {
 
     /// Data range of the x values (and vertical reference lines).
     pub(crate) fn x_data_range(&self) -> Option<(f64, f64)> {
-        let xs = self
-            .series
-            .iter()
-            .flat_map(|s| s.points.iter().map(|p| p.0));
-        let refs = self
-            .ref_lines
-            .iter()
-            .filter(|r| r.orientation == Orientation::Vertical)
-            .map(|r| r.value);
+        let xs = self.series.iter().flat_map(|s| s.points.iter().map(|p| p.0));
+        let refs = self.ref_lines.iter().filter(|r| r.orientation == Orientation::Vertical).map(|r| r.value);
         finite_range(xs.chain(refs), self.log_x)
     }
 
     /// Data range of the y values (bands and horizontal reference lines too).
     pub(crate) fn y_data_range(&self) -> Option<(f64, f64)> {
         let ys = self.series.iter().flat_map(|s| {
-            let band = s
-                .band
-                .iter()
-                .flat_map(|(lo, hi)| lo.iter().chain(hi.iter()).copied());
+            let band = s.band.iter().flat_map(|(lo, hi)| lo.iter().chain(hi.iter()).copied());
             s.points.iter().map(|p| p.1).chain(band)
         });
-        let refs = self
-            .ref_lines
-            .iter()
-            .filter(|r| r.orientation == Orientation::Horizontal)
-            .map(|r| r.value);
+        let refs = self.ref_lines.iter().filter(|r| r.orientation == Orientation::Horizontal).map(|r| r.value);
         finite_range(ys.chain(refs), self.log_y)
     }
 
     pub(crate) fn ranges(&self) -> ((f64, f64), (f64, f64)) {
-        let x = fixed_or(self.x_range, self.log_x, || {
-            padded(self.x_data_range(), self.log_x, 0.03)
-        });
-        let y = fixed_or(self.y_range, self.log_y, || {
-            padded(self.y_data_range(), self.log_y, 0.06)
-        });
+        let x = fixed_or(self.x_range, self.log_x, || padded(self.x_data_range(), self.log_x, 0.03));
+        let y = fixed_or(self.y_range, self.log_y, || padded(self.y_data_range(), self.log_y, 0.06));
         (x, y)
     }
 
@@ -437,17 +403,9 @@ impl LineChart {
     }
 
     /// Draw as a figure or a panel: `panel` uses the smaller panel title.
-    pub(crate) fn draw_chart<DB: DrawingBackend>(
-        &self,
-        area: &DrawingArea<DB, Shift>,
-        panel: bool,
-    ) -> DResult {
+    pub(crate) fn draw_chart<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>, panel: bool) -> DResult {
         self.validate()?;
-        let title_style = if panel {
-            panel_title_style()
-        } else {
-            title_style()
-        };
+        let title_style = if panel { panel_title_style() } else { title_style() };
         let mut body = split_title(area, &self.title, &title_style)?;
         let entries = self.legend_entries();
         let legend_on = !entries.is_empty() && self.legend != LegendPosition::Hidden;
@@ -466,31 +424,16 @@ impl LineChart {
             body = left;
         }
         let ((x0, x1), (y0, y1)) = self.ranges();
-        let inside_legend = legend_on
-            && !matches!(
-                self.legend,
-                LegendPosition::Below | LegendPosition::OutsideRight
-            );
+        let inside_legend = legend_on && !matches!(self.legend, LegendPosition::Below | LegendPosition::OutsideRight);
         match (self.log_x, self.log_y) {
             (false, false) => self.draw_in(&body, x0..x1, y0..y1, inside_legend),
             (true, false) => self.draw_in(&body, (x0..x1).log_scale(), y0..y1, inside_legend),
             (false, true) => self.draw_in(&body, x0..x1, (y0..y1).log_scale(), inside_legend),
-            (true, true) => self.draw_in(
-                &body,
-                (x0..x1).log_scale(),
-                (y0..y1).log_scale(),
-                inside_legend,
-            ),
+            (true, true) => self.draw_in(&body, (x0..x1).log_scale(), (y0..y1).log_scale(), inside_legend),
         }
     }
 
-    fn draw_in<DB, XR, YR>(
-        &self,
-        area: &DrawingArea<DB, Shift>,
-        xr: XR,
-        yr: YR,
-        legend: bool,
-    ) -> DResult
+    fn draw_in<DB, XR, YR>(&self, area: &DrawingArea<DB, Shift>, xr: XR, yr: YR, legend: bool) -> DResult
     where
         DB: DrawingBackend,
         XR: AsRangedCoord<Value = f64>,
@@ -529,15 +472,7 @@ impl LineChart {
             .x_label_area_size(x_area)
             .y_label_area_size(y_area)
             .build_cartesian_2d(xr, yr)?;
-        configure_axes(
-            &mut chart,
-            &self.x_label,
-            &self.y_label,
-            self.x_ticks,
-            self.y_ticks,
-            &fx,
-            &fy,
-        )?;
+        configure_axes(&mut chart, &self.x_label, &self.y_label, self.x_ticks, self.y_ticks, &fx, &fy)?;
 
         // Bands first, under everything.
         for (i, s) in self.series.iter().enumerate() {
@@ -546,10 +481,7 @@ impl LineChart {
             for poly in band_polygons(&s.points, lo, hi) {
                 let clipped = clip_polygon(&poly, &xm, &ym);
                 if clipped.len() >= 3 {
-                    chart.draw_series(std::iter::once(Polygon::new(
-                        clipped,
-                        r.color.mix(0.2).filled(),
-                    )))?;
+                    chart.draw_series(std::iter::once(Polygon::new(clipped, r.color.mix(0.2).filled())))?;
                 }
             }
         }
@@ -560,12 +492,7 @@ impl LineChart {
                 Orientation::Vertical => vec![(rl.value, y0), (rl.value, y1)],
             };
             for piece in clip_polyline(&pts, &xm, &ym) {
-                chart.draw_series(DashedLineSeries::new(
-                    piece,
-                    12,
-                    8,
-                    rl.color.stroke_width(2),
-                ))?;
+                chart.draw_series(DashedLineSeries::new(piece, 12, 8, rl.color.stroke_width(2)))?;
             }
         }
         // Lines.
@@ -589,12 +516,8 @@ impl LineChart {
         let mut occupied: Vec<(i32, i32)> = Vec::new();
         for (i, s) in self.series.iter().enumerate() {
             let r = self.resolved(i);
-            let pix: Vec<(i32, i32)> = s
-                .points
-                .iter()
-                .filter(|p| visible(p.0, p.1, &xm, &ym))
-                .map(|p| local(p.0, p.1))
-                .collect();
+            let pix: Vec<(i32, i32)> =
+                s.points.iter().filter(|p| visible(p.0, p.1, &xm, &ym)).map(|p| local(p.0, p.1)).collect();
             densify(&pix, &mut occupied);
             if s.style != SeriesStyle::Line {
                 let outline = (s.style == SeriesStyle::Points).then_some(BLACK);
@@ -657,21 +580,13 @@ pub(crate) fn y_label_area_width<DB: DrawingBackend>(
         let (tw, _) = area.estimate_text_size(&fmt(&v), &tick_style())?;
         w = w.max(tw);
     }
-    let desc = if has_label {
-        (AXIS_LABEL_PX * 1.5) as u32
-    } else {
-        0
-    };
+    let desc = if has_label { (AXIS_LABEL_PX * 1.5) as u32 } else { 0 };
     Ok(w + desc + 22)
 }
 
 /// Height of the x label area: tick labels plus the axis label.
 pub(crate) fn x_label_area_height(has_label: bool) -> u32 {
-    let desc = if has_label {
-        (AXIS_LABEL_PX * 1.5) as u32
-    } else {
-        0
-    };
+    let desc = if has_label { (AXIS_LABEL_PX * 1.5) as u32 } else { 0 };
     (TICK_PX * 1.6) as u32 + desc + 14
 }
 
@@ -690,11 +605,7 @@ where
     X: Ranged<ValueType = f64> + ValueFormatter<f64>,
     Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
 {
-    let grid = ShapeStyle {
-        color: BLACK.mix(0.12),
-        filled: false,
-        stroke_width: 1,
-    };
+    let grid = ShapeStyle { color: BLACK.mix(0.12), filled: false, stroke_width: 1 };
     chart
         .configure_mesh()
         .x_desc(x_label)

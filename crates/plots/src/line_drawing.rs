@@ -6,9 +6,7 @@ use plotters::prelude::{DrawingArea, DrawingBackend};
 use plotters::series::LineSeries;
 use plotters::style::{Color, RGBColor};
 
-use crate::common::{
-    clip_polyline, finite_range, fmt_tick, padded, split_title, tick_decimals, AxisMap, DResult,
-};
+use crate::common::{clip_polyline, finite_range, fmt_tick, padded, split_title, tick_decimals, AxisMap, DResult};
 use crate::fonts::title_style;
 use crate::line_chart::{configure_axes, x_label_area_height, y_label_area_width};
 use crate::output::{impl_save, DrawError, Figure, DEFAULT_SIZE};

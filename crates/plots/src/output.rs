@@ -82,14 +82,8 @@ impl<E: std::error::Error + Send + Sync> From<DrawingAreaErrorKind<E>> for DrawE
 impl DrawError {
     fn with_path(self, path: &Path) -> PlotError {
         match self {
-            DrawError::InvalidData(message) => PlotError::InvalidData {
-                path: path.to_path_buf(),
-                message,
-            },
-            DrawError::Backend(message) => PlotError::Draw {
-                path: path.to_path_buf(),
-                message,
-            },
+            DrawError::InvalidData(message) => PlotError::InvalidData { path: path.to_path_buf(), message },
+            DrawError::Backend(message) => PlotError::Draw { path: path.to_path_buf(), message },
         }
     }
 }
@@ -106,17 +100,10 @@ pub enum Format {
 impl Format {
     /// Format from a path's extension (case-insensitive `png` / `svg`).
     pub fn from_path(path: &Path) -> Result<Format, PlotError> {
-        match path
-            .extension()
-            .and_then(|e| e.to_str())
-            .map(str::to_ascii_lowercase)
-            .as_deref()
-        {
+        match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
             Some("png") => Ok(Format::Png),
             Some("svg") => Ok(Format::Svg),
-            _ => Err(PlotError::BadExtension {
-                path: path.to_path_buf(),
-            }),
+            _ => Err(PlotError::BadExtension { path: path.to_path_buf() }),
         }
     }
 
@@ -145,16 +132,9 @@ static TMP_COUNTER: AtomicU64 = AtomicU64::new(0);
 
 fn temp_path_for(path: &Path, format: Format) -> PathBuf {
     let n = TMP_COUNTER.fetch_add(1, Ordering::Relaxed);
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "figure".to_string());
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "figure".to_string());
     // Keep the real extension last: the PNG encoder picks the format from it.
-    let tmp_name = format!(
-        ".{name}.{}-{n}.tmp.{}",
-        std::process::id(),
-        format.extension()
-    );
+    let tmp_name = format!(".{name}.{}-{n}.tmp.{}", std::process::id(), format.extension());
     path.with_file_name(tmp_name)
 }
 
@@ -167,36 +147,22 @@ pub fn save<F: Figure + ?Sized>(figure: &F, path: impl AsRef<Path>) -> Result<Pa
     let path = path.as_ref();
     let format = Format::from_path(path)?;
     if path.file_name().is_none() {
-        return Err(PlotError::BadExtension {
-            path: path.to_path_buf(),
-        });
+        return Err(PlotError::BadExtension { path: path.to_path_buf() });
     }
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        fs::create_dir_all(dir).map_err(|source| PlotError::Io {
-            path: dir.to_path_buf(),
-            source,
-        })?;
+        fs::create_dir_all(dir).map_err(|source| PlotError::Io { path: dir.to_path_buf(), source })?;
     }
     ensure_fonts();
     let tmp = temp_path_for(path, format);
-    let result = write_tmp(figure, path, &tmp, format).and_then(|()| {
-        fs::rename(&tmp, path).map_err(|source| PlotError::Io {
-            path: path.to_path_buf(),
-            source,
-        })
-    });
+    let result = write_tmp(figure, path, &tmp, format)
+        .and_then(|()| fs::rename(&tmp, path).map_err(|source| PlotError::Io { path: path.to_path_buf(), source }));
     if result.is_err() {
         let _ = fs::remove_file(&tmp);
     }
     result.map(|()| path.to_path_buf())
 }
 
-fn write_tmp<F: Figure + ?Sized>(
-    figure: &F,
-    path: &Path,
-    tmp: &Path,
-    format: Format,
-) -> Result<(), PlotError> {
+fn write_tmp<F: Figure + ?Sized>(figure: &F, path: &Path, tmp: &Path, format: Format) -> Result<(), PlotError> {
     let size = figure.size();
     if size.0 < 50 || size.1 < 50 {
         return Err(PlotError::InvalidData {
@@ -208,21 +174,16 @@ fn write_tmp<F: Figure + ?Sized>(
         Format::Png => {
             let root = BitMapBackend::new(tmp, size).into_drawing_area();
             draw_root(figure, &root).map_err(|e| e.with_path(path))?;
-            root.present()
-                .map_err(|e| DrawError::from(e).with_path(path))?;
+            root.present().map_err(|e| DrawError::from(e).with_path(path))?;
         }
         Format::Svg => {
             let mut svg = String::new();
             {
                 let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
                 draw_root(figure, &root).map_err(|e| e.with_path(path))?;
-                root.present()
-                    .map_err(|e| DrawError::from(e).with_path(path))?;
+                root.present().map_err(|e| DrawError::from(e).with_path(path))?;
             }
-            fs::write(tmp, fix_svg_fonts(&svg)).map_err(|source| PlotError::Io {
-                path: tmp.to_path_buf(),
-                source,
-            })?;
+            fs::write(tmp, fix_svg_fonts(&svg)).map_err(|source| PlotError::Io { path: tmp.to_path_buf(), source })?;
         }
     }
     Ok(())
@@ -248,10 +209,7 @@ fn fix_svg_fonts(svg: &str) -> String {
         rest = &tail[end..];
     }
     out.push_str(rest);
-    out.replace(
-        "font-family=\"sans-serif\"",
-        "font-family=\"'Noto Sans', Arial, Helvetica, sans-serif\"",
-    )
+    out.replace("font-family=\"sans-serif\"", "font-family=\"'Noto Sans', Arial, Helvetica, sans-serif\"")
 }
 
 fn draw_root<F: Figure + ?Sized, DB: DrawingBackend>(
@@ -266,16 +224,9 @@ fn draw_root<F: Figure + ?Sized, DB: DrawingBackend>(
 ///
 /// A `.png` or `.svg` extension on `base` is replaced; anything else is
 /// kept as part of the name (`sigma_0.5` gives `sigma_0.5.png`).
-pub fn save_png_and_svg<F: Figure + ?Sized>(
-    figure: &F,
-    base: impl AsRef<Path>,
-) -> Result<[PathBuf; 2], PlotError> {
+pub fn save_png_and_svg<F: Figure + ?Sized>(figure: &F, base: impl AsRef<Path>) -> Result<[PathBuf; 2], PlotError> {
     let base = base.as_ref();
-    let stem = if Format::from_path(base).is_ok() {
-        base.with_extension("")
-    } else {
-        base.to_path_buf()
-    };
+    let stem = if Format::from_path(base).is_ok() { base.with_extension("") } else { base.to_path_buf() };
     let with = |ext: &str| {
         let mut s = stem.clone().into_os_string();
         s.push(".");
@@ -294,10 +245,7 @@ macro_rules! impl_save {
         impl $ty {
             /// Render to `path`; the format (PNG or SVG) follows the
             /// extension. Written atomically (temporary file + rename).
-            pub fn save(
-                &self,
-                path: impl AsRef<std::path::Path>,
-            ) -> Result<std::path::PathBuf, $crate::PlotError> {
+            pub fn save(&self, path: impl AsRef<std::path::Path>) -> Result<std::path::PathBuf, $crate::PlotError> {
                 $crate::output::save(self, path)
             }
 

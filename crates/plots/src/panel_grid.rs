@@ -3,9 +3,7 @@
 use plotters::coord::Shift;
 use plotters::prelude::{DrawingArea, DrawingBackend};
 
-use crate::common::{
-    finite_range, legend_rows, padded, split_title, DResult, LegendEntry, LegendPosition, Marker,
-};
+use crate::common::{finite_range, legend_rows, padded, split_title, DResult, LegendEntry, LegendPosition, Marker};
 use crate::fonts::title_style;
 use crate::line_chart::LineChart;
 use crate::output::{impl_save, DrawError, Figure};

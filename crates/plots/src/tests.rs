@@ -11,10 +11,7 @@ static DIR_COUNTER: AtomicUsize = AtomicUsize::new(0);
 /// A fresh, unique temp directory (removed by `cleanup`).
 fn temp_dir(name: &str) -> PathBuf {
     let n = DIR_COUNTER.fetch_add(1, Ordering::Relaxed);
-    let dir = std::env::temp_dir().join(format!(
-        "driftlock-plots-test-{}-{n}-{name}",
-        std::process::id()
-    ));
+    let dir = std::env::temp_dir().join(format!("driftlock-plots-test-{}-{n}-{name}", std::process::id()));
     let _ = fs::remove_dir_all(&dir);
     fs::create_dir_all(&dir).expect("create temp dir");
     dir
@@ -27,12 +24,7 @@ fn cleanup(dir: &Path) {
 /// PNG signature, IHDR size, and a minimum file size.
 fn check_png(path: &Path, size: (u32, u32)) {
     let bytes = fs::read(path).expect("read png");
-    assert!(
-        bytes.len() > 8 * 1024,
-        "{} is only {} bytes",
-        path.display(),
-        bytes.len()
-    );
+    assert!(bytes.len() > 8 * 1024, "{} is only {} bytes", path.display(), bytes.len());
     assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "PNG signature");
     assert_eq!(&bytes[12..16], b"IHDR");
     let w = u32::from_be_bytes(bytes[16..20].try_into().unwrap());
@@ -42,16 +34,8 @@ fn check_png(path: &Path, size: (u32, u32)) {
 
 fn check_svg(path: &Path, must_contain: &[&str]) {
     let text = fs::read_to_string(path).expect("read svg");
-    assert!(
-        text.len() > 2 * 1024,
-        "{} is only {} bytes",
-        path.display(),
-        text.len()
-    );
-    assert!(
-        text.starts_with("<svg") || text.starts_with("<?xml"),
-        "not an SVG"
-    );
+    assert!(text.len() > 2 * 1024, "{} is only {} bytes", path.display(), text.len());
+    assert!(text.starts_with("<svg") || text.starts_with("<?xml"), "not an SVG");
     for s in must_contain {
         assert!(text.contains(s), "{} lacks {s:?}", path.display());
     }
@@ -60,20 +44,14 @@ fn check_svg(path: &Path, must_contain: &[&str]) {
 fn no_temp_files_left(dir: &Path) {
     for e in fs::read_dir(dir).unwrap() {
         let name = e.unwrap().file_name().to_string_lossy().into_owned();
-        assert!(
-            !name.contains(".tmp."),
-            "temporary file left behind: {name}"
-        );
+        assert!(!name.contains(".tmp."), "temporary file left behind: {name}");
     }
 }
 
 fn landscape(rows: usize, cols: usize) -> Vec<f64> {
     (0..rows * cols)
         .map(|i| {
-            let (r, c) = (
-                (i / cols) as f64 / rows as f64,
-                (i % cols) as f64 / cols as f64,
-            );
+            let (r, c) = ((i / cols) as f64 / rows as f64, (i % cols) as f64 / cols as f64);
             ((r - 0.5).powi(2) + (c - 0.4).powi(2)) * 10.0 + (c * 12.0).sin() * 0.4
         })
         .collect()
@@ -92,29 +70,17 @@ pub(crate) fn sample_heatmap() -> HeatMap {
         .y_label("y offset (in)")
         .colorbar_label("RMS range residual (in)")
         .overlay(
-            Overlay::new(vec![
-                (-3.0, 2.5),
-                (-2.0, 1.0),
-                (-1.2, 0.3),
-                (-0.8, 0.0),
-                (-0.75, 0.02),
-            ])
-            .label("Nelder–Mead"),
+            Overlay::new(vec![(-3.0, 2.5), (-2.0, 1.0), (-1.2, 0.3), (-0.8, 0.0), (-0.75, 0.02)]).label("Nelder–Mead"),
         )
-        .overlay(
-            Overlay::new(vec![(3.0, -2.5), (1.5, -1.0), (0.0, -0.3), (-0.8, 0.0)])
-                .label("gradient descent"),
-        )
+        .overlay(Overlay::new(vec![(3.0, -2.5), (1.5, -1.0), (0.0, -0.3), (-0.8, 0.0)]).label("gradient descent"))
         .point(LabelledPoint::new(-0.8, 0.0, "truth"))
         .point(LabelledPoint::new(-3.0, 2.5, "INS start").marker(Marker::Circle))
 }
 
 pub(crate) fn sample_line_chart() -> LineChart {
     let xs: Vec<f64> = (0..12).map(|i| 0.25 * f64::from(i)).collect();
-    let mut c = LineChart::new("Lock rate vs INS drift")
-        .x_label("INS drift σ (in)")
-        .y_label("lock rate")
-        .y_range(0.0, 1.0);
+    let mut c =
+        LineChart::new("Lock rate vs INS drift").x_label("INS drift σ (in)").y_label("lock rate").y_range(0.0, 1.0);
     for (k, name) in ["Nelder–Mead", "grid search", "ICP"].iter().enumerate() {
         let f = |x: f64| 1.0 / (1.0 + (x / (1.0 + k as f64 * 0.5)).powi(2));
         let pts: Vec<(f64, f64)> = xs.iter().map(|&x| (x, f(x))).collect();
@@ -122,8 +88,7 @@ pub(crate) fn sample_line_chart() -> LineChart {
         let hi = xs.iter().map(|&x| (f(x) + 0.08).min(1.05)).collect();
         c = c.series(Series::new(*name, pts).band(lo, hi));
     }
-    c.ref_line(RefLine::horizontal(0.5).label("50 %"))
-        .ref_line(RefLine::vertical(1.0))
+    c.ref_line(RefLine::horizontal(0.5).label("50 %")).ref_line(RefLine::vertical(1.0))
 }
 
 pub(crate) fn sample_scatter() -> ScatterChart {
@@ -141,25 +106,14 @@ pub(crate) fn sample_scatter() -> ScatterChart {
 
 pub(crate) fn sample_panels() -> PanelGrid {
     let panels = [0.5, 1.0, 2.0].map(|s: f64| {
-        let mut c = LineChart::new(format!("σ = {s} in"))
-            .x_label("iteration")
-            .y_label("error (in)");
+        let mut c = LineChart::new(format!("σ = {s} in")).x_label("iteration").y_label("error (in)");
         for (k, name) in ["NM", "GD", "PSO"].iter().enumerate() {
-            let pts = (0..30)
-                .map(|i| {
-                    (
-                        f64::from(i),
-                        s * (-(f64::from(i)) / (4.0 + 3.0 * k as f64)).exp(),
-                    )
-                })
-                .collect();
+            let pts = (0..30).map(|i| (f64::from(i), s * (-(f64::from(i)) / (4.0 + 3.0 * k as f64)).exp())).collect();
             c = c.series(Series::line(*name, pts));
         }
         c
     });
-    PanelGrid::new("Convergence by initial drift", 3)
-        .panels(panels)
-        .share_y(true)
+    PanelGrid::new("Convergence by initial drift", 3).panels(panels).share_y(true)
 }
 
 pub(crate) fn sample_drawing() -> LineDrawing {
@@ -190,18 +144,12 @@ fn render_both<F: Figure>(fig: &F, name: &str, title: &str) {
 
 #[test]
 fn heatmap_renders_png_and_svg() {
-    render_both(
-        &sample_heatmap(),
-        "heatmap",
-        "Cost landscape around the INS fix",
-    );
+    render_both(&sample_heatmap(), "heatmap", "Cost landscape around the INS fix");
 }
 
 #[test]
 fn diverging_heatmap_renders() {
-    let values: Vec<f64> = (0..40 * 40)
-        .map(|i| ((i % 40) as f64 - 20.0) * 0.01)
-        .collect();
+    let values: Vec<f64> = (0..40 * 40).map(|i| ((i % 40) as f64 - 20.0) * 0.01).collect();
     let map = HeatMap::new(40, 40, values)
         .title("Signed error")
         .colormap(ColorMap::RdBu)
@@ -219,9 +167,7 @@ fn line_chart_renders_png_and_svg() {
 #[test]
 fn scatter_with_labels_and_log_x_renders() {
     let dir = temp_dir("scatter");
-    let [_, svg] = sample_scatter()
-        .save_png_and_svg(dir.join("scatter"))
-        .unwrap();
+    let [_, svg] = sample_scatter().save_png_and_svg(dir.join("scatter")).unwrap();
     check_svg(&svg, &["Cost vs benefit", "PSO", "BFGS", "10\u{2074}"]);
     cleanup(&dir);
     render_both(&sample_scatter(), "scatter", "Cost vs benefit");
@@ -239,11 +185,7 @@ fn panel_grid_renders_png_and_svg() {
 #[test]
 fn line_drawing_renders_with_and_without_axes() {
     render_both(&sample_drawing(), "drawing", "Terrain, oblique wire frame");
-    let with_axes = sample_drawing()
-        .axes(true)
-        .x_label("screen x")
-        .y_label("screen y")
-        .equal_aspect(false);
+    let with_axes = sample_drawing().axes(true).x_label("screen x").y_label("screen y").equal_aspect(false);
     render_both(&with_axes, "drawing-axes", "screen x");
 }
 
@@ -256,14 +198,8 @@ fn bad_extension_names_the_path() {
     let msg = err.to_string();
     assert!(msg.contains(&path.display().to_string()), "{msg}");
     assert!(msg.contains(".png") && msg.contains(".svg"), "{msg}");
-    assert!(matches!(
-        sample_drawing().save(dir.join("noext")),
-        Err(PlotError::BadExtension { .. })
-    ));
-    assert!(
-        fs::read_dir(&dir).unwrap().next().is_none(),
-        "nothing written"
-    );
+    assert!(matches!(sample_drawing().save(dir.join("noext")), Err(PlotError::BadExtension { .. })));
+    assert!(fs::read_dir(&dir).unwrap().next().is_none(), "nothing written");
     cleanup(&dir);
 }
 
@@ -273,9 +209,7 @@ fn upper_case_extension_and_nested_dirs_work() {
     let p = sample_drawing().save(dir.join("a/b/fig.PNG")).unwrap();
     assert!(p.exists());
     // A non-figure extension in the base name is kept.
-    let [png, svg] = sample_drawing()
-        .save_png_and_svg(dir.join("sigma_0.5"))
-        .unwrap();
+    let [png, svg] = sample_drawing().save_png_and_svg(dir.join("sigma_0.5")).unwrap();
     assert_eq!(png.file_name().unwrap(), "sigma_0.5.png");
     assert_eq!(svg.file_name().unwrap(), "sigma_0.5.svg");
     cleanup(&dir);
@@ -303,9 +237,7 @@ fn nan_and_constant_heatmaps_do_not_crash() {
 #[test]
 fn inconsistent_data_is_an_error_not_a_panic() {
     let dir = temp_dir("invalid");
-    let err = HeatMap::new(3, 3, vec![1.0; 8])
-        .save(dir.join("bad.png"))
-        .unwrap_err();
+    let err = HeatMap::new(3, 3, vec![1.0; 8]).save(dir.join("bad.png")).unwrap_err();
     assert!(matches!(err, PlotError::InvalidData { .. }), "{err}");
     assert!(err.to_string().contains("bad.png"));
     let err = LineChart::new("x")
@@ -324,17 +256,12 @@ fn empty_and_degenerate_charts_render() {
     LineChart::new("Empty").save(dir.join("empty.png")).unwrap();
     LineChart::new("One point")
         .series(Series::new("p", vec![(1.0, 1.0)]))
-        .series(Series::new(
-            "nan",
-            vec![(f64::NAN, 1.0), (2.0, f64::INFINITY)],
-        ))
+        .series(Series::new("nan", vec![(f64::NAN, 1.0), (2.0, f64::INFINITY)]))
         .log_y(true)
         .save(dir.join("one.svg"))
         .unwrap();
     LineDrawing::new("").save(dir.join("blank.png")).unwrap();
-    PanelGrid::new("No panels", 2)
-        .save(dir.join("nopanels.png"))
-        .unwrap();
+    PanelGrid::new("No panels", 2).save(dir.join("nopanels.png")).unwrap();
     cleanup(&dir);
 }
 
@@ -346,18 +273,10 @@ fn fonts_register_once_and_text_is_measurable() {
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (200, 100)).into_drawing_area();
-        let (w, _) = root
-            .estimate_text_size("hello", &("sans-serif", 20).into_text_style(&root))
-            .unwrap();
+        let (w, _) = root.estimate_text_size("hello", &("sans-serif", 20).into_text_style(&root)).unwrap();
         assert!(w > 20);
         let (wb, _) = root
-            .estimate_text_size(
-                "hello",
-                &("sans-serif", 20)
-                    .into_font()
-                    .style(FontStyle::Bold)
-                    .into_text_style(&root),
-            )
+            .estimate_text_size("hello", &("sans-serif", 20).into_font().style(FontStyle::Bold).into_text_style(&root))
             .unwrap();
         assert!(wb >= w);
     }

@@ -127,11 +127,19 @@ pub fn parse_dem(text: &str, path: &Path, options: &DemOptions) -> Result<Terrai
     for (line, l) in lines.by_ref() {
         last_line = line;
         if rows == header.nrows {
-            return Err(DemError::Data { path: p(), line, message: format!("more than the {} rows the header declares", header.nrows) });
+            return Err(DemError::Data {
+                path: p(),
+                line,
+                message: format!("more than the {} rows the header declares", header.nrows),
+            });
         }
         let before = values.len();
         for tok in l.split_whitespace() {
-            let v: f64 = tok.parse().map_err(|_| DemError::Data { path: p(), line, message: format!("`{tok}` is not a number") })?;
+            let v: f64 = tok.parse().map_err(|_| DemError::Data {
+                path: p(),
+                line,
+                message: format!("`{tok}` is not a number"),
+            })?;
             if !v.is_finite() {
                 return Err(DemError::Data { path: p(), line, message: format!("`{tok}` is not finite") });
             }
@@ -139,7 +147,11 @@ pub fn parse_dem(text: &str, path: &Path, options: &DemOptions) -> Result<Terrai
         }
         let n = values.len() - before;
         if n != header.ncols {
-            return Err(DemError::Data { path: p(), line, message: format!("has {n} values, header says ncols = {}", header.ncols) });
+            return Err(DemError::Data {
+                path: p(),
+                line,
+                message: format!("has {n} values, header says ncols = {}", header.ncols),
+            });
         }
         rows += 1;
     }
@@ -275,7 +287,12 @@ mod tests {
 
     #[test]
     fn scaling_options_apply_and_are_validated() {
-        let t = parse_dem(GOOD, Path::new("t.asc"), &DemOptions { cell_in: 12.0, vertical_scale: 2.0, subtract_mean: true }).unwrap();
+        let t = parse_dem(
+            GOOD,
+            Path::new("t.asc"),
+            &DemOptions { cell_in: 12.0, vertical_scale: 2.0, subtract_mean: true },
+        )
+        .unwrap();
         // mean of 1,2,3,4,6 = 3.2
         assert!((t.cell_altitude(0, 0).unwrap() - (1.0 - 3.2) * 2.0).abs() < 1e-12);
         assert_eq!(t.cell_in(), 12.0);

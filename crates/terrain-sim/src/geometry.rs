@@ -53,7 +53,10 @@ impl Pose {
     pub fn parse(text: &str) -> Result<Self, String> {
         let parts: Vec<&str> = text.split(',').map(str::trim).collect();
         if parts.len() != 3 && parts.len() != 6 {
-            return Err(format!("pose `{text}` must be X,Y,Z or X,Y,Z,AZ,EL,ROLL (inches, degrees); got {} fields", parts.len()));
+            return Err(format!(
+                "pose `{text}` must be X,Y,Z or X,Y,Z,AZ,EL,ROLL (inches, degrees); got {} fields",
+                parts.len()
+            ));
         }
         let names = ["X", "Y", "Z", "AZ", "EL", "ROLL"];
         let mut v = [0.0; 6];
@@ -73,10 +76,22 @@ pub fn dh_link(theta_deg: f64, d: f64, alpha_deg: f64, a: f64) -> Matrix4<f64> {
     let (st, ct) = theta_deg.to_radians().sin_cos();
     let (sa, ca) = alpha_deg.to_radians().sin_cos();
     Matrix4::new(
-        ct, -st * ca, st * sa, a * ct, //
-        st, ct * ca, -ct * sa, a * st, //
-        0.0, sa, ca, d, //
-        0.0, 0.0, 0.0, 1.0,
+        ct,
+        -st * ca,
+        st * sa,
+        a * ct, //
+        st,
+        ct * ca,
+        -ct * sa,
+        a * st, //
+        0.0,
+        sa,
+        ca,
+        d, //
+        0.0,
+        0.0,
+        0.0,
+        1.0,
     )
 }
 
@@ -134,9 +149,15 @@ impl BodyFrame {
         let (s5, c5) = (pose.elevation_deg - 90.0).to_radians().sin_cos();
         let (s6, c6) = (pose.roll_deg + 180.0).to_radians().sin_cos();
         let rotation = Matrix3::new(
-            c4 * c5 * c6 + s4 * s6, c4 * s5, c4 * c5 * s6 - s4 * c6, //
-            s4 * c5 * c6 - c4 * s6, s4 * s5, s4 * c5 * s6 + c4 * c6, //
-            s5 * c6, -c5, s5 * s6,
+            c4 * c5 * c6 + s4 * s6,
+            c4 * s5,
+            c4 * c5 * s6 - s4 * c6, //
+            s4 * c5 * c6 - c4 * s6,
+            s4 * s5,
+            s4 * c5 * s6 + c4 * c6, //
+            s5 * c6,
+            -c5,
+            s5 * s6,
         );
         BodyFrame { rotation }
     }

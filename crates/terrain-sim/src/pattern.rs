@@ -51,7 +51,13 @@ impl ScanPattern {
     pub fn thesis() -> Self {
         let mut beams = Vec::with_capacity(385);
         for i in 1..=35 {
-            let base = if i <= 12 { -20 } else if i <= 24 { -22 } else { -30 };
+            let base = if i <= 12 {
+                -20
+            } else if i <= 24 {
+                -22
+            } else {
+                -30
+            };
             for j in 1..=11 {
                 beams.push(BeamAngles { elevation_deg: f64::from(base - i), azimuth_deg: f64::from(6 - j) });
             }
@@ -85,7 +91,9 @@ impl ScanPattern {
                 let Some(rest) = text.strip_prefix("rect:") else {
                     return Err(format!("unknown pattern `{text}`; valid patterns: {}", PATTERN_NAMES.join(", ")));
                 };
-                let bad = || format!("pattern `{text}` must be rect:ROWSxCOLS,EL0,EL1,AZ0,AZ1 (e.g. rect:32x64,-20,-60,30,-30)");
+                let bad = || {
+                    format!("pattern `{text}` must be rect:ROWSxCOLS,EL0,EL1,AZ0,AZ1 (e.g. rect:32x64,-20,-60,30,-30)")
+                };
                 let parts: Vec<&str> = rest.split(',').collect();
                 if parts.len() != 5 {
                     return Err(bad());
@@ -141,24 +149,36 @@ impl RectangularPattern {
     /// Validates and builds the pattern.
     pub fn build(&self) -> Result<ScanPattern, String> {
         if self.rows == 0 || self.cols == 0 || self.rows * self.cols > 1 << 20 {
-            return Err(format!("rectangular pattern: rows x cols = {} x {} must be at least 1 x 1 and at most 2^20 beams", self.rows, self.cols));
+            return Err(format!(
+                "rectangular pattern: rows x cols = {} x {} must be at least 1 x 1 and at most 2^20 beams",
+                self.rows, self.cols
+            ));
         }
         let angles = [self.elevation_start_deg, self.elevation_end_deg, self.azimuth_start_deg, self.azimuth_end_deg];
         if angles.iter().any(|a| !a.is_finite() || a.abs() > 180.0) {
             return Err("rectangular pattern: angles must be finite degrees within -180..180".into());
         }
-        let lerp = |a: f64, b: f64, i: usize, n: usize| if n == 1 { a } else { a + (b - a) * i as f64 / (n - 1) as f64 };
+        let lerp =
+            |a: f64, b: f64, i: usize, n: usize| if n == 1 { a } else { a + (b - a) * i as f64 / (n - 1) as f64 };
         let mut beams = Vec::with_capacity(self.rows * self.cols);
         for i in 0..self.rows {
             let el = lerp(self.elevation_start_deg, self.elevation_end_deg, i, self.rows);
             for j in 0..self.cols {
-                beams.push(BeamAngles { elevation_deg: el, azimuth_deg: lerp(self.azimuth_start_deg, self.azimuth_end_deg, j, self.cols) });
+                beams.push(BeamAngles {
+                    elevation_deg: el,
+                    azimuth_deg: lerp(self.azimuth_start_deg, self.azimuth_end_deg, j, self.cols),
+                });
             }
         }
         Ok(ScanPattern {
             name: format!(
                 "rect:{}x{},{},{},{},{}",
-                self.rows, self.cols, self.elevation_start_deg, self.elevation_end_deg, self.azimuth_start_deg, self.azimuth_end_deg
+                self.rows,
+                self.cols,
+                self.elevation_start_deg,
+                self.elevation_end_deg,
+                self.azimuth_start_deg,
+                self.azimuth_end_deg
             ),
             beams,
             row_len: self.cols,

@@ -93,7 +93,14 @@ impl Scanner {
 
     /// A measured frame: ranges from the true `pose` with frame
     /// `frame_index`'s noise (see [`RangeNoise::apply`]).
-    pub fn measure(&self, terrain: &Terrain, pose: &Pose, noise: &RangeNoise, seed: u64, frame_index: u64) -> Vec<Option<f64>> {
+    pub fn measure(
+        &self,
+        terrain: &Terrain,
+        pose: &Pose,
+        noise: &RangeNoise,
+        seed: u64,
+        frame_index: u64,
+    ) -> Vec<Option<f64>> {
         let mut r = self.ranges(terrain, pose);
         noise.apply(&mut r, seed, frame_index);
         r
@@ -405,7 +412,10 @@ fn first_root(c0: f64, c1: f64, c2: f64, ta: f64, tb: f64) -> Option<f64> {
         let q = -0.5 * (c1 + c1.signum() * sq);
         roots = [q / c2, if q != 0.0 { c0 / q } else { f64::NAN }];
     }
-    roots.into_iter().filter(|t| t.is_finite() && *t > ta && *t <= tb).fold(None, |m: Option<f64>, t| Some(m.map_or(t, |m| m.min(t))))
+    roots
+        .into_iter()
+        .filter(|t| t.is_finite() && *t > ta && *t <= tb)
+        .fold(None, |m: Option<f64>, t| Some(m.map_or(t, |m| m.min(t))))
 }
 
 #[cfg(test)]

@@ -58,14 +58,7 @@ impl Terrain {
     /// # Panics
     /// If `alt_in.len() != rows * cols`, a dimension is zero or the cell size
     /// is not positive and finite. Generators and readers validate first.
-    pub fn from_rows(
-        rows: usize,
-        cols: usize,
-        cell_in: f64,
-        x0_in: f64,
-        y0_in: f64,
-        alt_in: Vec<f64>,
-    ) -> Self {
+    pub fn from_rows(rows: usize, cols: usize, cell_in: f64, x0_in: f64, y0_in: f64, alt_in: Vec<f64>) -> Self {
         assert!(rows > 0 && cols > 0, "terrain must have at least one cell");
         assert_eq!(alt_in.len(), rows * cols, "altitude count must be rows * cols");
         assert!(cell_in.is_finite() && cell_in > 0.0, "cell size must be positive");
@@ -238,6 +231,24 @@ impl Terrain {
     }
 }
 
+/// One axis of the bilinear look-up over cell centres: for a centre
+/// coordinate `g` (grid units, centres at integers) on an axis of `n`
+/// cells, the two patch indices, the local coordinate in the patch and
+/// whether the coordinate moves with the point (1) or is clamped at the
+/// border (0). Shared by [`Terrain::altitude_bilinear_with_gradient`] and
+/// the height criterion, which inlines it per beam.
+#[inline]
+pub fn bilinear_axis(g: f64, n: usize) -> (usize, usize, f64, f64) {
+    if n == 1 || g <= 0.0 {
+        (0, 0, 0.0, 0.0)
+    } else if g >= (n - 1) as f64 {
+        (n - 1, n - 1, 0.0, 0.0)
+    } else {
+        let i = g as usize;
+        (i, i + 1, g - i as f64, 1.0)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -289,23 +300,5 @@ mod tests {
         assert_eq!(t.altitude_bilinear(3.0, -3.0), Some(1.0));
         let s = t.stats();
         assert_eq!((s.cells, s.holes), (3, 1));
-    }
-}
-
-/// One axis of the bilinear look-up over cell centres: for a centre
-/// coordinate `g` (grid units, centres at integers) on an axis of `n`
-/// cells, the two patch indices, the local coordinate in the patch and
-/// whether the coordinate moves with the point (1) or is clamped at the
-/// border (0). Shared by [`Terrain::altitude_bilinear_with_gradient`] and
-/// the height criterion, which inlines it per beam.
-#[inline]
-pub fn bilinear_axis(g: f64, n: usize) -> (usize, usize, f64, f64) {
-    if n == 1 || g <= 0.0 {
-        (0, 0, 0.0, 0.0)
-    } else if g >= (n - 1) as f64 {
-        (n - 1, n - 1, 0.0, 0.0)
-    } else {
-        let i = g as usize;
-        (i, i + 1, g - i as f64, 1.0)
     }
 }

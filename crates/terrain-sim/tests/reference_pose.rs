@@ -5,7 +5,11 @@ use terrain_sim::{Pose, Ranging, Ray, ScanPattern, Scanner, TerrainSpec};
 
 fn ranges(ranging: Ranging) -> Vec<f64> {
     let t = TerrainSpec::default().build().unwrap();
-    Scanner::new(ScanPattern::thesis(), ranging).ranges(&t, &Pose::reference()).into_iter().map(|r| r.expect("all 385 beams hit")).collect()
+    Scanner::new(ScanPattern::thesis(), ranging)
+        .ranges(&t, &Pose::reference())
+        .into_iter()
+        .map(|r| r.expect("all 385 beams hit"))
+        .collect()
 }
 
 #[test]

@@ -31,7 +31,10 @@ impl TrackedCell {
         let t = text.trim();
         let bad = || format!("tracked cell `{text}` must be a 1-based beam number (`61`, `beam61`) or `ROW:COL`");
         if let Some((r, c)) = t.split_once(':') {
-            return Ok(TrackedCell::Cell { row: r.trim().parse().map_err(|_| bad())?, col: c.trim().parse().map_err(|_| bad())? });
+            return Ok(TrackedCell::Cell {
+                row: r.trim().parse().map_err(|_| bad())?,
+                col: c.trim().parse().map_err(|_| bad())?,
+            });
         }
         let n: usize = t.strip_prefix("beam").unwrap_or(t).parse().map_err(|_| bad())?;
         if n == 0 {
@@ -177,7 +180,10 @@ impl WalkerConfig {
         }
         let v = self.noise.variance;
         if !(v.sigma0_sq.is_finite() && v.sigma0_sq >= 0.0 && v.sigma1_sq.is_finite() && v.sigma1_sq >= 0.0) {
-            return bad(format!("noise variance sigma0_sq = {}, sigma1_sq = {} must be finite and >= 0", v.sigma0_sq, v.sigma1_sq));
+            return bad(format!(
+                "noise variance sigma0_sq = {}, sigma1_sq = {} must be finite and >= 0",
+                v.sigma0_sq, v.sigma1_sq
+            ));
         }
         if let Some(q) = self.noise.quantize_in {
             if !(q.is_finite() && q >= 0.0) {
@@ -201,7 +207,10 @@ mod tests {
         assert!(TrackedCell::parse("0").unwrap_err().contains("from 1"));
         assert!(TrackedCell::parse("a:b").unwrap_err().contains("ROW:COL"));
         let cfg: WalkerConfig = serde_json::from_str(r#"{"tracked":[61,"beam204","48:60"],"scans":40}"#).unwrap();
-        assert_eq!(cfg.tracked, vec![TrackedCell::Beam(61), TrackedCell::Beam(204), TrackedCell::Cell { row: 48, col: 60 }]);
+        assert_eq!(
+            cfg.tracked,
+            vec![TrackedCell::Beam(61), TrackedCell::Beam(204), TrackedCell::Cell { row: 48, col: 60 }]
+        );
         assert_eq!(serde_json::to_string(&cfg.tracked).unwrap(), r#"["beam61","beam204","48:60"]"#);
     }
 

@@ -23,7 +23,10 @@ mod config;
 mod result;
 
 pub use config::{TrackedCell, WalkerConfig, THESIS_TRACKED_BEAMS};
-pub use result::{ScanRecord, TrackedCellSummary, TrackedSample, WalkerResult, SCANS_CSV_HEADER, SUMMARY_CSV_HEADER, TRACKED_CSV_HEADER};
+pub use result::{
+    ScanRecord, TrackedCellSummary, TrackedSample, WalkerResult, SCANS_CSV_HEADER, SUMMARY_CSV_HEADER,
+    TRACKED_CSV_HEADER,
+};
 
 use crate::beams::FusionBeams;
 use crate::error::WalkerError;
@@ -137,7 +140,14 @@ where
                 raw_altitude_in,
             });
         }
-        scans.push(ScanRecord { scan: k + 1, true_pose, believed_pose: believed, report, raw: raw_scan.stats(), map_error: map.error_stats(truth) });
+        scans.push(ScanRecord {
+            scan: k + 1,
+            true_pose,
+            believed_pose: believed,
+            report,
+            raw: raw_scan.stats(),
+            map_error: map.error_stats(truth),
+        });
     }
 
     let patterns = scanner.pattern.beams();
@@ -163,7 +173,15 @@ where
             }
         })
         .collect();
-    Ok(WalkerResult { config: config.clone(), tracked, samples, scans, raw_scatter: raw_all.stats(), map_error: map.error_stats(truth), map })
+    Ok(WalkerResult {
+        config: config.clone(),
+        tracked,
+        samples,
+        scans,
+        raw_scatter: raw_all.stats(),
+        map_error: map.error_stats(truth),
+        map,
+    })
 }
 
 /// Resolves tracked beams to the cell each hits noise-free from the first true pose.
@@ -178,7 +196,11 @@ fn resolve_tracked(config: &WalkerConfig, scanner: &Scanner, truth: &Terrain) ->
         .map(|&spec| match spec {
             TrackedCell::Beam(n) => {
                 if n == 0 || n > scanner.pattern.len() {
-                    return Err(WalkerError::TrackedBeamOutOfRange { beam: n, pattern: scanner.pattern.name().to_string(), beams: scanner.pattern.len() });
+                    return Err(WalkerError::TrackedBeamOutOfRange {
+                        beam: n,
+                        pattern: scanner.pattern.name().to_string(),
+                        beams: scanner.pattern.len(),
+                    });
                 }
                 let prepared = prepared.as_ref().expect("prepared when a beam is tracked");
                 let range = ranges[n - 1].ok_or(WalkerError::TrackedBeamMisses { beam: n })?;
@@ -188,7 +210,12 @@ fn resolve_tracked(config: &WalkerConfig, scanner: &Scanner, truth: &Terrain) ->
             }
             TrackedCell::Cell { row, col } => {
                 if row >= truth.rows() || col >= truth.cols() {
-                    return Err(WalkerError::TrackedCellOutOfRange { row, col, rows: truth.rows(), cols: truth.cols() });
+                    return Err(WalkerError::TrackedCellOutOfRange {
+                        row,
+                        col,
+                        rows: truth.rows(),
+                        cols: truth.cols(),
+                    });
                 }
                 Ok(Tracked { spec, row, col, beam: None })
             }

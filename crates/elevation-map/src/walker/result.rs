@@ -9,7 +9,8 @@ use std::io::Write;
 use terrain_sim::Pose;
 
 /// Header of [`WalkerResult::write_tracked_csv`].
-pub const TRACKED_CSV_HEADER: [&str; 8] = ["scan", "cell", "row", "col", "filtered_altitude", "variance", "true_altitude", "raw_altitude"];
+pub const TRACKED_CSV_HEADER: [&str; 8] =
+    ["scan", "cell", "row", "col", "filtered_altitude", "variance", "true_altitude", "raw_altitude"];
 /// Header of [`WalkerResult::write_summary_csv`].
 pub const SUMMARY_CSV_HEADER: [&str; 14] = [
     "cell",

@@ -49,7 +49,15 @@ pub struct LbfgsParams {
 
 impl Default for LbfgsParams {
     fn default() -> Self {
-        LbfgsParams { memory: 5, max_iters: 50, tolerance_grad: 1e-8, tolerance_cost: 1e-12, h_in: 1.0, line_search: LineSearchKind::MoreThuente, width_tolerance: 1e-3 }
+        LbfgsParams {
+            memory: 5,
+            max_iters: 50,
+            tolerance_grad: 1e-8,
+            tolerance_cost: 1e-12,
+            h_in: 1.0,
+            line_search: LineSearchKind::MoreThuente,
+            width_tolerance: 1e-3,
+        }
     }
 }
 
@@ -167,11 +175,16 @@ impl Estimator for LbfgsEstimator {
         let frame = Frame::sigmas(input.start, input.sigma_in, phi0);
         let objective = Objective::new(input.criterion, frame, input.start, phi0);
         let start_gradient = input.criterion.gradient(input.start);
-        let gradients = Gradients { start_gradient: Cell::new(start_gradient), analytic: start_gradient.is_some(), h_in: self.params.h_in };
+        let gradients = Gradients {
+            start_gradient: Cell::new(start_gradient),
+            analytic: start_gradient.is_some(),
+            h_in: self.params.h_in,
+        };
         let problem = Problem { objective: &objective, extra: gradients };
         match self.params.line_search {
             LineSearchKind::MoreThuente => {
-                let ls = MoreThuenteLineSearch::new().with_width_tolerance(self.params.width_tolerance).unwrap_or_default();
+                let ls =
+                    MoreThuenteLineSearch::new().with_width_tolerance(self.params.width_tolerance).unwrap_or_default();
                 self.run(search, problem, ls)
             }
             LineSearchKind::HagerZhang => self.run(search, problem, HagerZhangLineSearch::new()),

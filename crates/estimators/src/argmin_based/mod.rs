@@ -28,7 +28,9 @@ pub use simulated_annealing::{SimulatedAnnealingEstimator, SimulatedAnnealingPar
 use crate::core::{Criterion, Estimate, Status, TrajectoryPoint};
 use crate::search::Search;
 use argmin::core::observers::{Observe, ObserverMode};
-use argmin::core::{ArgminFloat, CostFunction, Error, Executor, IterState, PopulationState, Solver, State, TerminationReason, KV};
+use argmin::core::{
+    ArgminFloat, CostFunction, Error, Executor, IterState, PopulationState, Solver, State, TerminationReason, KV,
+};
 use argmin::solver::particleswarm::Particle;
 use nalgebra::DVector;
 use std::cell::{Cell, RefCell};
@@ -381,7 +383,11 @@ impl TrajectoryObserver {
         let last = points.last().map(|p| p.position);
         if last != Some(position) {
             let step_in = last.map_or(0.0, |l| (position[0] - l[0]).hypot(position[1] - l[1]));
-            points.push(TrajectoryPoint { position, phi: (self.phi_of_cost)(&self.frame, state.get_best_cost().into()), step_in });
+            points.push(TrajectoryPoint {
+                position,
+                phi: (self.phi_of_cost)(&self.frame, state.get_best_cost().into()),
+                step_in,
+            });
         }
     }
 }
@@ -492,7 +498,10 @@ mod tests {
         assert_eq!(bad(ParticleSwarmParams { bound_scale: -1.0, ..Default::default() }.check()), "bound_scale");
         assert_eq!(bad(ParticleSwarmParams { social: 0.0, ..Default::default() }.check()), "social");
         assert_eq!(bad(SimulatedAnnealingParams { cooling: 1.0, ..Default::default() }.check()), "cooling");
-        assert_eq!(bad(SimulatedAnnealingParams { initial_temperature: 0.0, ..Default::default() }.check()), "initial_temperature");
+        assert_eq!(
+            bad(SimulatedAnnealingParams { initial_temperature: 0.0, ..Default::default() }.check()),
+            "initial_temperature"
+        );
         assert_eq!(bad(SimulatedAnnealingParams { stall_best: 0, ..Default::default() }.check()), "stall_best");
     }
 

@@ -79,7 +79,9 @@ impl Estimator for NelderMeadEstimator {
                 vec![input.start[0] + r * c, input.start[1] + r * s]
             })
             .collect();
-        let solver = NelderMead::new(simplex).with_sd_tolerance(p.sd_tolerance).map_err(|e| EstimatorError::Solver(e.to_string()))?;
+        let solver = NelderMead::new(simplex)
+            .with_sd_tolerance(p.sd_tolerance)
+            .map_err(|e| EstimatorError::Solver(e.to_string()))?;
         // Phi at `[x, y]` in inches.
         let objective = Objective::new(input.criterion, frame, input.start, phi0);
         Ok(run_solver(search, Problem { objective: &objective, extra: () }, solver, p.max_iters, |s| s))

@@ -31,7 +31,14 @@ pub struct ParticleSwarmParams {
 impl Default for ParticleSwarmParams {
     fn default() -> Self {
         let ln2 = std::f64::consts::LN_2;
-        ParticleSwarmParams { particles: 16, max_iters: 30, bound_scale: 2.0, inertia: 1.0 / (2.0 * ln2), cognitive: 0.5 + ln2, social: 0.5 + ln2 }
+        ParticleSwarmParams {
+            particles: 16,
+            max_iters: 30,
+            bound_scale: 2.0,
+            inertia: 1.0 / (2.0 * ln2),
+            cognitive: 0.5 + ln2,
+            social: 0.5 + ln2,
+        }
     }
 }
 
@@ -93,7 +100,8 @@ impl Estimator for ParticleSwarmEstimator {
         let frame = Frame::inches(phi0);
         let objective = Objective::new(input.criterion, frame, input.start, phi0);
         let half = p.bound_scale * input.sigma_in;
-        let bounds = (vec![input.start[0] - half, input.start[1] - half], vec![input.start[0] + half, input.start[1] + half]);
+        let bounds =
+            (vec![input.start[0] - half, input.start[1] - half], vec![input.start[0] + half, input.start[1] + half]);
         let solver = ParticleSwarm::new(bounds, p.particles)
             .with_inertia_factor(p.inertia)
             .and_then(|s| s.with_cognitive_factor(p.cognitive))

@@ -33,7 +33,14 @@ pub struct SimulatedAnnealingParams {
 
 impl Default for SimulatedAnnealingParams {
     fn default() -> Self {
-        SimulatedAnnealingParams { initial_temperature: 0.2, cooling: 0.97, step_scale: 1.0, min_step_in: 0.05, max_iters: 300, stall_best: 120 }
+        SimulatedAnnealingParams {
+            initial_temperature: 0.2,
+            cooling: 0.97,
+            step_scale: 1.0,
+            min_step_in: 0.05,
+            max_iters: 300,
+            stall_best: 120,
+        }
     }
 }
 
@@ -110,7 +117,12 @@ impl Estimator for SimulatedAnnealingEstimator {
         let objective = Objective::new(input.criterion, frame, input.start, phi0);
         let mut moves = ChaCha8Rng::seed_from_u64(input.seed);
         moves.set_stream(1);
-        let moves = Moves { rng: RefCell::new(moves), t0: p.initial_temperature, step_in: p.step_scale * input.sigma_in, min_step_in: p.min_step_in };
+        let moves = Moves {
+            rng: RefCell::new(moves),
+            t0: p.initial_temperature,
+            step_in: p.step_scale * input.sigma_in,
+            min_step_in: p.min_step_in,
+        };
         let solver = SimulatedAnnealing::new_with_rng(p.initial_temperature, ChaCha8Rng::seed_from_u64(input.seed))
             .map_err(|e| EstimatorError::Solver(e.to_string()))?
             .with_temp_func(SATempFunc::Exponential(p.cooling))

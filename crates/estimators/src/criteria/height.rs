@@ -61,7 +61,14 @@ struct Bilinear<'a> {
 
 impl<'a> Bilinear<'a> {
     fn new(map: &'a Terrain) -> Self {
-        Bilinear { alt: map.altitudes(), rows: map.rows(), cols: map.cols(), x0_in: map.x0_in(), y0_in: map.y0_in(), inv_cell: map.cell_in().recip() }
+        Bilinear {
+            alt: map.altitudes(),
+            rows: map.rows(),
+            cols: map.cols(),
+            x0_in: map.x0_in(),
+            y0_in: map.y0_in(),
+            inv_cell: map.cell_in().recip(),
+        }
     }
 
     /// Grid coordinates `(col, row)` of the vehicle at `xy`.

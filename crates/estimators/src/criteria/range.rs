@@ -41,7 +41,13 @@ impl<'a> RangeCriterion<'a> {
     ///
     /// # Panics
     /// If `measured.len()` differs from the number of beams in `scan`.
-    pub fn new(map: &'a Terrain, scan: &'a PreparedScan, measured: &'a [Option<f64>], z_in: f64, dropouts: DropoutPolicy) -> Self {
+    pub fn new(
+        map: &'a Terrain,
+        scan: &'a PreparedScan,
+        measured: &'a [Option<f64>],
+        z_in: f64,
+        dropouts: DropoutPolicy,
+    ) -> Self {
         assert_eq!(measured.len(), scan.len(), "one measured range per beam");
         RangeCriterion {
             map,

@@ -25,7 +25,14 @@ pub struct NewtonParams {
 
 impl Default for NewtonParams {
     fn default() -> Self {
-        NewtonParams { spacing_scale: 0.5, min_spacing_in: 0.25, shrink: 0.5, max_step_scale: 1.0, max_iterations: 20, tolerance_in: 1e-3 }
+        NewtonParams {
+            spacing_scale: 0.5,
+            min_spacing_in: 0.25,
+            shrink: 0.5,
+            max_step_scale: 1.0,
+            max_iterations: 20,
+            tolerance_in: 1e-3,
+        }
     }
 }
 

@@ -111,7 +111,10 @@ mod tests {
 
     #[test]
     fn bad_params_are_rejected_by_name() {
-        assert_eq!(ThesisNewtonParams { spacing_in: -6.0, ..Default::default() }.check().unwrap_err().param, "spacing_in");
+        assert_eq!(
+            ThesisNewtonParams { spacing_in: -6.0, ..Default::default() }.check().unwrap_err().param,
+            "spacing_in"
+        );
         assert_eq!(ThesisNewtonParams { iterations: 0, ..Default::default() }.check().unwrap_err().param, "iterations");
     }
 }

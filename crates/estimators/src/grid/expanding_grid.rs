@@ -27,7 +27,14 @@ pub struct ExpandingGridParams {
 
 impl Default for ExpandingGridParams {
     fn default() -> Self {
-        ExpandingGridParams { sigma_scale: 1.0, levels: 4, grow_after: 2, max_expansions: 3, max_step_scale: 4.0, max_passes: 100 }
+        ExpandingGridParams {
+            sigma_scale: 1.0,
+            levels: 4,
+            grow_after: 2,
+            max_expansions: 3,
+            max_step_scale: 4.0,
+            max_passes: 100,
+        }
     }
 }
 
@@ -164,7 +171,8 @@ mod tests {
         assert_eq!(e.status, Status::Converged);
         let steps: Vec<f64> = e.trajectory.iter().map(|t| t.step_in).collect();
         assert!(steps.contains(&16.0), "steps {steps:?}");
-        let plain = ExpandingGridParams { max_expansions: 0, ..Default::default() }.check().unwrap().estimate(&input).unwrap();
+        let plain =
+            ExpandingGridParams { max_expansions: 0, ..Default::default() }.check().unwrap().estimate(&input).unwrap();
         assert_eq!(plain.position, [100.0, 0.0]);
         assert!(e.iterations < plain.iterations, "{} vs {}", e.iterations, plain.iterations);
     }

@@ -33,7 +33,12 @@ pub(crate) fn neighbour(centre: [f64; 2], d: (i8, i8), step: f64) -> [f64; 2] {
 /// neighbour replacing the best only when strictly smaller (so the centre
 /// keeps ties, and among neighbours the first wins). Returns the new centre
 /// and its Phi.
-pub(crate) fn strict_pass(phi: impl Fn([f64; 2]) -> f64, centre: [f64; 2], centre_phi: f64, step: f64) -> ([f64; 2], f64) {
+pub(crate) fn strict_pass(
+    phi: impl Fn([f64; 2]) -> f64,
+    centre: [f64; 2],
+    centre_phi: f64,
+    step: f64,
+) -> ([f64; 2], f64) {
     let mut best = (centre, centre_phi);
     for d in LISTING_NEIGHBOURS {
         let p = neighbour(centre, d, step);

@@ -177,9 +177,15 @@ mod tests {
     fn the_later_neighbour_wins_ties_and_the_centre_loses_them() {
         // Every neighbour ties with the centre: the last, (+,+), takes over.
         let mut first = None;
-        listing_loop(12, [0.0, 0.0], 1.0, |_| 1.0, |c, _, _| {
-            first.get_or_insert(c);
-        });
+        listing_loop(
+            12,
+            [0.0, 0.0],
+            1.0,
+            |_| 1.0,
+            |c, _, _| {
+                first.get_or_insert(c);
+            },
+        );
         assert_eq!(first, Some([12.0, 12.0]));
     }
 

@@ -94,7 +94,8 @@ pub fn run(args: EstimateArgs) -> Result<()> {
     if let Some(p) = &args.plot {
         crate::figures::phi_landscape(&setup, &frames, &outcome, config.name(), p)?;
     }
-    let text = if args.format == "json" { to_json(&config, &args, &outcome)? } else { to_text(&config, &args, &outcome) };
+    let text =
+        if args.format == "json" { to_json(&config, &args, &outcome)? } else { to_text(&config, &args, &outcome) };
     std::io::stdout().lock().write_all(text.as_bytes())?;
     Ok(())
 }

@@ -32,10 +32,8 @@ pub fn run(args: ListArgs) -> Result<()> {
 
 /// The experiment files under `experiments/` (recursively), with their descriptions.
 fn list_experiments() -> Result<Vec<(String, String)>> {
-    let mut out: Vec<(String, String)> = crate::commands::run::DEFAULT_SUITE
-        .iter()
-        .map(|(n, t)| (format!("<embedded:{n}>"), describe(t)))
-        .collect();
+    let mut out: Vec<(String, String)> =
+        crate::commands::run::DEFAULT_SUITE.iter().map(|(n, t)| (format!("<embedded:{n}>"), describe(t))).collect();
     let mut files = Vec::new();
     collect_toml(std::path::Path::new("experiments"), &mut files);
     files.sort();

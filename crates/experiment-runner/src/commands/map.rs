@@ -40,7 +40,13 @@ pub fn run(args: MapArgs) -> Result<()> {
     if args.scans == 0 {
         anyhow::bail!("--scans 0: must be at least 1");
     }
-    let cells = args.cells.split(',').filter(|s| !s.trim().is_empty()).map(parse_cell).collect::<Result<Vec<_>>>().context("--cells")?;
+    let cells = args
+        .cells
+        .split(',')
+        .filter(|s| !s.trim().is_empty())
+        .map(parse_cell)
+        .collect::<Result<Vec<_>>>()
+        .context("--cells")?;
     let ins_offset = parse_pair(&args.ins_offset, "--ins-offset")?;
     if let Some(g) = args.gate {
         if !(g.is_finite() && g >= 0.0) {
@@ -48,7 +54,17 @@ pub fn run(args: MapArgs) -> Result<()> {
         }
     }
     let world = args.world.build()?;
-    let mut setup = MappingSetup::new(world.terrain, &world.scanner, world.noise, world.pose, args.scans, &args.variance, args.gate, &cells, world.seed)?;
+    let mut setup = MappingSetup::new(
+        world.terrain,
+        &world.scanner,
+        world.noise,
+        world.pose,
+        args.scans,
+        &args.variance,
+        args.gate,
+        &cells,
+        world.seed,
+    )?;
     setup.walker.ins_offset_in = ins_offset;
     let result = setup.run()?;
     write_walker_files(&args.out, &setup, &result)?;
@@ -68,7 +84,10 @@ pub fn run(args: MapArgs) -> Result<()> {
     }
     let (raw, m) = (&result.raw_scatter, &result.map_error);
     println!("raw altitude error: sd {:.3} in, mean {:.3} in over {} measurements", raw.std_in, raw.mean_in, raw.count);
-    println!("filtered map: {} cells, bias {:.3} in, rms {:.3} in, max {:.3} in", m.count, m.mean_in, m.rms_in, m.max_abs_in);
+    println!(
+        "filtered map: {} cells, bias {:.3} in, rms {:.3} in, max {:.3} in",
+        m.count, m.mean_in, m.rms_in, m.max_abs_in
+    );
     println!("{}", args.out.join("report.md").display());
     Ok(())
 }

@@ -26,7 +26,8 @@ pub struct MergeArgs {
 pub fn run(args: MergeArgs) -> Result<()> {
     let mut manifests = Vec::new();
     for d in &args.dirs {
-        let m = Manifest::read(d)?.with_context(|| format!("{}: no manifest.json; not a driftlock results directory", d.display()))?;
+        let m = Manifest::read(d)?
+            .with_context(|| format!("{}: no manifest.json; not a driftlock results directory", d.display()))?;
         if m.finished.is_empty() {
             bail!("{}: the run has not finished (resume it first)", d.display());
         }
@@ -35,14 +36,24 @@ pub fn run(args: MergeArgs) -> Result<()> {
     let first = &manifests[0];
     for (m, d) in manifests.iter().zip(&args.dirs).skip(1) {
         if m.experiment_sha256 != first.experiment_sha256 {
-            bail!("{} holds experiment `{}` ({}…), {} holds `{}` ({}…): shards must come from one experiment", args.dirs[0].display(), first.experiment, &first.experiment_sha256[..12], d.display(), m.experiment, &m.experiment_sha256[..12]);
+            bail!(
+                "{} holds experiment `{}` ({}…), {} holds `{}` ({}…): shards must come from one experiment",
+                args.dirs[0].display(),
+                first.experiment,
+                &first.experiment_sha256[..12],
+                d.display(),
+                m.experiment,
+                &m.experiment_sha256[..12]
+            );
         }
     }
     let mut exp = config::parse(&first.experiment_text, &first.experiment_file)?;
     if first.quick {
         crate::quick::shrink(&mut exp);
     }
-    let Experiment::LockIn(c) = &exp else { bail!("only lock-in experiments are sharded; `{}` is a mapping experiment", first.experiment) };
+    let Experiment::LockIn(c) = &exp else {
+        bail!("only lock-in experiments are sharded; `{}` is a mapping experiment", first.experiment)
+    };
     let n_est = c.estimator_configs()?.len();
     let mut all = std::collections::BTreeMap::new();
     for d in &args.dirs {

@@ -30,7 +30,8 @@ pub fn experiments_in(suite_dir: &Path) -> Result<Vec<String>> {
 
 /// Redraws one experiment directory from its files.
 pub fn redraw(dir: &Path) -> Result<PathBuf> {
-    let m = Manifest::read(dir)?.with_context(|| format!("{}: no manifest.json; not a driftlock results directory", dir.display()))?;
+    let m = Manifest::read(dir)?
+        .with_context(|| format!("{}: no manifest.json; not a driftlock results directory", dir.display()))?;
     let mut exp = config::parse(&m.experiment_text, &m.experiment_file)?;
     if m.quick {
         crate::quick::shrink(&mut exp);
@@ -58,7 +59,10 @@ pub fn run(args: PlotArgs) -> Result<()> {
     }
     let names = experiments_in(&args.dir)?;
     if names.is_empty() {
-        bail!("{}: neither an experiment directory (manifest.json) nor a suite directory holding any", args.dir.display());
+        bail!(
+            "{}: neither an experiment directory (manifest.json) nor a suite directory holding any",
+            args.dir.display()
+        );
     }
     for n in &names {
         redraw(&args.dir.join(n))?;

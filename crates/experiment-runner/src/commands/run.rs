@@ -43,7 +43,9 @@ pub struct RunArgs {
 /// The parent of the results directories: `--out`, else `results` (or
 /// `results/quick` with `--quick`).
 pub fn out_root(args: &RunArgs) -> PathBuf {
-    args.out.clone().unwrap_or_else(|| if args.quick { PathBuf::from("results/quick") } else { PathBuf::from("results") })
+    args.out
+        .clone()
+        .unwrap_or_else(|| if args.quick { PathBuf::from("results/quick") } else { PathBuf::from("results") })
 }
 
 /// Loads and validates every experiment before anything runs.
@@ -54,7 +56,8 @@ pub fn load_all(args: &RunArgs) -> Result<Vec<LoadedExperiment>> {
         args.experiments
             .iter()
             .map(|p| {
-                let text = std::fs::read_to_string(p).with_context(|| format!("experiment file {}: cannot read", p.display()))?;
+                let text = std::fs::read_to_string(p)
+                    .with_context(|| format!("experiment file {}: cannot read", p.display()))?;
                 Ok((p.display().to_string(), text))
             })
             .collect::<Result<_>>()?
@@ -82,7 +85,14 @@ pub fn run(args: RunArgs) -> Result<Vec<PathBuf>> {
     }
     let shard = args.shard.as_deref().map(Shard::parse).transpose()?;
     let loaded = load_all(&args)?;
-    let opts = RunOptions { out: out_root(&args), threads: args.threads, shard, resume: args.resume, force: args.force, quick: args.quick };
+    let opts = RunOptions {
+        out: out_root(&args),
+        threads: args.threads,
+        shard,
+        resume: args.resume,
+        force: args.force,
+        quick: args.quick,
+    };
     // Plan (build terrains, sample poses, check estimators) for every experiment before any output.
     for l in &loaded {
         if let Experiment::LockIn(c) = &l.experiment {
@@ -97,11 +107,22 @@ pub fn run(args: RunArgs) -> Result<Vec<PathBuf>> {
         match &l.experiment {
             Experiment::LockIn(c) => {
                 let n = crate::run::run_lockin(c, l, &dir, &opts).with_context(|| l.source.clone())?;
-                eprintln!("{}: {n} trials in {:.1} s -> {}", c.header.name, started.elapsed().as_secs_f64(), dir.display());
+                eprintln!(
+                    "{}: {n} trials in {:.1} s -> {}",
+                    c.header.name,
+                    started.elapsed().as_secs_f64(),
+                    dir.display()
+                );
             }
             Experiment::Mapping(c) => {
                 crate::mapping::run_mapping(c, l, &dir, &opts).with_context(|| l.source.clone())?;
-                eprintln!("{}: {} scans in {:.1} s -> {}", c.header.name, c.scans, started.elapsed().as_secs_f64(), dir.display());
+                eprintln!(
+                    "{}: {} scans in {:.1} s -> {}",
+                    c.header.name,
+                    c.scans,
+                    started.elapsed().as_secs_f64(),
+                    dir.display()
+                );
             }
         }
         reports.push(dir.join("report.md"));

@@ -89,7 +89,18 @@ pub fn run(args: ScanArgs) -> Result<()> {
         writeln!(out, "{}", serde_json::to_string_pretty(&doc)?)?;
     } else {
         let mut w = csv::Writer::from_writer(out);
-        w.write_record(["beam", "elevation_deg", "azimuth_deg", "range_in", "x_in", "y_in", "z_in", "row", "col", "hit"])?;
+        w.write_record([
+            "beam",
+            "elevation_deg",
+            "azimuth_deg",
+            "range_in",
+            "x_in",
+            "y_in",
+            "z_in",
+            "row",
+            "col",
+            "hit",
+        ])?;
         let opt = |v: Option<f64>| v.map(|v| v.to_string()).unwrap_or_default();
         for r in &rows {
             w.write_record([

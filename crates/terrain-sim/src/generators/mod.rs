@@ -121,7 +121,10 @@ impl TerrainSpec {
         let mut pairs: Vec<&str> = rest.split(',').filter(|s| !s.trim().is_empty()).collect();
         if name == "dem" {
             if pairs.is_empty() {
-                return Err(GeneratorError::BadOption { generator: "dem".into(), message: "needs a path: dem:PATH".into() });
+                return Err(GeneratorError::BadOption {
+                    generator: "dem".into(),
+                    message: "needs a path: dem:PATH".into(),
+                });
             }
             table.insert("path".into(), toml::Value::String(pairs.remove(0).trim().to_string()));
         }
@@ -143,9 +146,10 @@ impl TerrainSpec {
     /// Deserialises a spec from a TOML table holding `kind` and parameters.
     pub fn from_table(table: toml::Table) -> Result<Self, GeneratorError> {
         let kind = table.get("kind").and_then(|v| v.as_str()).unwrap_or("?").to_string();
-        toml::Value::Table(table)
-            .try_into()
-            .map_err(|e: toml::de::Error| GeneratorError::BadOption { generator: kind, message: e.message().to_string() })
+        toml::Value::Table(table).try_into().map_err(|e: toml::de::Error| GeneratorError::BadOption {
+            generator: kind,
+            message: e.message().to_string(),
+        })
     }
 
     /// Short name: `thesis`, `ripples`, ..., `dem:PATH`.

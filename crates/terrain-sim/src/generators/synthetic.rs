@@ -153,7 +153,11 @@ impl RidgesTerrain {
         let k = std::f64::consts::TAU / s.period_in;
         let alt = sample(s.rows, s.cols, s.cell_in, |x, y| s.amplitude_in * (k * (x * ca + y * sa)).cos());
         let mut p = grid_params(s.rows, s.cols, s.cell_in);
-        p.extend([param("amplitude_in", s.amplitude_in), param("period_in", s.period_in), param("azimuth_deg", s.azimuth_deg)]);
+        p.extend([
+            param("amplitude_in", s.amplitude_in),
+            param("period_in", s.period_in),
+            param("azimuth_deg", s.azimuth_deg),
+        ]);
         Ok(Terrain::from_rows(s.rows, s.cols, s.cell_in, 0.0, 0.0, alt).with_description("ridges", p))
     }
 }
@@ -207,7 +211,11 @@ impl RipplesTerrain {
             return Err(GeneratorError::invalid("ripples", "count", "must be in 1..=1000"));
         }
         if !(s.period_min_in > 0.0 && s.period_max_in >= s.period_min_in && s.period_max_in.is_finite()) {
-            return Err(GeneratorError::invalid("ripples", "period_max_in", "needs 0 < period_min_in <= period_max_in"));
+            return Err(GeneratorError::invalid(
+                "ripples",
+                "period_max_in",
+                "needs 0 < period_min_in <= period_max_in",
+            ));
         }
         let mut rng = ChaCha8Rng::seed_from_u64(s.seed);
         let (w, h) = (s.cols as f64 * s.cell_in, s.rows as f64 * s.cell_in);
@@ -268,7 +276,16 @@ pub struct FbmTerrain {
 
 impl Default for FbmTerrain {
     fn default() -> Self {
-        FbmTerrain { rows: 128, cols: 128, cell_in: 6.0, amplitude_in: 30.0, base_period_in: 192.0, octaves: 5, gain: 0.5, seed: 1 }
+        FbmTerrain {
+            rows: 128,
+            cols: 128,
+            cell_in: 6.0,
+            amplitude_in: 30.0,
+            base_period_in: 192.0,
+            octaves: 5,
+            gain: 0.5,
+            seed: 1,
+        }
     }
 }
 
