@@ -17,7 +17,9 @@
 //!
 //! Core types: [`Criterion`], [`CriterionKind`], [`DropoutPolicy`],
 //! [`Evaluation`], [`SearchInput`], [`Estimator`], [`Estimate`], [`Status`],
-//! [`TrajectoryPoint`], [`EstimatorError`], [`ParamError`].
+//! [`TrajectoryPoint`], [`EstimatorError`], [`ParamError`]; across frames,
+//! [`Tracker`], [`FrameInput`] and [`Chained`] (any estimator as a tracker:
+//! [`Estimator::tracker`]).
 //!
 //! ```
 //! use estimators::{CriterionKind, DropoutPolicy, EstimatorConfig, SearchInput};
@@ -53,8 +55,8 @@ pub mod registry;
 mod search;
 
 pub use crate::core::{
-    Criterion, CriterionKind, DropoutPolicy, Estimate, Estimator, EstimatorError, Evaluation, ParamError, SearchInput,
-    Status, TrajectoryPoint,
+    Chained, Criterion, CriterionKind, DropoutPolicy, Estimate, Estimator, EstimatorError, Evaluation, FrameInput,
+    ParamError, SearchInput, Status, Tracker, TrajectoryPoint,
 };
 pub use argmin_based::{
     GaussNewtonEstimator, GaussNewtonParams, LbfgsEstimator, LbfgsParams, LineSearchKind, NelderMeadEstimator,
