@@ -8,7 +8,7 @@
 //!
 //! | module | what |
 //! |---|---|
-//! | [`criteria`] | [`RangeCriterion`] (Eq. 3.10, re-ranging) and [`HeightCriterion`] (points vs. bilinear map, analytic gradient) |
+//! | [`criteria`] | [`RangeCriterion`] (Eq. 3.10, re-ranging) and [`HeightCriterion`] (points vs. bilinear map, analytic gradient); [`CriterionKind`] builds one, [`DropoutPolicy`] |
 //! | [`grid`] | `thesis-grid` [`ThesisGrid`], `listing-grid` [`ListingGrid`], `grid` [`Grid`], `expanding-grid` [`ExpandingGrid`] |
 //! | [`gradient`] | `thesis-newton` [`ThesisNewton`] (Eqs. 3.19-3.20 as printed), `newton` [`Newton`] (corrected); [`gradient::fit_matrix`] |
 //! | [`exhaustive`] | `exhaustive` [`Exhaustive`]: every point of a window, the global-minimum bound |
@@ -55,15 +55,15 @@ pub mod registry;
 mod search;
 
 pub use crate::core::{
-    Chained, Criterion, CriterionKind, DropoutPolicy, Estimate, Estimator, EstimatorError, Evaluation, FrameInput,
-    ParamError, SearchInput, Status, Tracker, TrajectoryPoint,
+    Chained, Criterion, Estimate, Estimator, EstimatorError, Evaluation, FrameInput, ParamError, SearchInput, Status,
+    Tracker, TrajectoryPoint,
 };
 pub use argmin_based::{
     GaussNewtonEstimator, GaussNewtonParams, LbfgsEstimator, LbfgsParams, LineSearchKind, NelderMeadEstimator,
     NelderMeadParams, ParticleSwarmEstimator, ParticleSwarmParams, SimulatedAnnealingEstimator,
     SimulatedAnnealingParams, OFF_MAP_COST,
 };
-pub use criteria::{HeightCriterion, RangeCriterion};
+pub use criteria::{CriterionKind, DropoutPolicy, HeightCriterion, RangeCriterion};
 pub use exhaustive::{Exhaustive, ExhaustiveParams};
 pub use gradient::{Newton, NewtonParams, QuadraticFit, ThesisNewton, ThesisNewtonParams};
 pub use grid::{

@@ -9,7 +9,7 @@ mod estimate;
 mod estimator;
 mod tracker;
 
-pub use criterion::{Criterion, CriterionKind, DropoutPolicy, Evaluation};
+pub use criterion::{Criterion, Evaluation};
 pub use error::{EstimatorError, ParamError};
 pub use estimate::{Estimate, Status, TrajectoryPoint};
 pub use estimator::{Estimator, SearchInput};

@@ -7,13 +7,17 @@
 //!   per candidate, and an analytic gradient.
 //!
 //! Both scale Phi by `beams_in_frame / beams_used` by default (see
-//! [`DropoutPolicy`](crate::DropoutPolicy)), so that a candidate does not
+//! [`DropoutPolicy`]), so that a candidate does not
 //! look better merely because fewer beams reach the map from it.
+//!
+//! [`CriterionKind`] names the two and builds one for a frame.
 
 mod height;
+mod kind;
 mod range;
 
 pub use height::HeightCriterion;
+pub use kind::{CriterionKind, DropoutPolicy};
 pub use range::RangeCriterion;
 
 /// `beams_in_frame / beams_used`, or `None` when no beam is usable.

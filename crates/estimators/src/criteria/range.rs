@@ -1,6 +1,7 @@
 //! The range criterion, Eq. 3.10.
 
-use crate::core::{Criterion, DropoutPolicy, Evaluation};
+use super::DropoutPolicy;
+use crate::core::{Criterion, Evaluation};
 use nalgebra::Vector3;
 use std::cell::{Cell, RefCell};
 use terrain_sim::{PreparedScan, Ranging, Terrain};
