@@ -7,10 +7,11 @@
 //! The grid is placed like the thesis map (row 0 at y = 0, column 0 at x = 0)
 //! with a cell size in inches of your choosing and altitudes
 //! `(value - mean) * vertical_scale` (or without the mean removed), so a DEM in
-//! metres can stand in for terrain at the walker's scale.
+//! metres can stand in for terrain at the walker's scale. A grid of more than
+//! [`MAX_TERRAIN_CELLS`] cells (64 Mi) is rejected from its header, before
+//! anything is allocated.
 
-use crate::generators::param;
-use crate::terrain::Terrain;
+use crate::terrain::{Terrain, TerrainParam, MAX_TERRAIN_CELLS};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -168,13 +169,13 @@ pub fn parse_dem(text: &str, path: &Path, options: &DemOptions) -> Result<Terrai
         *v = (*v - offset) * options.vertical_scale;
     }
     let params = vec![
-        param("ncols", header.ncols),
-        param("nrows", header.nrows),
-        param("file_cellsize", header.cellsize),
-        param("nodata_cells", header.ncols * header.nrows - data.len()),
-        param("cell_in", options.cell_in),
-        param("vertical_scale", options.vertical_scale),
-        param("mean_removed", format!("{offset}")),
+        TerrainParam::new("ncols", header.ncols),
+        TerrainParam::new("nrows", header.nrows),
+        TerrainParam::new("file_cellsize", header.cellsize),
+        TerrainParam::new("nodata_cells", header.ncols * header.nrows - data.len()),
+        TerrainParam::new("cell_in", options.cell_in),
+        TerrainParam::new("vertical_scale", options.vertical_scale),
+        TerrainParam::new("mean_removed", format!("{offset}")),
     ];
     Ok(Terrain::from_rows(header.nrows, header.ncols, options.cell_in, 0.0, 0.0, values)
         .with_description(format!("dem:{}", path.display()), params))
@@ -187,6 +188,7 @@ fn parse_header<'a, I: Iterator<Item = (usize, &'a str)>>(
     const REQUIRED: [&str; 5] = ["ncols", "nrows", "xllcorner/xllcenter", "yllcorner/yllcenter", "cellsize"];
     let err = |line, message: String| DemError::Header { path: path.to_path_buf(), line, message };
     let mut slots: [Option<f64>; 6] = [None; 6]; // ncols, nrows, xll, yll, cellsize, nodata
+    let mut slot_lines = [0usize; 6];
     let mut last = 0;
     // Header lines are those whose first token is not a number.
     while let Some(&(line, l)) = lines.peek() {
@@ -229,6 +231,7 @@ fn parse_header<'a, I: Iterator<Item = (usize, &'a str)>>(
             return Err(err(line, format!("`cellsize` must be positive, got `{value}`")));
         }
         slots[slot] = Some(num);
+        slot_lines[slot] = line;
     }
     let missing: Vec<&str> = REQUIRED.iter().zip(&slots).filter(|(_, v)| v.is_none()).map(|(n, _)| *n).collect();
     if !missing.is_empty() {
@@ -243,6 +246,16 @@ fn parse_header<'a, I: Iterator<Item = (usize, &'a str)>>(
         cellsize: slots[4].unwrap(),
         nodata: slots[5],
     };
+    // Checked here, before the caller allocates the grid.
+    if header.ncols.checked_mul(header.nrows).is_none_or(|n| n > MAX_TERRAIN_CELLS) {
+        return Err(err(
+            slot_lines[0].max(slot_lines[1]),
+            format!(
+                "ncols x nrows = {} x {} cells exceeds the limit of {MAX_TERRAIN_CELLS} cells (64 Mi)",
+                header.ncols, header.nrows
+            ),
+        ));
+    }
     Ok((header, last))
 }
 
@@ -283,6 +296,15 @@ mod tests {
             let e = parse(text).unwrap_err().to_string();
             assert!(e.contains("t.asc") && e.contains(at) && e.contains(what), "{text:?} gave {e}");
         }
+    }
+
+    /// 100000 x 100000 cells would be 80 GB: refused from the header, so
+    /// the error is the limit (not the missing data rows).
+    #[test]
+    fn grids_beyond_the_cell_limit_are_rejected_from_the_header() {
+        let text = "ncols 100000\nnrows 100000\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 2 3\n";
+        let e = parse(text).unwrap_err().to_string();
+        assert!(e.contains("t.asc line 2") && e.contains("100000 x 100000") && e.contains("67108864 cells"), "{e}");
     }
 
     #[test]

@@ -12,7 +12,7 @@
 //! | module | what |
 //! |---|---|
 //! | [`terrain`] | [`Terrain`]: height grid, listing look-up, bilinear interpolation, statistics |
-//! | [`generators`] | `thesis`, `flat`, `plane`, `ridges`, `ripples`, `fbm`, and [`TerrainSpec`] naming them |
+//! | [`generators`] | the [`Generator`] trait, `thesis`, `flat`, `plane`, `ridges`, `ripples`, `fbm`, `dem:PATH` ([`DemTerrain`]) and [`TerrainSpec`] naming them |
 //! | [`dem`] | ESRI ASCII grids (`.asc`) with NODATA holes and walker-scale options |
 //! | [`geometry`] | [`Pose`], the nine-link D-H chain, beams as [`Ray`]s |
 //! | [`pattern`] | [`ScanPattern`]: `thesis` (385 beams), `erim` (128 x 128), rectangular |
@@ -38,9 +38,9 @@ pub mod ranging;
 pub mod terrain;
 
 pub use dem::{read_dem, DemError, DemOptions};
-pub use generators::{GeneratorError, TerrainSpec, TERRAIN_NAMES};
+pub use generators::{DemTerrain, Generator, GeneratorError, TerrainSpec, TERRAIN_NAMES};
 pub use geometry::{BodyFrame, Pose, Ray};
 pub use noise::{NoiseKind, RangeNoise, RangeVariance};
 pub use pattern::{BeamAngles, ScanPattern};
 pub use ranging::{PreparedScan, Ranging, Scanner, DEFAULT_MAX_RANGE_IN};
-pub use terrain::{Terrain, TerrainStats};
+pub use terrain::{Terrain, TerrainStats, MAX_TERRAIN_CELLS};

@@ -6,6 +6,11 @@
 
 use serde::Serialize;
 
+/// The most cells a generated or imported terrain may have: 64 Mi
+/// (67,108,864, e.g. 8192 x 8192; 512 MiB of altitudes). Generators and the
+/// DEM reader check it before allocating the grid.
+pub const MAX_TERRAIN_CELLS: usize = 64 * 1024 * 1024;
+
 /// A named parameter of the generator or file a terrain came from, for reports.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TerrainParam {
@@ -13,6 +18,13 @@ pub struct TerrainParam {
     pub name: String,
     /// Its value, formatted for display.
     pub value: String,
+}
+
+impl TerrainParam {
+    /// A parameter with its value formatted by `Display`.
+    pub fn new(name: &str, value: impl ToString) -> Self {
+        TerrainParam { name: name.to_string(), value: value.to_string() }
+    }
 }
 
 /// Summary statistics of a terrain's cells (holes excluded), as

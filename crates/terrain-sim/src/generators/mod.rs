@@ -1,4 +1,5 @@
-//! Terrain generators and the [`TerrainSpec`] that names one.
+//! Terrain generators, the [`Generator`] trait they implement and the
+//! [`TerrainSpec`] that names one.
 //!
 //! | name | what | random |
 //! |---|---|---|
@@ -8,18 +9,78 @@
 //! | `ridges` | periodic straight cosine ridges | no |
 //! | `ripples` | a sum of random radial cosines, like the thesis's rings | seed |
 //! | `fbm` | fractal Brownian surface (octaves of smooth value noise) | seed |
-//! | `dem:PATH` | an ESRI ASCII grid, see [`crate::dem`] | no |
+//! | `dem:PATH` | an ESRI ASCII grid read by the `dem` module ([`DemTerrain`]) | no |
+//!
+//! Every generator is a params struct implementing [`Generator`] and one
+//! line of the `generators!` list in `registry.rs`, which makes its
+//! [`TerrainSpec`] variant, its arms of [`TerrainSpec::label`],
+//! [`TerrainSpec::set_seed`] and [`TerrainSpec::build`], its entry of
+//! [`TERRAIN_NAMES`], [`registry`], [`describe`] and [`terrain_descriptions`].
+//!
+//! ```
+//! use terrain_sim::generators::{describe, Generator, RipplesTerrain};
+//! use terrain_sim::TerrainSpec;
+//! let mut spec = TerrainSpec::parse("ripples:count=3").unwrap();
+//! spec.set_seed(7);
+//! assert_eq!(spec, TerrainSpec::Ripples(RipplesTerrain { count: 3, seed: 7, ..Default::default() }));
+//! assert_eq!(spec.label(), RipplesTerrain::NAME);
+//! let (name, text) = &describe()[4];
+//! assert_eq!(name, "ripples");
+//! assert!(text.contains("; defaults: ") && text.contains("seed=1"), "{text}");
+//! ```
 
+mod dem_terrain;
+mod registry;
 mod synthetic;
 mod thesis;
 
-pub use synthetic::{FbmTerrain, FlatTerrain, PlaneTerrain, RidgesTerrain, RipplesTerrain};
+pub use dem_terrain::DemTerrain;
+pub use registry::{describe, names, registry, terrain_descriptions, GeneratorEntry, TerrainSpec, TERRAIN_NAMES};
+pub use synthetic::{FbmTerrain, FlatTerrain, PlaneTerrain, RidgesTerrain, RipplesTerrain, MAX_FBM_LATTICE_VALUES};
 pub use thesis::{ListingRan, ThesisDraws, ThesisTerrain};
 
-use crate::dem::{DemError, DemOptions};
-use crate::terrain::{Terrain, TerrainParam};
-use serde::{Deserialize, Serialize};
-use std::path::PathBuf;
+use crate::dem::DemError;
+use crate::terrain::{Terrain, MAX_TERRAIN_CELLS};
+use serde::de::DeserializeOwned;
+use serde::Serialize;
+
+/// A terrain generator: a params struct that makes a [`Terrain`].
+///
+/// The struct is what `NAME:key=value,...` and `{ kind = "NAME", ... }`
+/// deserialise into, so it must reject unknown fields
+/// (`#[serde(deny_unknown_fields)]`), give every field but a
+/// [`POSITIONAL`](Self::POSITIONAL) one a serde default, and serialise
+/// every field (its serialised [`Default`] is the list of allowed keys and
+/// the `defaults:` of [`describe`]). Register it with one line of the
+/// `generators!` list in `registry.rs`; a line whose literal differs from
+/// [`NAME`](Self::NAME) does not compile.
+pub trait Generator: Default + Clone + PartialEq + Serialize + DeserializeOwned {
+    /// The name `--terrain` and `kind = "..."` use: `thesis`, `ripples`, ...
+    const NAME: &'static str;
+    /// One line for `driftlock list terrains` (the defaults are appended).
+    const DESCRIPTION: &'static str;
+    /// The field a leading `NAME:VALUE` item fills (`dem:PATH` fills
+    /// `path`); `None` when every item is `key=value`.
+    const POSITIONAL: Option<&'static str> = None;
+    /// How the name is written in lists: `NAME`, or `dem:PATH` for a
+    /// generator with a positional field.
+    const USAGE: &'static str = Self::NAME;
+
+    /// Makes the terrain, validating the parameters first.
+    fn generate(&self) -> Result<Terrain, GeneratorError>;
+
+    /// The seed of a random generator, `None` for a deterministic one.
+    /// `--seed` ([`TerrainSpec::set_seed`]) writes through it.
+    fn seed_mut(&mut self) -> Option<&mut u64> {
+        None
+    }
+
+    /// Short name for reports: [`NAME`](Self::NAME) by default
+    /// (`dem:PATH` for a DEM).
+    fn label(&self) -> String {
+        Self::NAME.to_string()
+    }
+}
 
 /// Why a terrain could not be made.
 #[derive(Debug, thiserror::Error)]
@@ -56,171 +117,30 @@ impl GeneratorError {
     }
 }
 
-pub(crate) fn param(name: &str, value: impl ToString) -> TerrainParam {
-    TerrainParam { name: name.to_string(), value: value.to_string() }
-}
+/// The most rows or columns a generated grid may have: 8192, so that a
+/// grid stays within [`MAX_TERRAIN_CELLS`].
+pub const MAX_GRID_SIDE: usize = 8192;
 
-/// Every terrain name `--terrain` and experiment files accept (`dem` takes `dem:PATH`).
-pub const TERRAIN_NAMES: &[&str] = &["thesis", "flat", "plane", "ridges", "ripples", "fbm", "dem:PATH"];
-
-/// One line describing each terrain, with its defaults, for `driftlock list terrains`.
-pub fn terrain_descriptions() -> Vec<(&'static str, String)> {
-    vec![
-        ("thesis", "the listing's rings: rand1..rand4 = 13, 17, 1, 31 from ran(); 128 x 128 cells of 6 in".into()),
-        ("flat", format!("{:?}", FlatTerrain::default())),
-        ("plane", format!("{:?}", PlaneTerrain::default())),
-        ("ridges", format!("{:?}", RidgesTerrain::default())),
-        ("ripples", format!("{:?}", RipplesTerrain::default())),
-        ("fbm", format!("{:?}", FbmTerrain::default())),
-        ("dem:PATH", format!("ESRI ASCII grid; options {:?}", DemOptions::default())),
-    ]
-}
-
-/// A terrain by name with its parameters: what an experiment file or the
-/// command line selects. Deserialises from `{ kind = "ripples", seed = 3, ... }`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "kebab-case")]
-pub enum TerrainSpec {
-    /// The thesis terrain.
-    Thesis(ThesisTerrain),
-    /// Constant altitude.
-    Flat(FlatTerrain),
-    /// A tilted plane.
-    Plane(PlaneTerrain),
-    /// Periodic ridges.
-    Ridges(RidgesTerrain),
-    /// Random radial ripples.
-    Ripples(RipplesTerrain),
-    /// Fractal Brownian motion.
-    Fbm(FbmTerrain),
-    /// A DEM file.
-    Dem {
-        /// Path of the `.asc` file.
-        path: PathBuf,
-        /// Cell size and vertical scale.
-        #[serde(flatten)]
-        options: DemOptions,
-    },
-}
-
-impl Default for TerrainSpec {
-    fn default() -> Self {
-        TerrainSpec::Thesis(ThesisTerrain::default())
+/// Checks a generator's grid before anything is allocated: `rows` and
+/// `cols` in `1..=MAX_GRID_SIDE`, at most [`MAX_TERRAIN_CELLS`] cells, a
+/// positive finite cell size.
+pub(crate) fn check_grid(name: &'static str, rows: usize, cols: usize, cell_in: f64) -> Result<(), GeneratorError> {
+    let side = format!("must be in 1..={MAX_GRID_SIDE}");
+    if rows == 0 || rows > MAX_GRID_SIDE {
+        return Err(GeneratorError::invalid(name, "rows", side));
     }
-}
-
-impl TerrainSpec {
-    /// Parses `NAME[:key=value,...]` (or `dem:PATH[,key=value,...]`), with
-    /// values read as TOML scalars. Unknown keys are rejected with the allowed ones.
-    pub fn parse(text: &str) -> Result<Self, GeneratorError> {
-        let (name, rest) = match text.split_once(':') {
-            Some((n, r)) => (n.trim(), r),
-            None => (text.trim(), ""),
-        };
-        let mut table = toml::Table::new();
-        let mut pairs: Vec<&str> = rest.split(',').filter(|s| !s.trim().is_empty()).collect();
-        if name == "dem" {
-            if pairs.is_empty() {
-                return Err(GeneratorError::BadOption {
-                    generator: "dem".into(),
-                    message: "needs a path: dem:PATH".into(),
-                });
-            }
-            table.insert("path".into(), toml::Value::String(pairs.remove(0).trim().to_string()));
-        }
-        for p in pairs {
-            let (k, v) = p.split_once('=').ok_or_else(|| GeneratorError::BadOption {
-                generator: name.to_string(),
-                message: format!("option `{p}` is not key=value"),
-            })?;
-            let value = parse_scalar(v.trim());
-            table.insert(k.trim().to_string(), value);
-        }
-        if !TERRAIN_NAMES.iter().any(|n| n.split(':').next() == Some(name)) {
-            return Err(GeneratorError::UnknownTerrain(name.to_string()));
-        }
-        table.insert("kind".into(), toml::Value::String(name.to_string()));
-        Self::from_table(table)
+    if cols == 0 || cols > MAX_GRID_SIDE {
+        return Err(GeneratorError::invalid(name, "cols", side));
     }
-
-    /// Deserialises a spec from a TOML table holding `kind` and parameters.
-    pub fn from_table(table: toml::Table) -> Result<Self, GeneratorError> {
-        let kind = table.get("kind").and_then(|v| v.as_str()).unwrap_or("?").to_string();
-        toml::Value::Table(table).try_into().map_err(|e: toml::de::Error| GeneratorError::BadOption {
-            generator: kind,
-            message: e.message().to_string(),
-        })
+    if rows.checked_mul(cols).is_none_or(|n| n > MAX_TERRAIN_CELLS) {
+        return Err(GeneratorError::invalid(
+            name,
+            "rows",
+            format!("x cols = {rows} x {cols} exceeds the limit of {MAX_TERRAIN_CELLS} cells (64 Mi)"),
+        ));
     }
-
-    /// Short name: `thesis`, `ripples`, ..., `dem:PATH`.
-    pub fn label(&self) -> String {
-        match self {
-            TerrainSpec::Thesis(_) => "thesis".into(),
-            TerrainSpec::Flat(_) => "flat".into(),
-            TerrainSpec::Plane(_) => "plane".into(),
-            TerrainSpec::Ridges(_) => "ridges".into(),
-            TerrainSpec::Ripples(_) => "ripples".into(),
-            TerrainSpec::Fbm(_) => "fbm".into(),
-            TerrainSpec::Dem { path, .. } => format!("dem:{}", path.display()),
-        }
+    if !(cell_in.is_finite() && cell_in > 0.0) {
+        return Err(GeneratorError::invalid(name, "cell_in", "must be a positive number of inches"));
     }
-
-    /// Sets the seed of a random generator (no effect on the others).
-    pub fn set_seed(&mut self, seed: u64) {
-        match self {
-            TerrainSpec::Ripples(r) => r.seed = seed,
-            TerrainSpec::Fbm(f) => f.seed = seed,
-            _ => {}
-        }
-    }
-
-    /// Makes the terrain.
-    pub fn build(&self) -> Result<Terrain, GeneratorError> {
-        match self {
-            TerrainSpec::Thesis(g) => g.generate(),
-            TerrainSpec::Flat(g) => g.generate(),
-            TerrainSpec::Plane(g) => g.generate(),
-            TerrainSpec::Ridges(g) => g.generate(),
-            TerrainSpec::Ripples(g) => g.generate(),
-            TerrainSpec::Fbm(g) => g.generate(),
-            TerrainSpec::Dem { path, options } => Ok(crate::dem::read_dem(path, options)?),
-        }
-    }
-}
-
-fn parse_scalar(v: &str) -> toml::Value {
-    if let Ok(i) = v.parse::<i64>() {
-        toml::Value::Integer(i)
-    } else if let Ok(f) = v.parse::<f64>() {
-        toml::Value::Float(f)
-    } else if let Ok(b) = v.parse::<bool>() {
-        toml::Value::Boolean(b)
-    } else {
-        toml::Value::String(v.to_string())
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn parses_names_and_options() {
-        assert_eq!(TerrainSpec::parse("thesis").unwrap(), TerrainSpec::default());
-        let s = TerrainSpec::parse("ripples:count=3,amplitude_in=10").unwrap();
-        match s {
-            TerrainSpec::Ripples(r) => assert_eq!((r.count, r.amplitude_in), (3, 10.0)),
-            other => panic!("{other:?}"),
-        }
-        let dem = TerrainSpec::parse("dem:a/b.asc,cell_in=12").unwrap();
-        assert_eq!(dem.label(), "dem:a/b.asc");
-    }
-
-    #[test]
-    fn unknown_names_and_keys_are_rejected_with_the_valid_ones() {
-        let e = TerrainSpec::parse("hills").unwrap_err().to_string();
-        assert!(e.contains("unknown terrain `hills`") && e.contains("ripples"), "{e}");
-        let e = TerrainSpec::parse("flat:hieght=3").unwrap_err().to_string();
-        assert!(e.contains("hieght") && e.contains("altitude_in"), "{e}");
-    }
+    Ok(())
 }

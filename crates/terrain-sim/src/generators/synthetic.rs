@@ -1,24 +1,11 @@
 //! Synthetic terrains beyond the thesis's: flat, plane, ridges, ripples, fbm.
 //! All are placed like the thesis map (x >= 0, y <= 0) and sampled at cell centres.
 
-use super::{param, GeneratorError};
-use crate::terrain::Terrain;
+use super::{check_grid, Generator, GeneratorError};
+use crate::terrain::{Terrain, TerrainParam, MAX_TERRAIN_CELLS};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-
-fn check_grid(name: &'static str, rows: usize, cols: usize, cell_in: f64) -> Result<(), GeneratorError> {
-    if rows == 0 || rows > 8192 {
-        return Err(GeneratorError::invalid(name, "rows", "must be in 1..=8192"));
-    }
-    if cols == 0 || cols > 8192 {
-        return Err(GeneratorError::invalid(name, "cols", "must be in 1..=8192"));
-    }
-    if !(cell_in.is_finite() && cell_in > 0.0) {
-        return Err(GeneratorError::invalid(name, "cell_in", "must be a positive number of inches"));
-    }
-    Ok(())
-}
 
 fn check_finite(name: &'static str, p: &'static str, v: f64) -> Result<(), GeneratorError> {
     if v.is_finite() {
@@ -40,8 +27,8 @@ fn sample(rows: usize, cols: usize, cell_in: f64, f: impl Fn(f64, f64) -> f64) -
     alt
 }
 
-fn grid_params(rows: usize, cols: usize, cell_in: f64) -> Vec<crate::terrain::TerrainParam> {
-    vec![param("rows", rows), param("cols", cols), param("cell_in", cell_in)]
+fn grid_params(rows: usize, cols: usize, cell_in: f64) -> Vec<TerrainParam> {
+    vec![TerrainParam::new("rows", rows), TerrainParam::new("cols", cols), TerrainParam::new("cell_in", cell_in)]
 }
 
 /// Constant altitude.
@@ -65,14 +52,23 @@ impl Default for FlatTerrain {
 }
 
 impl FlatTerrain {
-    /// Makes the terrain.
+    /// Makes the terrain: [`Generator::generate`], callable without the trait in scope.
     pub fn generate(&self) -> Result<Terrain, GeneratorError> {
-        check_grid("flat", self.rows, self.cols, self.cell_in)?;
-        check_finite("flat", "altitude_in", self.altitude_in)?;
+        Generator::generate(self)
+    }
+}
+
+impl Generator for FlatTerrain {
+    const NAME: &'static str = "flat";
+    const DESCRIPTION: &'static str = "constant altitude";
+
+    fn generate(&self) -> Result<Terrain, GeneratorError> {
+        check_grid(Self::NAME, self.rows, self.cols, self.cell_in)?;
+        check_finite(Self::NAME, "altitude_in", self.altitude_in)?;
         let alt = vec![self.altitude_in; self.rows * self.cols];
         let mut p = grid_params(self.rows, self.cols, self.cell_in);
-        p.push(param("altitude_in", self.altitude_in));
-        Ok(Terrain::from_rows(self.rows, self.cols, self.cell_in, 0.0, 0.0, alt).with_description("flat", p))
+        p.push(TerrainParam::new("altitude_in", self.altitude_in));
+        Ok(Terrain::from_rows(self.rows, self.cols, self.cell_in, 0.0, 0.0, alt).with_description(Self::NAME, p))
     }
 }
 
@@ -101,17 +97,30 @@ impl Default for PlaneTerrain {
 }
 
 impl PlaneTerrain {
-    /// Makes the terrain.
+    /// Makes the terrain: [`Generator::generate`], callable without the trait in scope.
     pub fn generate(&self) -> Result<Terrain, GeneratorError> {
-        check_grid("plane", self.rows, self.cols, self.cell_in)?;
-        check_finite("plane", "altitude_in", self.altitude_in)?;
-        check_finite("plane", "slope_x", self.slope_x)?;
-        check_finite("plane", "slope_y", self.slope_y)?;
+        Generator::generate(self)
+    }
+}
+
+impl Generator for PlaneTerrain {
+    const NAME: &'static str = "plane";
+    const DESCRIPTION: &'static str = "a tilted plane: altitude_in + slope_x x + slope_y y";
+
+    fn generate(&self) -> Result<Terrain, GeneratorError> {
+        check_grid(Self::NAME, self.rows, self.cols, self.cell_in)?;
+        check_finite(Self::NAME, "altitude_in", self.altitude_in)?;
+        check_finite(Self::NAME, "slope_x", self.slope_x)?;
+        check_finite(Self::NAME, "slope_y", self.slope_y)?;
         let s = *self;
         let alt = sample(s.rows, s.cols, s.cell_in, |x, y| s.altitude_in + s.slope_x * x + s.slope_y * y);
         let mut p = grid_params(s.rows, s.cols, s.cell_in);
-        p.extend([param("altitude_in", s.altitude_in), param("slope_x", s.slope_x), param("slope_y", s.slope_y)]);
-        Ok(Terrain::from_rows(s.rows, s.cols, s.cell_in, 0.0, 0.0, alt).with_description("plane", p))
+        p.extend([
+            TerrainParam::new("altitude_in", s.altitude_in),
+            TerrainParam::new("slope_x", s.slope_x),
+            TerrainParam::new("slope_y", s.slope_y),
+        ]);
+        Ok(Terrain::from_rows(s.rows, s.cols, s.cell_in, 0.0, 0.0, alt).with_description(Self::NAME, p))
     }
 }
 
@@ -140,13 +149,22 @@ impl Default for RidgesTerrain {
 }
 
 impl RidgesTerrain {
-    /// Makes the terrain.
+    /// Makes the terrain: [`Generator::generate`], callable without the trait in scope.
     pub fn generate(&self) -> Result<Terrain, GeneratorError> {
-        check_grid("ridges", self.rows, self.cols, self.cell_in)?;
-        check_finite("ridges", "amplitude_in", self.amplitude_in)?;
-        check_finite("ridges", "azimuth_deg", self.azimuth_deg)?;
+        Generator::generate(self)
+    }
+}
+
+impl Generator for RidgesTerrain {
+    const NAME: &'static str = "ridges";
+    const DESCRIPTION: &'static str = "periodic straight cosine ridges across azimuth_deg";
+
+    fn generate(&self) -> Result<Terrain, GeneratorError> {
+        check_grid(Self::NAME, self.rows, self.cols, self.cell_in)?;
+        check_finite(Self::NAME, "amplitude_in", self.amplitude_in)?;
+        check_finite(Self::NAME, "azimuth_deg", self.azimuth_deg)?;
         if !(self.period_in.is_finite() && self.period_in > 0.0) {
-            return Err(GeneratorError::invalid("ridges", "period_in", "must be positive"));
+            return Err(GeneratorError::invalid(Self::NAME, "period_in", "must be positive"));
         }
         let s = *self;
         let (sa, ca) = s.azimuth_deg.to_radians().sin_cos();
@@ -154,11 +172,11 @@ impl RidgesTerrain {
         let alt = sample(s.rows, s.cols, s.cell_in, |x, y| s.amplitude_in * (k * (x * ca + y * sa)).cos());
         let mut p = grid_params(s.rows, s.cols, s.cell_in);
         p.extend([
-            param("amplitude_in", s.amplitude_in),
-            param("period_in", s.period_in),
-            param("azimuth_deg", s.azimuth_deg),
+            TerrainParam::new("amplitude_in", s.amplitude_in),
+            TerrainParam::new("period_in", s.period_in),
+            TerrainParam::new("azimuth_deg", s.azimuth_deg),
         ]);
-        Ok(Terrain::from_rows(s.rows, s.cols, s.cell_in, 0.0, 0.0, alt).with_description("ridges", p))
+        Ok(Terrain::from_rows(s.rows, s.cols, s.cell_in, 0.0, 0.0, alt).with_description(Self::NAME, p))
     }
 }
 
@@ -202,17 +220,30 @@ impl Default for RipplesTerrain {
 }
 
 impl RipplesTerrain {
-    /// Makes the terrain.
+    /// Makes the terrain: [`Generator::generate`], callable without the trait in scope.
     pub fn generate(&self) -> Result<Terrain, GeneratorError> {
+        Generator::generate(self)
+    }
+}
+
+impl Generator for RipplesTerrain {
+    const NAME: &'static str = "ripples";
+    const DESCRIPTION: &'static str = "a sum of random radial cosines, like the thesis's rings";
+
+    fn seed_mut(&mut self) -> Option<&mut u64> {
+        Some(&mut self.seed)
+    }
+
+    fn generate(&self) -> Result<Terrain, GeneratorError> {
         let s = *self;
-        check_grid("ripples", s.rows, s.cols, s.cell_in)?;
-        check_finite("ripples", "amplitude_in", s.amplitude_in)?;
+        check_grid(Self::NAME, s.rows, s.cols, s.cell_in)?;
+        check_finite(Self::NAME, "amplitude_in", s.amplitude_in)?;
         if s.count == 0 || s.count > 1000 {
-            return Err(GeneratorError::invalid("ripples", "count", "must be in 1..=1000"));
+            return Err(GeneratorError::invalid(Self::NAME, "count", "must be in 1..=1000"));
         }
         if !(s.period_min_in > 0.0 && s.period_max_in >= s.period_min_in && s.period_max_in.is_finite()) {
             return Err(GeneratorError::invalid(
-                "ripples",
+                Self::NAME,
                 "period_max_in",
                 "needs 0 < period_min_in <= period_max_in",
             ));
@@ -239,20 +270,27 @@ impl RipplesTerrain {
         });
         let mut p = grid_params(s.rows, s.cols, s.cell_in);
         p.extend([
-            param("count", s.count),
-            param("amplitude_in", s.amplitude_in),
-            param("period_min_in", s.period_min_in),
-            param("period_max_in", s.period_max_in),
-            param("seed", s.seed),
+            TerrainParam::new("count", s.count),
+            TerrainParam::new("amplitude_in", s.amplitude_in),
+            TerrainParam::new("period_min_in", s.period_min_in),
+            TerrainParam::new("period_max_in", s.period_max_in),
+            TerrainParam::new("seed", s.seed),
         ]);
-        Ok(Terrain::from_rows(s.rows, s.cols, s.cell_in, 0.0, 0.0, alt).with_description("ripples", p))
+        Ok(Terrain::from_rows(s.rows, s.cols, s.cell_in, 0.0, 0.0, alt).with_description(Self::NAME, p))
     }
 }
+
+/// The most lattice values [`FbmTerrain`] may draw over all octaves: 256 Mi
+/// (2 GiB). Each octave's lattice covers the map at its spacing, so many
+/// octaves over a large map or a short `base_period_in` are rejected before
+/// allocating.
+pub const MAX_FBM_LATTICE_VALUES: usize = 4 * MAX_TERRAIN_CELLS;
 
 /// Fractal Brownian motion: `octaves` layers of smooth value noise, the first
 /// with lattice spacing `base_period_in`, each next one at half the spacing and
 /// `gain` times the amplitude (gain = 2^-H for Hurst exponent H). Scaled so the
-/// largest absolute altitude is `amplitude_in`.
+/// largest absolute altitude is `amplitude_in`. The lattices may hold at most
+/// [`MAX_FBM_LATTICE_VALUES`] values.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct FbmTerrain {
@@ -290,29 +328,59 @@ impl Default for FbmTerrain {
 }
 
 impl FbmTerrain {
-    /// Makes the terrain.
+    /// Makes the terrain: [`Generator::generate`], callable without the trait in scope.
     pub fn generate(&self) -> Result<Terrain, GeneratorError> {
+        Generator::generate(self)
+    }
+}
+
+impl Generator for FbmTerrain {
+    const NAME: &'static str = "fbm";
+    const DESCRIPTION: &'static str =
+        "fractal Brownian surface (octaves of smooth value noise), scaled to amplitude_in";
+
+    fn seed_mut(&mut self) -> Option<&mut u64> {
+        Some(&mut self.seed)
+    }
+
+    fn generate(&self) -> Result<Terrain, GeneratorError> {
         let s = *self;
-        check_grid("fbm", s.rows, s.cols, s.cell_in)?;
-        check_finite("fbm", "amplitude_in", s.amplitude_in)?;
+        check_grid(Self::NAME, s.rows, s.cols, s.cell_in)?;
+        check_finite(Self::NAME, "amplitude_in", s.amplitude_in)?;
         if s.octaves == 0 || s.octaves > 16 {
-            return Err(GeneratorError::invalid("fbm", "octaves", "must be in 1..=16"));
+            return Err(GeneratorError::invalid(Self::NAME, "octaves", "must be in 1..=16"));
         }
         if !(s.gain > 0.0 && s.gain <= 1.0) {
-            return Err(GeneratorError::invalid("fbm", "gain", "must be in (0, 1]"));
+            return Err(GeneratorError::invalid(Self::NAME, "gain", "must be in (0, 1]"));
         }
         if !(s.base_period_in.is_finite() && s.base_period_in > 0.0) {
-            return Err(GeneratorError::invalid("fbm", "base_period_in", "must be positive"));
+            return Err(GeneratorError::invalid(Self::NAME, "base_period_in", "must be positive"));
         }
-        let mut rng = ChaCha8Rng::seed_from_u64(s.seed);
         let (w, h) = (s.cols as f64 * s.cell_in, s.rows as f64 * s.cell_in);
-        // One lattice of uniform values per octave, large enough to cover the map.
-        let layers: Vec<(f64, usize, Vec<f64>)> = (0..s.octaves)
+        // One lattice of n x n uniform values per octave, large enough to cover
+        // the map; their sizes are checked before any is allocated.
+        let sizes: Vec<(f64, usize)> = (0..s.octaves)
             .map(|o| {
                 let spacing = s.base_period_in / f64::from(1u32 << o);
-                let n = ((w.max(h) / spacing).ceil() as usize) + 2;
-                (spacing, n, (0..n * n).map(|_| rng.random_range(-1.0..1.0)).collect())
+                (spacing, ((w.max(h) / spacing).ceil() as usize).saturating_add(2))
             })
+            .collect();
+        let values = sizes.iter().try_fold(0usize, |sum, &(_, n)| n.checked_mul(n).and_then(|nn| sum.checked_add(nn)));
+        if values.is_none_or(|v| v > MAX_FBM_LATTICE_VALUES) {
+            return Err(GeneratorError::invalid(
+                Self::NAME,
+                "octaves",
+                format!(
+                    "with base_period_in = {} needs lattices of more than {MAX_FBM_LATTICE_VALUES} values \
+                     (256 Mi) over the map; use fewer octaves or a longer base_period_in",
+                    s.base_period_in
+                ),
+            ));
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(s.seed);
+        let layers: Vec<(f64, usize, Vec<f64>)> = sizes
+            .into_iter()
+            .map(|(spacing, n)| (spacing, n, (0..n * n).map(|_| rng.random_range(-1.0..1.0)).collect()))
             .collect();
         let smooth = |t: f64| t * t * (3.0 - 2.0 * t);
         let mut alt = sample(s.rows, s.cols, s.cell_in, |x, y| {
@@ -336,13 +404,13 @@ impl FbmTerrain {
         }
         let mut p = grid_params(s.rows, s.cols, s.cell_in);
         p.extend([
-            param("amplitude_in", s.amplitude_in),
-            param("base_period_in", s.base_period_in),
-            param("octaves", s.octaves),
-            param("gain", s.gain),
-            param("seed", s.seed),
+            TerrainParam::new("amplitude_in", s.amplitude_in),
+            TerrainParam::new("base_period_in", s.base_period_in),
+            TerrainParam::new("octaves", s.octaves),
+            TerrainParam::new("gain", s.gain),
+            TerrainParam::new("seed", s.seed),
         ]);
-        Ok(Terrain::from_rows(s.rows, s.cols, s.cell_in, 0.0, 0.0, alt).with_description("fbm", p))
+        Ok(Terrain::from_rows(s.rows, s.cols, s.cell_in, 0.0, 0.0, alt).with_description(Self::NAME, p))
     }
 }
 
@@ -401,5 +469,25 @@ mod tests {
         assert!(e.contains("`period_in`"), "{e}");
         let e = FlatTerrain { rows: 0, ..Default::default() }.generate().unwrap_err().to_string();
         assert!(e.contains("`rows`"), "{e}");
+    }
+
+    /// Grids beyond the limits are rejected before anything is allocated
+    /// (a 100000 x 100000 grid would be 80 GB).
+    #[test]
+    fn oversized_grids_and_lattices_are_rejected_before_allocating() {
+        let e = FlatTerrain { rows: 100_000, cols: 100_000, ..Default::default() }.generate().unwrap_err();
+        assert!(e.to_string().contains("`rows` must be in 1..=8192"), "{e}");
+        let e = RipplesTerrain { cols: usize::MAX, ..Default::default() }.generate().unwrap_err();
+        assert!(e.to_string().contains("`cols` must be in 1..=8192"), "{e}");
+        let big = FlatTerrain { rows: 8192, cols: 8192, ..Default::default() };
+        assert_eq!(big.rows * big.cols, MAX_TERRAIN_CELLS, "the side limit is the cell limit");
+        let e = FbmTerrain { octaves: 16, ..Default::default() }.generate().unwrap_err().to_string();
+        assert!(e.contains("`octaves`") && e.contains("268435456 values"), "{e}");
+        let e = FbmTerrain { base_period_in: 1e-300, ..Default::default() }.generate().unwrap_err().to_string();
+        assert!(e.contains("268435456 values"), "{e}");
+        // 11 octaves over the default map need about 5.6 Mi values: allowed.
+        let sizes: usize =
+            (0..11).map(|o| (768.0 / (192.0 / f64::from(1u32 << o))).ceil() as usize + 2).map(|n| n * n).sum();
+        assert!(sizes < MAX_FBM_LATTICE_VALUES, "{sizes}");
     }
 }

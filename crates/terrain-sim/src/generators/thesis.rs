@@ -1,8 +1,8 @@
 //! The thesis terrain (listing lines 1061-1091): concentric cosine rings whose
 //! centre, period and amplitude come from the listing's `ran()`.
 
-use super::{param, GeneratorError};
-use crate::terrain::Terrain;
+use super::{Generator, GeneratorError, MAX_GRID_SIDE};
+use crate::terrain::{Terrain, TerrainParam, MAX_TERRAIN_CELLS};
 use serde::{Deserialize, Serialize};
 
 /// The listing's `ran()` generator, reproduced with its 32-bit float state.
@@ -77,11 +77,30 @@ impl Default for ThesisTerrain {
 }
 
 impl ThesisTerrain {
-    /// Generates `array[j][i] = rand4 cos(sqrt((rand1-i)^2 + (rand2-j)^2)/30 * 6.2832 * rand3)`,
-    /// with i the column and j the row, as the listing does.
+    /// Makes the terrain: [`Generator::generate`], callable without the trait in scope.
     pub fn generate(&self) -> Result<Terrain, GeneratorError> {
-        if self.size == 0 {
-            return Err(GeneratorError::invalid("thesis", "size", "must be at least 1"));
+        Generator::generate(self)
+    }
+}
+
+impl Generator for ThesisTerrain {
+    const NAME: &'static str = "thesis";
+    const DESCRIPTION: &'static str =
+        "the listing's rings: rand1..rand4 = 13, 17, 1, 31 from ran(); 128 x 128 cells of 6 in";
+
+    /// Generates `array[j][i] = rand4 cos(sqrt((rand1-i)^2 + (rand2-j)^2)/30 * 6.2832 * rand3)`,
+    /// with i the column and j the row, as the listing does. `size` must be
+    /// in `1..=8192` (at most [`MAX_TERRAIN_CELLS`] cells).
+    fn generate(&self) -> Result<Terrain, GeneratorError> {
+        if self.size == 0 || self.size > MAX_GRID_SIDE {
+            return Err(GeneratorError::invalid(
+                Self::NAME,
+                "size",
+                format!("must be in 1..={MAX_GRID_SIDE} (at most {MAX_TERRAIN_CELLS} cells, 64 Mi)"),
+            ));
+        }
+        if !(self.cell_in.is_finite() && self.cell_in > 0.0) {
+            return Err(GeneratorError::invalid(Self::NAME, "cell_in", "must be a positive number of inches"));
         }
         let d = ThesisDraws::from_listing();
         let n = self.size;
@@ -106,13 +125,13 @@ impl ThesisTerrain {
             }
         }
         let params = vec![
-            param("rand1", d.rand1),
-            param("rand2", d.rand2),
-            param("rand3", d.rand3),
-            param("rand4", d.rand4),
-            param("precision", if self.single_precision { "f32" } else { "f64" }),
+            TerrainParam::new("rand1", d.rand1),
+            TerrainParam::new("rand2", d.rand2),
+            TerrainParam::new("rand3", d.rand3),
+            TerrainParam::new("rand4", d.rand4),
+            TerrainParam::new("precision", if self.single_precision { "f32" } else { "f64" }),
         ];
-        Ok(Terrain::from_rows(n, n, self.cell_in, 0.0, 0.0, alt).with_description("thesis", params))
+        Ok(Terrain::from_rows(n, n, self.cell_in, 0.0, 0.0, alt).with_description(Self::NAME, params))
     }
 }
 
@@ -139,6 +158,16 @@ mod tests {
         let d = ThesisTerrain { single_precision: false, ..Default::default() }.generate().unwrap();
         let worst = f.altitudes().iter().zip(d.altitudes()).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
         assert!(worst < 1e-4 && worst > 0.0, "worst {worst}");
+    }
+
+    #[test]
+    fn sizes_beyond_the_cell_limit_are_rejected_before_allocating() {
+        let e = ThesisTerrain { size: 100_000, ..Default::default() }.generate().unwrap_err().to_string();
+        assert!(e.contains("`size` must be in 1..=8192") && e.contains("67108864 cells"), "{e}");
+        let e = ThesisTerrain { size: 0, ..Default::default() }.generate().unwrap_err().to_string();
+        assert!(e.contains("`size`"), "{e}");
+        let e = ThesisTerrain { cell_in: -6.0, ..Default::default() }.generate().unwrap_err().to_string();
+        assert!(e.contains("`cell_in`"), "{e}");
     }
 
     #[test]
