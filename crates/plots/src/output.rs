@@ -10,7 +10,7 @@ use plotters::drawing::DrawingAreaErrorKind;
 use plotters::prelude::{BitMapBackend, DrawingArea, DrawingBackend, IntoDrawingArea, SVGBackend};
 use plotters::style::colors::WHITE;
 
-use crate::fonts::ensure_fonts;
+use crate::fonts::{ensure_fonts, fix_svg_fonts};
 
 /// Default figure size in pixels (PNG pixels; SVG user units).
 pub const DEFAULT_SIZE: (u32, u32) = (1200, 800);
@@ -187,29 +187,6 @@ fn write_tmp<F: Figure + ?Sized>(figure: &F, path: &Path, tmp: &Path, format: Fo
         }
     }
     Ok(())
-}
-
-/// Make SVG text match the PNG layout: plotters writes `font-size` as
-/// size / 1.24 while text was measured with ab_glyph at size / 1.362 em, so
-/// rescale every `font-size`; and ask viewers for Noto Sans (the font text
-/// was measured with) before metric-compatible fallbacks.
-fn fix_svg_fonts(svg: &str) -> String {
-    const KEY: &str = "font-size=\"";
-    let factor = 1.24 / crate::fonts::PLOTTERS_SIZE_PER_EM;
-    let mut out = String::with_capacity(svg.len() + 1024);
-    let mut rest = svg;
-    while let Some(i) = rest.find(KEY) {
-        let (head, tail) = rest.split_at(i + KEY.len());
-        out.push_str(head);
-        let end = tail.find('"').unwrap_or(0);
-        match tail[..end].parse::<f64>() {
-            Ok(v) => out.push_str(&format!("{:.2}", v * factor)),
-            Err(_) => out.push_str(&tail[..end]),
-        }
-        rest = &tail[end..];
-    }
-    out.push_str(rest);
-    out.replace("font-family=\"sans-serif\"", "font-family=\"'Noto Sans', Arial, Helvetica, sans-serif\"")
 }
 
 fn draw_root<F: Figure + ?Sized, DB: DrawingBackend>(
