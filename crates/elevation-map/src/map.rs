@@ -4,7 +4,7 @@ use crate::beams::FusionBeams;
 use crate::cell::{kalman_update, Cell, UpdateOutcome, PRIOR_ALTITUDE_IN};
 use crate::error::ElevationMapError;
 use crate::grid::MapGeometry;
-use crate::params::ElevationMapValidParams;
+use crate::params::{ElevationMapParams, ElevationMapValidParams};
 use crate::variance::{gate_inflation, listing_variance, propagated_variance, text_variance, GateMode, VarianceModel};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -94,9 +94,33 @@ pub struct CellEstimate {
     pub cell: Cell,
 }
 
+impl ElevationMapValidParams {
+    /// Builds an empty map on a terrain's grid (rows, columns, cell size, placement).
+    pub fn build(&self, terrain: &Terrain) -> ElevationMap {
+        ElevationMap::new(*self, MapGeometry::of(terrain))
+    }
+
+    /// Builds an empty map on a grid.
+    pub fn build_on(&self, geometry: MapGeometry) -> ElevationMap {
+        ElevationMap::new(*self, geometry)
+    }
+}
+
+impl ElevationMapParams {
+    /// Validates and builds an empty map on a terrain's grid.
+    pub fn build(&self, terrain: &Terrain) -> Result<ElevationMap, ElevationMapError> {
+        Ok(self.check_ref()?.build(terrain))
+    }
+
+    /// Validates and builds an empty map on a grid.
+    pub fn build_on(&self, geometry: MapGeometry) -> Result<ElevationMap, ElevationMapError> {
+        Ok(self.check_ref()?.build_on(geometry))
+    }
+}
+
 /// A Kalman altitude map: one scalar filter per terrain cell.
 ///
-/// Build it from [`ElevationMapParams`](crate::ElevationMapParams); fuse
+/// Build it from [`ElevationMapParams`]; fuse
 /// frames with [`update`](Self::update) (or single measurements with
 /// [`update_cell`](Self::update_cell)); read it with
 /// [`altitude`](Self::altitude), [`predict`](Self::predict),

@@ -1,13 +1,12 @@
 //! Map parameters: unchecked [`ElevationMapParams`] (builder, serde) and the
 //! checked [`ElevationMapValidParams`] a map is built from (linfa's
-//! `ParamGuard` shape).
+//! `ParamGuard` shape). Their `build` and `build_on` are defined with the
+//! map they build, in the `map` module.
 
-use crate::error::{ElevationMapError, ElevationMapParamsError};
-use crate::grid::MapGeometry;
-use crate::map::ElevationMap;
+use crate::error::ElevationMapParamsError;
 use crate::variance::{GateMode, VarianceModel, DEFAULT_GATE_MIN_COUNT, DEFAULT_GATE_SIGMA, THESIS_SLOPE_SQ};
 use serde::{Deserialize, Serialize};
-use terrain_sim::{RangeVariance, Terrain};
+use terrain_sim::RangeVariance;
 
 /// Checked map parameters. Read them through the getters; change them
 /// through [`ElevationMapParams`].
@@ -85,16 +84,6 @@ impl ElevationMapValidParams {
     /// What the gate does with a measurement beyond it.
     pub fn gate_mode(&self) -> GateMode {
         self.gate_mode
-    }
-
-    /// Builds an empty map on a terrain's grid (rows, columns, cell size, placement).
-    pub fn build(&self, terrain: &Terrain) -> ElevationMap {
-        ElevationMap::new(*self, MapGeometry::of(terrain))
-    }
-
-    /// Builds an empty map on a grid.
-    pub fn build_on(&self, geometry: MapGeometry) -> ElevationMap {
-        ElevationMap::new(*self, geometry)
     }
 }
 
@@ -214,16 +203,6 @@ impl ElevationMapParams {
     pub fn check(self) -> Result<ElevationMapValidParams, ElevationMapParamsError> {
         self.check_ref()?;
         Ok(self.0)
-    }
-
-    /// Validates and builds an empty map on a terrain's grid.
-    pub fn build(&self, terrain: &Terrain) -> Result<ElevationMap, ElevationMapError> {
-        Ok(self.check_ref()?.build(terrain))
-    }
-
-    /// Validates and builds an empty map on a grid.
-    pub fn build_on(&self, geometry: MapGeometry) -> Result<ElevationMap, ElevationMapError> {
-        Ok(self.check_ref()?.build_on(geometry))
     }
 }
 
