@@ -49,6 +49,8 @@
 
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::str::FromStr;
 
 /// The thesis's slope term `2 x 0.116 x 1 in^2` (Eqs. 4.12-4.14), square inches.
 pub const THESIS_SLOPE_VARIANCE_IN2: f64 = 0.232;
@@ -115,6 +117,22 @@ impl VarianceModel {
             VarianceModel::Text => THESIS_SLOPE_VARIANCE_IN2,
             VarianceModel::Listing | VarianceModel::Propagated => 0.0,
         }
+    }
+}
+
+impl FromStr for VarianceModel {
+    type Err = String;
+
+    /// [`VarianceModel::parse`].
+    fn from_str(text: &str) -> Result<Self, String> {
+        VarianceModel::parse(text)
+    }
+}
+
+/// Writes [`VarianceModel::name`], which [`VarianceModel::parse`] reads back.
+impl fmt::Display for VarianceModel {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
     }
 }
 
@@ -190,6 +208,10 @@ mod tests {
             assert_eq!(serde_json::to_string(&m).unwrap(), format!("\"{name}\""));
         }
         assert!(VarianceModel::parse("kalman").unwrap_err().contains("propagated"));
+        for m in [VarianceModel::Listing, VarianceModel::Text, VarianceModel::Propagated] {
+            assert_eq!(m.to_string().parse::<VarianceModel>(), Ok(m));
+        }
+        assert_eq!("kalman".parse::<VarianceModel>(), VarianceModel::parse("kalman"));
         assert_eq!(serde_json::to_string(&GateMode::Inflate).unwrap(), "\"inflate\"");
     }
 

@@ -4,6 +4,7 @@ use crate::error::WalkerError;
 use crate::params::ElevationMapParams;
 use serde::{Deserialize, Serialize};
 use std::fmt;
+use std::str::FromStr;
 use terrain_sim::{Pose, RangeNoise, Ranging, ScanPattern, Scanner, DEFAULT_MAX_RANGE_IN};
 
 /// The thesis's three reported beams (1-based): azimuth 0 at theta7 = -26, -41, -61.
@@ -14,7 +15,7 @@ pub const THESIS_TRACKED_BEAMS: [usize; 3] = [61, 204, 336];
 #[serde(try_from = "TrackedCellRepr", into = "String")]
 pub enum TrackedCell {
     /// The cell that beam `n` (1-based, pattern order) hits noise-free from
-    /// the first true pose; written `61` or `beam61`.
+    /// the first true pose; written `61`, `beam61` or `beam:61`.
     Beam(usize),
     /// An explicit cell, written `ROW:COL`.
     Cell {
@@ -26,17 +27,34 @@ pub enum TrackedCell {
 }
 
 impl TrackedCell {
-    /// Parses `N`, `beamN` (1-based beam number) or `ROW:COL`.
+    /// Parses `N`, `beamN`, `beam:N` (1-based beam number) or `ROW:COL`:
+    /// the one syntax of tracked cells, also their serde form
+    /// (a bare integer is a beam number there too).
+    ///
+    /// ```
+    /// use elevation_map::TrackedCell;
+    /// for text in ["61", "beam61", "beam:61"] {
+    ///     assert_eq!(TrackedCell::parse(text), Ok(TrackedCell::Beam(61)));
+    /// }
+    /// assert_eq!("48:60".parse(), Ok(TrackedCell::Cell { row: 48, col: 60 }));
+    /// assert_eq!(TrackedCell::Beam(61).to_string(), "beam61");
+    /// ```
     pub fn parse(text: &str) -> Result<Self, String> {
         let t = text.trim();
         let bad = || format!("tracked cell `{text}` must be a 1-based beam number (`61`, `beam61`) or `ROW:COL`");
-        if let Some((r, c)) = t.split_once(':') {
-            return Ok(TrackedCell::Cell {
-                row: r.trim().parse().map_err(|_| bad())?,
-                col: c.trim().parse().map_err(|_| bad())?,
-            });
-        }
-        let n: usize = t.strip_prefix("beam").unwrap_or(t).parse().map_err(|_| bad())?;
+        let beam = match t.strip_prefix("beam:") {
+            Some(n) => n,
+            None => {
+                if let Some((r, c)) = t.split_once(':') {
+                    return Ok(TrackedCell::Cell {
+                        row: r.trim().parse().map_err(|_| bad())?,
+                        col: c.trim().parse().map_err(|_| bad())?,
+                    });
+                }
+                t.strip_prefix("beam").unwrap_or(t)
+            }
+        };
+        let n: usize = beam.parse().map_err(|_| bad())?;
         if n == 0 {
             return Err(format!("tracked beam `{text}`: beams are numbered from 1"));
         }
@@ -49,6 +67,16 @@ impl TrackedCell {
     }
 }
 
+impl FromStr for TrackedCell {
+    type Err = String;
+
+    /// [`TrackedCell::parse`].
+    fn from_str(text: &str) -> Result<Self, String> {
+        TrackedCell::parse(text)
+    }
+}
+
+/// Writes `beamN` or `ROW:COL`, which [`TrackedCell::parse`] reads back.
 impl fmt::Display for TrackedCell {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
@@ -206,12 +234,32 @@ mod tests {
         assert_eq!(TrackedCell::parse("48:60").unwrap(), TrackedCell::Cell { row: 48, col: 60 });
         assert!(TrackedCell::parse("0").unwrap_err().contains("from 1"));
         assert!(TrackedCell::parse("a:b").unwrap_err().contains("ROW:COL"));
-        let cfg: WalkerConfig = serde_json::from_str(r#"{"tracked":[61,"beam204","48:60"],"scans":40}"#).unwrap();
+        assert_eq!(TrackedCell::parse("beam:336").unwrap(), TrackedCell::Beam(336));
+        assert_eq!(" beam:7 ".parse::<TrackedCell>().unwrap(), TrackedCell::Beam(7));
+        assert_eq!(TrackedCell::parse("beam:0").unwrap_err(), "tracked beam `beam:0`: beams are numbered from 1");
+        for bad in ["beam:", "beam:x", "beam:3:4", "beam", "beamx", "-1", "1:", ":2"] {
+            assert_eq!(
+                TrackedCell::parse(bad).unwrap_err(),
+                format!("tracked cell `{bad}` must be a 1-based beam number (`61`, `beam61`) or `ROW:COL`"),
+            );
+        }
+        for cell in [TrackedCell::Beam(61), TrackedCell::Cell { row: 3, col: 4 }] {
+            assert_eq!(cell.to_string().parse::<TrackedCell>().unwrap(), cell);
+        }
+        let cfg: WalkerConfig =
+            serde_json::from_str(r#"{"tracked":[61,"beam204","48:60","beam:336"],"scans":40}"#).unwrap();
         assert_eq!(
             cfg.tracked,
-            vec![TrackedCell::Beam(61), TrackedCell::Beam(204), TrackedCell::Cell { row: 48, col: 60 }]
+            vec![
+                TrackedCell::Beam(61),
+                TrackedCell::Beam(204),
+                TrackedCell::Cell { row: 48, col: 60 },
+                TrackedCell::Beam(336)
+            ]
         );
-        assert_eq!(serde_json::to_string(&cfg.tracked).unwrap(), r#"["beam61","beam204","48:60"]"#);
+        assert_eq!(serde_json::to_string(&cfg.tracked).unwrap(), r#"["beam61","beam204","48:60","beam336"]"#);
+        let e = serde_json::from_str::<WalkerConfig>(r#"{"tracked":["beam:0"]}"#).unwrap_err().to_string();
+        assert!(e.contains("tracked beam `beam:0`: beams are numbered from 1"), "{e}");
     }
 
     #[test]
