@@ -105,6 +105,15 @@ pub enum WalkerError {
         /// The beam number (1-based).
         beam: usize,
     },
+    /// The belief closure of [`try_run_walker_with`](crate::try_run_walker_with)
+    /// failed before scan `scan` was fused; the run stopped there.
+    #[error("scan {scan}: the pose correction failed: {source}")]
+    Belief {
+        /// The scan, 1-based.
+        scan: usize,
+        /// The closure's error.
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
     /// A tracked `ROW:COL` cell is off the map.
     #[error("tracked cell {row}:{col} is outside the {rows} x {cols} terrain")]
     TrackedCellOutOfRange {

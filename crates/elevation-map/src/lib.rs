@@ -20,7 +20,7 @@
 //! | [`grid`] | [`MapGeometry`]: the terrain's grid and its cell look-up |
 //! | [`stats`] | [`ErrorStats`]: bias, rms, max error against a truth terrain |
 //! | [`export`] | [`ElevationMap::write_csv`]: `row,col,altitude,variance,count` |
-//! | [`walker`] | [`run_walker`] / [`run_walker_with`]: the stationary or moving walker of Chapter V B |
+//! | [`walker`] | [`run_walker`] / [`run_walker_with`] / [`try_run_walker_with`]: the stationary or moving walker of Chapter V B |
 //!
 //! ```
 //! use elevation_map::{ElevationMapParams, FusionBeams};
@@ -79,4 +79,6 @@ pub use map::{BeamFusion, CellEstimate, ElevationMap, FrameReport, UnobservedCel
 pub use params::{ElevationMapParams, ElevationMapValidParams};
 pub use stats::{ErrorAccumulator, ErrorStats};
 pub use variance::{GateMode, VarianceModel};
-pub use walker::{run_walker, run_walker_with, ScanContext, TrackedCell, WalkerConfig, WalkerResult};
+pub use walker::{
+    run_walker, run_walker_with, try_run_walker_with, ScanContext, TrackedCell, WalkerConfig, WalkerResult,
+};

@@ -3,7 +3,8 @@
 //!
 //! Scan k (0-based) is measured from the true pose `config.true_pose_at(k)`
 //! with noise frame index k, and fused at the pose the map believes. The
-//! belief comes from a closure ([`run_walker_with`]) that sees the frame, the
+//! belief comes from a closure ([`run_walker_with`], or
+//! [`try_run_walker_with`] when it can fail) that sees the frame, the
 //! true and INS poses and the map so far, so an estimator can correct the
 //! INS pose before fusion; [`run_walker`] believes the INS pose (the true
 //! pose plus `ins_offset_in`). A fixed list of poses is
@@ -32,6 +33,7 @@ use crate::beams::FusionBeams;
 use crate::error::WalkerError;
 use crate::map::{BeamFusion, ElevationMap};
 use crate::stats::ErrorAccumulator;
+use std::convert::Infallible;
 use terrain_sim::{Pose, Scanner, Terrain};
 
 /// What the belief closure sees before scan `scan` is fused.
@@ -67,10 +69,42 @@ struct Tracked {
     beam: Option<usize>,
 }
 
-/// Runs the walker with the believed pose of each scan from `believe`.
+/// Runs the walker with the believed pose of each scan from `believe`:
+/// [`try_run_walker_with`] with a belief that cannot fail.
 pub fn run_walker_with<F>(config: &WalkerConfig, truth: &Terrain, mut believe: F) -> Result<WalkerResult, WalkerError>
 where
     F: FnMut(&ScanContext<'_>) -> Pose,
+{
+    try_run_walker_with(config, truth, |ctx| Ok::<_, Infallible>(believe(ctx)))
+}
+
+/// Preallocated at most this many scans' records; longer runs grow them.
+const PREALLOCATED_SCANS: usize = 4096;
+
+/// Runs the walker with the believed pose of each scan from `believe`,
+/// which may fail (an estimator that corrects the INS pose, say): its first
+/// error stops the run and is returned as [`WalkerError::Belief`] with the
+/// scan number, 1-based ("scan 3: the pose correction failed: ...").
+///
+/// ```
+/// use elevation_map::{try_run_walker_with, WalkerConfig, WalkerError};
+/// let truth = terrain_sim::TerrainSpec::default().build().unwrap();
+/// let cfg = WalkerConfig { scans: 4, ..Default::default() };
+/// let e = try_run_walker_with(&cfg, &truth, |ctx| {
+///     if ctx.scan < 3 { Ok(ctx.ins_pose) } else { Err("no estimate") }
+/// })
+/// .unwrap_err();
+/// assert!(matches!(e, WalkerError::Belief { scan: 3, .. }));
+/// assert_eq!(e.to_string(), "scan 3: the pose correction failed: no estimate");
+/// ```
+pub fn try_run_walker_with<F, E>(
+    config: &WalkerConfig,
+    truth: &Terrain,
+    mut believe: F,
+) -> Result<WalkerResult, WalkerError>
+where
+    F: FnMut(&ScanContext<'_>) -> Result<Pose, E>,
+    E: Into<Box<dyn std::error::Error + Send + Sync>>,
 {
     config.check()?;
     let scanner = config.scanner()?;
@@ -82,8 +116,9 @@ where
 
     let mut raw_all = ErrorAccumulator::new();
     let mut raw_per_cell = vec![ErrorAccumulator::new(); tracked.len()];
-    let mut samples = Vec::with_capacity(config.scans * tracked.len());
-    let mut scans = Vec::with_capacity(config.scans);
+    let preallocated = config.scans.min(PREALLOCATED_SCANS);
+    let mut samples = Vec::with_capacity(preallocated * tracked.len());
+    let mut scans = Vec::with_capacity(preallocated);
     let mut beams: Option<FusionBeams> = None;
 
     for k in 0..config.scans {
@@ -98,7 +133,7 @@ where
             scanner: &scanner,
             map: &map,
         };
-        let believed = believe(&ctx);
+        let believed = believe(&ctx).map_err(|e| WalkerError::Belief { scan: k + 1, source: e.into() })?;
         if !beams.as_ref().is_some_and(|b| b.matches(&believed)) {
             beams = Some(FusionBeams::new(&scanner, &believed));
         }
