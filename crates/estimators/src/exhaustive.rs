@@ -1,6 +1,6 @@
 //! `exhaustive`: Phi everywhere in a window, the global-minimum bound.
 
-use crate::core::{Estimate, Estimator, EstimatorError, ParamError, SearchInput, Status};
+use crate::core::{Estimate, Estimator, EstimatorError, EstimatorParams, ParamError, SearchInput, Status};
 use crate::search::{in_range, positive, Search};
 use serde::{Deserialize, Serialize};
 
@@ -27,25 +27,26 @@ impl Default for ExhaustiveParams {
     }
 }
 
-impl ExhaustiveParams {
-    /// One line for `driftlock list estimators`.
-    pub const DESCRIPTION: &'static str =
+impl EstimatorParams for ExhaustiveParams {
+    const NAME: &'static str = "exhaustive";
+    const DESCRIPTION: &'static str =
         "Phi on every point of a +-window_scale sigma window at resolution_in, then a refine_in grid around the best: the global-minimum bound";
+    // A 1 in window grid refined at 0.25 in.
+    const BOWL_TOLERANCE_IN: Option<f64> = Some(0.2);
+    type Estimator = Exhaustive;
 
-    /// Validates the parameters.
-    pub fn check(&self) -> Result<Exhaustive, ParamError> {
-        const NAME: &str = "exhaustive";
-        positive(NAME, "window_scale", self.window_scale)?;
-        positive(NAME, "resolution_in", self.resolution_in)?;
-        positive(NAME, "refine_in", self.refine_in)?;
+    fn check(&self) -> Result<Exhaustive, ParamError> {
+        positive(Self::NAME, "window_scale", self.window_scale)?;
+        positive(Self::NAME, "resolution_in", self.resolution_in)?;
+        positive(Self::NAME, "refine_in", self.refine_in)?;
         if self.refine_in > self.resolution_in {
             return Err(ParamError::new(
-                NAME,
+                Self::NAME,
                 "refine_in",
                 format!("must be at most resolution_in ({}), got {}", self.resolution_in, self.refine_in),
             ));
         }
-        in_range(NAME, "max_points", self.max_points, 9, 100_000_000)?;
+        in_range(Self::NAME, "max_points", self.max_points, 9, 100_000_000)?;
         Ok(Exhaustive { params: self.clone() })
     }
 }
@@ -99,7 +100,7 @@ fn scan_square(
 
 impl Estimator for Exhaustive {
     fn name(&self) -> &'static str {
-        "exhaustive"
+        ExhaustiveParams::NAME
     }
 
     fn estimate(&self, input: &SearchInput) -> Result<Estimate, EstimatorError> {

@@ -16,7 +16,8 @@
 //! | [`registry`](mod@registry) | [`EstimatorConfig`]: the one list, TOML/CLI name -> params -> boxed [`Estimator`]; [`all_defaults`], [`describe`], [`names`] |
 //!
 //! Core types: [`Criterion`], [`CriterionKind`], [`DropoutPolicy`],
-//! [`Evaluation`], [`SearchInput`], [`Estimator`], [`Estimate`], [`Status`],
+//! [`Evaluation`], [`SearchInput`], [`Estimator`], [`EstimatorParams`] (an
+//! estimator's parameters, name and properties), [`Estimate`], [`Status`],
 //! [`TrajectoryPoint`], [`EstimatorError`], [`ParamError`]; across frames,
 //! [`Tracker`], [`FrameInput`] and [`Chained`] (any estimator as a tracker:
 //! [`Estimator::tracker`]).
@@ -55,8 +56,8 @@ pub mod registry;
 mod search;
 
 pub use crate::core::{
-    Chained, Criterion, Estimate, Estimator, EstimatorError, Evaluation, FrameInput, ParamError, SearchInput, Status,
-    Tracker, TrajectoryPoint,
+    Chained, Criterion, Estimate, Estimator, EstimatorError, EstimatorParams, Evaluation, FrameInput, ParamError,
+    SearchInput, Status, Tracker, TrajectoryPoint,
 };
 pub use argmin_based::{
     GaussNewtonEstimator, GaussNewtonParams, LbfgsEstimator, LbfgsParams, LineSearchKind, NelderMeadEstimator,

@@ -2,13 +2,18 @@
 //! [`Estimator`].
 //!
 //! Every estimator is one line of the `estimators!` macro below:
-//! `Variant(ParamsType) = "name", in_all = bool;`. The line makes the
-//! [`EstimatorConfig`] variant (serde tag `kind = "name"`), its arms of
-//! [`name`](EstimatorConfig::name), [`description`](EstimatorConfig::description)
-//! and [`build`](EstimatorConfig::build), and its [`RegistryEntry`]. The
-//! params type must be `Default + Serialize + Deserialize` with
-//! `#[serde(deny_unknown_fields, default)]`, an associated `DESCRIPTION`
-//! and a `check(&self) -> Result<impl Estimator, ParamError>`.
+//! `Variant(ParamsType);`. Everything else about it is written once, as
+//! constants of its params' [`EstimatorParams`] impl: the name (`NAME`; the
+//! variant must be its CamelCase, which is checked at compile time, because
+//! the serde tag is the kebab-case variant), the description, whether it is
+//! stochastic and whether `estimators = "all"` includes it. The line makes
+//! the [`EstimatorConfig`] variant (serde tag `kind = "name"`), its arms of
+//! [`name`](EstimatorConfig::name), [`description`](EstimatorConfig::description),
+//! [`build`](EstimatorConfig::build) and
+//! [`params_table`](EstimatorConfig::params_table), and its
+//! [`RegistryEntry`]. Registry order is the order of [`names`],
+//! [`describe`] and [`all_defaults`] (the order of `estimators = "all"`
+//! sweeps).
 //!
 //! Two ways to name a configuration:
 //!
@@ -31,23 +36,31 @@
 use crate::argmin_based::{
     GaussNewtonParams, LbfgsParams, NelderMeadParams, ParticleSwarmParams, SimulatedAnnealingParams,
 };
-use crate::core::{Estimator, EstimatorError};
+use crate::core::{Estimator, EstimatorError, EstimatorParams};
 use crate::exhaustive::ExhaustiveParams;
 use crate::gradient::{NewtonParams, ThesisNewtonParams};
 use crate::grid::{ExpandingGridParams, GridParams, ListingGridParams, ThesisGridParams};
-use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use std::borrow::Borrow;
 
-/// One registered estimator.
+/// One registered estimator: its params' [`EstimatorParams`] constants and
+/// its default configuration.
 #[derive(Debug, Clone, Copy)]
 pub struct RegistryEntry {
-    /// The name `kind = "..."` and the CLI use.
+    /// The name `kind = "..."` and the CLI use ([`EstimatorParams::NAME`]).
     pub name: &'static str,
-    /// One line for `driftlock list estimators`.
+    /// One line for `driftlock list estimators` ([`EstimatorParams::DESCRIPTION`]).
     pub description: &'static str,
-    /// Whether `estimators = "all"` ([`all_defaults`]) includes it.
+    /// Whether `estimators = "all"` ([`all_defaults`]) includes it
+    /// ([`EstimatorParams::IN_ALL`]).
     pub in_all: bool,
+    /// Whether its results depend on the search seed
+    /// ([`EstimatorParams::STOCHASTIC`]).
+    pub stochastic: bool,
+    /// How close the default configuration must end to the conformance
+    /// suite's bowl minimum, inches; `None` for one not meant to find it
+    /// ([`EstimatorParams::BOWL_TOLERANCE_IN`]).
+    pub bowl_tolerance_in: Option<f64>,
     /// The default configuration.
     pub default: fn() -> EstimatorConfig,
     /// Reads the params from a table without `kind`.
@@ -61,8 +74,30 @@ impl RegistryEntry {
     }
 }
 
+/// Whether `name` is the kebab-case of the CamelCase `variant`, as serde's
+/// `rename_all = "kebab-case"` makes it (`GaussNewton` -> `gauss-newton`).
+const fn is_kebab_case_of(name: &str, variant: &str) -> bool {
+    let (n, v) = (name.as_bytes(), variant.as_bytes());
+    let (mut i, mut j) = (0, 0);
+    while i < v.len() {
+        let c = v[i];
+        if c.is_ascii_uppercase() && i > 0 {
+            if j >= n.len() || n[j] != b'-' {
+                return false;
+            }
+            j += 1;
+        }
+        if j >= n.len() || n[j] != c.to_ascii_lowercase() {
+            return false;
+        }
+        i += 1;
+        j += 1;
+    }
+    j == n.len()
+}
+
 macro_rules! estimators {
-    ($( $variant:ident($params:ty) = $name:literal, in_all = $in_all:literal; )+) => {
+    ($( $variant:ident($params:ty); )+) => {
         /// An estimator with its parameters, as experiment files name it:
         /// `kind = "thesis-grid"` plus the params' fields (serde tag `kind`,
         /// kebab-case names; each params struct rejects unknown fields).
@@ -78,19 +113,29 @@ macro_rules! estimators {
         #[serde(tag = "kind", rename_all = "kebab-case")]
         pub enum EstimatorConfig {
             $(
-                #[doc = concat!("`", $name, "`: [`", stringify!($params), "`].")]
+                #[doc = concat!("[`", stringify!($params), "`]; `kind` is its [`NAME`](EstimatorParams::NAME).")]
                 $variant($params),
             )+
         }
 
+        // The serde tag is the kebab-case variant: it must be the params' NAME.
+        $(
+            const _: () = assert!(
+                is_kebab_case_of(<$params as EstimatorParams>::NAME, stringify!($variant)),
+                concat!("estimators!: `", stringify!($params), "::NAME` must be the kebab-case of `", stringify!($variant), "`"),
+            );
+        )+
+
         static REGISTRY: &[RegistryEntry] = &[
             $(
                 RegistryEntry {
-                    name: $name,
-                    description: <$params>::DESCRIPTION,
-                    in_all: $in_all,
+                    name: <$params as EstimatorParams>::NAME,
+                    description: <$params as EstimatorParams>::DESCRIPTION,
+                    in_all: <$params as EstimatorParams>::IN_ALL,
+                    stochastic: <$params as EstimatorParams>::STOCHASTIC,
+                    bowl_tolerance_in: <$params as EstimatorParams>::BOWL_TOLERANCE_IN,
                     default: || EstimatorConfig::$variant(<$params>::default()),
-                    from_table: |t| params_from_table::<$params>($name, t).map(EstimatorConfig::$variant),
+                    from_table: |t| params_from_table::<$params>(t).map(EstimatorConfig::$variant),
                 },
             )+
         ];
@@ -99,14 +144,14 @@ macro_rules! estimators {
             /// The registry name (`thesis-grid`, `nelder-mead`, ...).
             pub fn name(&self) -> &'static str {
                 match self {
-                    $( EstimatorConfig::$variant(_) => $name, )+
+                    $( EstimatorConfig::$variant(_) => <$params as EstimatorParams>::NAME, )+
                 }
             }
 
             /// The estimator's one-line description.
             pub fn description(&self) -> &'static str {
                 match self {
-                    $( EstimatorConfig::$variant(_) => <$params>::DESCRIPTION, )+
+                    $( EstimatorConfig::$variant(_) => <$params as EstimatorParams>::DESCRIPTION, )+
                 }
             }
 
@@ -129,18 +174,18 @@ macro_rules! estimators {
 }
 
 estimators! {
-    ThesisGrid(ThesisGridParams) = "thesis-grid", in_all = true;
-    ListingGrid(ListingGridParams) = "listing-grid", in_all = false;
-    Grid(GridParams) = "grid", in_all = true;
-    ExpandingGrid(ExpandingGridParams) = "expanding-grid", in_all = true;
-    ThesisNewton(ThesisNewtonParams) = "thesis-newton", in_all = true;
-    Newton(NewtonParams) = "newton", in_all = true;
-    Exhaustive(ExhaustiveParams) = "exhaustive", in_all = true;
-    NelderMead(NelderMeadParams) = "nelder-mead", in_all = true;
-    Lbfgs(LbfgsParams) = "lbfgs", in_all = true;
-    GaussNewton(GaussNewtonParams) = "gauss-newton", in_all = true;
-    ParticleSwarm(ParticleSwarmParams) = "particle-swarm", in_all = true;
-    SimulatedAnnealing(SimulatedAnnealingParams) = "simulated-annealing", in_all = true;
+    ThesisGrid(ThesisGridParams);
+    ListingGrid(ListingGridParams);
+    Grid(GridParams);
+    ExpandingGrid(ExpandingGridParams);
+    ThesisNewton(ThesisNewtonParams);
+    Newton(NewtonParams);
+    Exhaustive(ExhaustiveParams);
+    NelderMead(NelderMeadParams);
+    Lbfgs(LbfgsParams);
+    GaussNewton(GaussNewtonParams);
+    ParticleSwarm(ParticleSwarmParams);
+    SimulatedAnnealing(SimulatedAnnealingParams);
 }
 
 /// Every registered estimator, in registry order (including those not in
@@ -154,21 +199,24 @@ pub fn names() -> Vec<&'static str> {
     REGISTRY.iter().map(|e| e.name).collect()
 }
 
-/// Every estimator `estimators = "all"` runs, with default parameters: the
-/// registry without `listing-grid` (which never leaves the INS position).
+/// Every estimator `estimators = "all"` runs, with default parameters, in
+/// registry order: the entries with [`in_all`](RegistryEntry::in_all) (all
+/// but `listing-grid`, which never leaves the INS position).
 pub fn all_defaults() -> Vec<EstimatorConfig> {
     REGISTRY.iter().filter(|e| e.in_all).map(|e| (e.default)()).collect()
 }
 
 /// `(name, "description; defaults: key=value, ...")` for every registered
-/// estimator; those not in [`all_defaults`] are marked `(not in all)`.
+/// estimator; stochastic ones are marked `(stochastic)` and those not in
+/// [`all_defaults`] `(not in all)`.
 pub fn describe() -> Vec<(&'static str, String)> {
     REGISTRY
         .iter()
         .map(|e| {
             let defaults = e.defaults().iter().map(|(k, v)| format!("{k}={v}")).collect::<Vec<_>>().join(", ");
-            let mark = if e.in_all { "" } else { " (not in all)" };
-            (e.name, format!("{}; defaults: {defaults}{mark}", e.description))
+            let stochastic = if e.stochastic { " (stochastic)" } else { "" };
+            let not_in_all = if e.in_all { "" } else { " (not in all)" };
+            (e.name, format!("{}; defaults: {defaults}{stochastic}{not_in_all}", e.description))
         })
         .collect()
 }
@@ -261,11 +309,10 @@ fn to_table<P: Serialize>(params: &P) -> toml::Table {
 }
 
 /// Reads params `P` from `table` (no `kind`): an unknown key or a value of the
-/// wrong type is a `BadConfig` naming the key and listing the allowed ones.
-fn params_from_table<P: Default + Serialize + DeserializeOwned>(
-    name: &'static str,
-    table: &toml::Table,
-) -> Result<P, EstimatorError> {
+/// wrong type is a `BadConfig` naming the estimator and the key and listing
+/// the allowed ones.
+fn params_from_table<P: EstimatorParams>(table: &toml::Table) -> Result<P, EstimatorError> {
+    let name = P::NAME;
     let allowed = to_table(&P::default());
     let allowed_list = || allowed.keys().map(|k| format!("`{k}`")).collect::<Vec<_>>().join(", ");
     if let Some(key) = table.keys().find(|k| !allowed.contains_key(k.as_str())) {
@@ -313,6 +360,26 @@ mod tests {
         assert_eq!(d.len(), names().len());
         let listing = d.iter().find(|(n, _)| *n == "listing-grid").unwrap();
         assert!(listing.1.contains("(not in all)") && listing.1.contains("s=12"), "{}", listing.1);
+    }
+
+    #[test]
+    fn describe_marks_the_stochastic_estimators() {
+        for ((name, text), entry) in describe().iter().zip(registry()) {
+            assert_eq!(text.contains("(stochastic)"), entry.stochastic, "{name}: {text}");
+        }
+        assert!(registry().iter().any(|e| e.stochastic) && registry().iter().any(|e| !e.stochastic));
+    }
+
+    #[test]
+    fn kebab_case_is_serdes() {
+        assert!(is_kebab_case_of("gauss-newton", "GaussNewton"));
+        assert!(is_kebab_case_of("lbfgs", "Lbfgs"));
+        assert!(is_kebab_case_of("grid", "Grid"));
+        assert!(!is_kebab_case_of("gauss_newton", "GaussNewton"));
+        assert!(!is_kebab_case_of("gauss-newto", "GaussNewton"));
+        assert!(!is_kebab_case_of("gauss-newtons", "GaussNewton"));
+        assert!(!is_kebab_case_of("l-bfgs", "Lbfgs"));
+        assert!(!is_kebab_case_of("", "Grid"));
     }
 
     #[test]

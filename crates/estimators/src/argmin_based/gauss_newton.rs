@@ -2,7 +2,7 @@
 //! the criterion's residual vector.
 
 use super::{central_differences, run_solver, Extra, Frame, Objective, Problem, OFF_MAP_COST};
-use crate::core::{Estimate, Estimator, EstimatorError, ParamError, SearchInput};
+use crate::core::{Estimate, Estimator, EstimatorError, EstimatorParams, ParamError, SearchInput};
 use crate::search::{in_range, non_negative, positive, Search};
 use argmin::core::{Error, Jacobian, Operator};
 use argmin::solver::gaussnewton::GaussNewtonLS;
@@ -37,19 +37,19 @@ impl Default for GaussNewtonParams {
     }
 }
 
-impl GaussNewtonParams {
-    /// One line for `driftlock list estimators`.
-    pub const DESCRIPTION: &'static str =
+impl EstimatorParams for GaussNewtonParams {
+    const NAME: &'static str = "gauss-newton";
+    const DESCRIPTION: &'static str =
         "argmin's Gauss-Newton with a More-Thuente line search on the residual vector, Jacobian by central differences of step h_in, kept in a +-window_scale sigma box";
+    const BOWL_TOLERANCE_IN: Option<f64> = Some(1e-3);
+    type Estimator = GaussNewtonEstimator;
 
-    /// Validates the parameters.
-    pub fn check(&self) -> Result<GaussNewtonEstimator, ParamError> {
-        const NAME: &str = "gauss-newton";
-        in_range(NAME, "max_iters", self.max_iters, 1, 1_000_000)?;
-        non_negative(NAME, "tolerance", self.tolerance)?;
-        positive(NAME, "h_in", self.h_in)?;
-        positive(NAME, "window_scale", self.window_scale)?;
-        non_negative(NAME, "width_tolerance", self.width_tolerance)?;
+    fn check(&self) -> Result<GaussNewtonEstimator, ParamError> {
+        in_range(Self::NAME, "max_iters", self.max_iters, 1, 1_000_000)?;
+        non_negative(Self::NAME, "tolerance", self.tolerance)?;
+        positive(Self::NAME, "h_in", self.h_in)?;
+        positive(Self::NAME, "window_scale", self.window_scale)?;
+        non_negative(Self::NAME, "width_tolerance", self.width_tolerance)?;
         Ok(GaussNewtonEstimator { params: self.clone() })
     }
 }
@@ -157,7 +157,7 @@ impl Jacobian for Problem<'_, '_, Residuals> {
 
 impl Estimator for GaussNewtonEstimator {
     fn name(&self) -> &'static str {
-        "gauss-newton"
+        GaussNewtonParams::NAME
     }
 
     fn estimate(&self, input: &SearchInput) -> Result<Estimate, EstimatorError> {

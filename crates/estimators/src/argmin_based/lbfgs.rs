@@ -1,7 +1,7 @@
 //! `lbfgs`: argmin's L-BFGS with a More-Thuente or Hager-Zhang line search.
 
 use super::{central_differences, run_solver, Extra, Frame, Objective, Problem};
-use crate::core::{Estimate, Estimator, EstimatorError, ParamError, SearchInput};
+use crate::core::{Estimate, Estimator, EstimatorError, EstimatorParams, ParamError, SearchInput};
 use crate::search::{in_range, non_negative, positive, Search};
 use argmin::core::{Error, Gradient, IterState, Solver};
 use argmin::solver::linesearch::{HagerZhangLineSearch, MoreThuenteLineSearch};
@@ -61,20 +61,20 @@ impl Default for LbfgsParams {
     }
 }
 
-impl LbfgsParams {
-    /// One line for `driftlock list estimators`.
-    pub const DESCRIPTION: &'static str =
+impl EstimatorParams for LbfgsParams {
+    const NAME: &'static str = "lbfgs";
+    const DESCRIPTION: &'static str =
         "argmin's L-BFGS with a More-Thuente (or Hager-Zhang) line search; analytic gradient where the criterion has one (height), central differences of step h_in otherwise (range)";
+    const BOWL_TOLERANCE_IN: Option<f64> = Some(1e-3);
+    type Estimator = LbfgsEstimator;
 
-    /// Validates the parameters.
-    pub fn check(&self) -> Result<LbfgsEstimator, ParamError> {
-        const NAME: &str = "lbfgs";
-        in_range(NAME, "memory", self.memory, 1, 100)?;
-        in_range(NAME, "max_iters", self.max_iters, 1, 1_000_000)?;
-        non_negative(NAME, "tolerance_grad", self.tolerance_grad)?;
-        non_negative(NAME, "tolerance_cost", self.tolerance_cost)?;
-        positive(NAME, "h_in", self.h_in)?;
-        non_negative(NAME, "width_tolerance", self.width_tolerance)?;
+    fn check(&self) -> Result<LbfgsEstimator, ParamError> {
+        in_range(Self::NAME, "memory", self.memory, 1, 100)?;
+        in_range(Self::NAME, "max_iters", self.max_iters, 1, 1_000_000)?;
+        non_negative(Self::NAME, "tolerance_grad", self.tolerance_grad)?;
+        non_negative(Self::NAME, "tolerance_cost", self.tolerance_cost)?;
+        positive(Self::NAME, "h_in", self.h_in)?;
+        non_negative(Self::NAME, "width_tolerance", self.width_tolerance)?;
         Ok(LbfgsEstimator { params: self.clone() })
     }
 }
@@ -167,7 +167,7 @@ impl LbfgsEstimator {
 
 impl Estimator for LbfgsEstimator {
     fn name(&self) -> &'static str {
-        "lbfgs"
+        LbfgsParams::NAME
     }
 
     fn estimate(&self, input: &SearchInput) -> Result<Estimate, EstimatorError> {

@@ -462,6 +462,7 @@ fn status_of_error(error: &Error) -> Status {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::core::EstimatorParams;
 
     #[test]
     fn infinite_phi_becomes_a_large_finite_cost_and_back() {

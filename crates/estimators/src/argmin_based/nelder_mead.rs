@@ -1,7 +1,7 @@
 //! `nelder-mead`: argmin's Nelder-Mead simplex around the start.
 
 use super::{run_solver, Frame, Objective, Problem};
-use crate::core::{Estimate, Estimator, EstimatorError, ParamError, SearchInput};
+use crate::core::{Estimate, Estimator, EstimatorError, EstimatorParams, ParamError, SearchInput};
 use crate::search::{in_range, positive, Search};
 use argmin::solver::neldermead::NelderMead;
 use serde::{Deserialize, Serialize};
@@ -26,17 +26,17 @@ impl Default for NelderMeadParams {
     }
 }
 
-impl NelderMeadParams {
-    /// One line for `driftlock list estimators`.
-    pub const DESCRIPTION: &'static str =
+impl EstimatorParams for NelderMeadParams {
+    const NAME: &'static str = "nelder-mead";
+    const DESCRIPTION: &'static str =
         "argmin's Nelder-Mead: a triangle of radius sigma_scale sigma centred on the start, until the vertices' relative Phi spread is below sd_tolerance";
+    const BOWL_TOLERANCE_IN: Option<f64> = Some(0.01);
+    type Estimator = NelderMeadEstimator;
 
-    /// Validates the parameters.
-    pub fn check(&self) -> Result<NelderMeadEstimator, ParamError> {
-        const NAME: &str = "nelder-mead";
-        positive(NAME, "sigma_scale", self.sigma_scale)?;
-        in_range(NAME, "max_iters", self.max_iters, 1, 1_000_000)?;
-        positive(NAME, "sd_tolerance", self.sd_tolerance)?;
+    fn check(&self) -> Result<NelderMeadEstimator, ParamError> {
+        positive(Self::NAME, "sigma_scale", self.sigma_scale)?;
+        in_range(Self::NAME, "max_iters", self.max_iters, 1, 1_000_000)?;
+        positive(Self::NAME, "sd_tolerance", self.sd_tolerance)?;
         Ok(NelderMeadEstimator { params: self.clone() })
     }
 }
@@ -64,7 +64,7 @@ impl NelderMeadEstimator {
 
 impl Estimator for NelderMeadEstimator {
     fn name(&self) -> &'static str {
-        "nelder-mead"
+        NelderMeadParams::NAME
     }
 
     fn estimate(&self, input: &SearchInput) -> Result<Estimate, EstimatorError> {

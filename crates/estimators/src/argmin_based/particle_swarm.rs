@@ -1,7 +1,7 @@
 //! `particle-swarm`: argmin's particle swarm in a box around the start.
 
 use super::{run_solver, Extra, Frame, Objective, Problem};
-use crate::core::{Estimate, Estimator, EstimatorError, ParamError, SearchInput, Status};
+use crate::core::{Estimate, Estimator, EstimatorError, EstimatorParams, ParamError, SearchInput, Status};
 use crate::search::{in_range, positive, Search};
 use argmin::core::TerminationReason;
 use argmin::solver::particleswarm::ParticleSwarm;
@@ -42,20 +42,21 @@ impl Default for ParticleSwarmParams {
     }
 }
 
-impl ParticleSwarmParams {
-    /// One line for `driftlock list estimators`.
-    pub const DESCRIPTION: &'static str =
+impl EstimatorParams for ParticleSwarmParams {
+    const NAME: &'static str = "particle-swarm";
+    const DESCRIPTION: &'static str =
         "argmin's particle swarm in a +-bound_scale sigma box around the start, seeded from the input seed (ChaCha8); particles + particles x max_iters evaluations";
+    const STOCHASTIC: bool = true;
+    const BOWL_TOLERANCE_IN: Option<f64> = Some(0.1);
+    type Estimator = ParticleSwarmEstimator;
 
-    /// Validates the parameters.
-    pub fn check(&self) -> Result<ParticleSwarmEstimator, ParamError> {
-        const NAME: &str = "particle-swarm";
-        in_range(NAME, "particles", self.particles, 2, 100_000)?;
-        in_range(NAME, "max_iters", self.max_iters, 1, 1_000_000)?;
-        positive(NAME, "bound_scale", self.bound_scale)?;
-        positive(NAME, "inertia", self.inertia)?;
-        positive(NAME, "cognitive", self.cognitive)?;
-        positive(NAME, "social", self.social)?;
+    fn check(&self) -> Result<ParticleSwarmEstimator, ParamError> {
+        in_range(Self::NAME, "particles", self.particles, 2, 100_000)?;
+        in_range(Self::NAME, "max_iters", self.max_iters, 1, 1_000_000)?;
+        positive(Self::NAME, "bound_scale", self.bound_scale)?;
+        positive(Self::NAME, "inertia", self.inertia)?;
+        positive(Self::NAME, "cognitive", self.cognitive)?;
+        positive(Self::NAME, "social", self.social)?;
         Ok(ParticleSwarmEstimator { params: self.clone() })
     }
 }
@@ -91,7 +92,7 @@ impl Extra for Swarm {
 
 impl Estimator for ParticleSwarmEstimator {
     fn name(&self) -> &'static str {
-        "particle-swarm"
+        ParticleSwarmParams::NAME
     }
 
     fn estimate(&self, input: &SearchInput) -> Result<Estimate, EstimatorError> {

@@ -1,7 +1,7 @@
 //! `simulated-annealing`: argmin's simulated annealing with seeded RNGs.
 
 use super::{run_solver, Extra, Frame, Objective, Problem};
-use crate::core::{Estimate, Estimator, EstimatorError, ParamError, SearchInput};
+use crate::core::{Estimate, Estimator, EstimatorError, EstimatorParams, ParamError, SearchInput};
 use crate::search::{in_range, positive, Search};
 use argmin::core::Error;
 use argmin::solver::simulatedannealing::{Anneal, SATempFunc, SimulatedAnnealing};
@@ -44,22 +44,23 @@ impl Default for SimulatedAnnealingParams {
     }
 }
 
-impl SimulatedAnnealingParams {
-    /// One line for `driftlock list estimators`.
-    pub const DESCRIPTION: &'static str =
+impl EstimatorParams for SimulatedAnnealingParams {
+    const NAME: &'static str = "simulated-annealing";
+    const DESCRIPTION: &'static str =
         "argmin's simulated annealing: uniform moves of +-step_scale sigma scaled by T/T0, exponential cooling, seeded from the input seed (ChaCha8), until stall_best iterations bring no new best";
+    const STOCHASTIC: bool = true;
+    const BOWL_TOLERANCE_IN: Option<f64> = Some(0.3);
+    type Estimator = SimulatedAnnealingEstimator;
 
-    /// Validates the parameters.
-    pub fn check(&self) -> Result<SimulatedAnnealingEstimator, ParamError> {
-        const NAME: &str = "simulated-annealing";
-        positive(NAME, "initial_temperature", self.initial_temperature)?;
+    fn check(&self) -> Result<SimulatedAnnealingEstimator, ParamError> {
+        positive(Self::NAME, "initial_temperature", self.initial_temperature)?;
         if !(self.cooling > 0.0 && self.cooling < 1.0) {
-            return Err(ParamError::new(NAME, "cooling", format!("must be in (0, 1), got {}", self.cooling)));
+            return Err(ParamError::new(Self::NAME, "cooling", format!("must be in (0, 1), got {}", self.cooling)));
         }
-        positive(NAME, "step_scale", self.step_scale)?;
-        positive(NAME, "min_step_in", self.min_step_in)?;
-        in_range(NAME, "max_iters", self.max_iters, 1, 10_000_000)?;
-        in_range(NAME, "stall_best", self.stall_best, 1, 10_000_000)?;
+        positive(Self::NAME, "step_scale", self.step_scale)?;
+        positive(Self::NAME, "min_step_in", self.min_step_in)?;
+        in_range(Self::NAME, "max_iters", self.max_iters, 1, 10_000_000)?;
+        in_range(Self::NAME, "stall_best", self.stall_best, 1, 10_000_000)?;
         Ok(SimulatedAnnealingEstimator { params: self.clone() })
     }
 }
@@ -107,7 +108,7 @@ impl Anneal for Problem<'_, '_, Moves> {
 
 impl Estimator for SimulatedAnnealingEstimator {
     fn name(&self) -> &'static str {
-        "simulated-annealing"
+        SimulatedAnnealingParams::NAME
     }
 
     fn estimate(&self, input: &SearchInput) -> Result<Estimate, EstimatorError> {

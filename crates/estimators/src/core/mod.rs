@@ -1,16 +1,18 @@
 //! The core types every estimator shares: the [`Criterion`] it minimises,
 //! the [`SearchInput`] it receives, the [`Estimate`] it returns, the
-//! [`Estimator`] trait, the [`Tracker`] trait for estimation across frames
-//! and the errors.
+//! [`Estimator`] trait and its [`EstimatorParams`], the [`Tracker`] trait for
+//! estimation across frames, and the errors.
 
 mod criterion;
 mod error;
 mod estimate;
 mod estimator;
+mod params;
 mod tracker;
 
 pub use criterion::{Criterion, Evaluation};
 pub use error::{EstimatorError, ParamError};
 pub use estimate::{Estimate, Status, TrajectoryPoint};
 pub use estimator::{Estimator, SearchInput};
+pub use params::EstimatorParams;
 pub use tracker::{Chained, FrameInput, Tracker};

@@ -1,7 +1,7 @@
 //! `newton`: the gradient method with the Hessian and step corrected.
 
 use super::QuadraticFit;
-use crate::core::{Estimate, Estimator, EstimatorError, ParamError, SearchInput, Status};
+use crate::core::{Estimate, Estimator, EstimatorError, EstimatorParams, ParamError, SearchInput, Status};
 use crate::search::{in_range, inverse2, positive, positive_definite, Search};
 use serde::{Deserialize, Serialize};
 
@@ -36,22 +36,22 @@ impl Default for NewtonParams {
     }
 }
 
-impl NewtonParams {
-    /// One line for `driftlock list estimators`.
-    pub const DESCRIPTION: &'static str =
+impl EstimatorParams for NewtonParams {
+    const NAME: &'static str = "newton";
+    const DESCRIPTION: &'static str =
         "the gradient method corrected: H = [[2k4, k5], [k5, 2k6]], step -H^-1 grad, iterated with a shrinking mask, a step limit, and a descent fallback where the fit is not convex";
+    const BOWL_TOLERANCE_IN: Option<f64> = Some(1e-3);
+    type Estimator = Newton;
 
-    /// Validates the parameters.
-    pub fn check(&self) -> Result<Newton, ParamError> {
-        const NAME: &str = "newton";
-        positive(NAME, "spacing_scale", self.spacing_scale)?;
-        positive(NAME, "min_spacing_in", self.min_spacing_in)?;
+    fn check(&self) -> Result<Newton, ParamError> {
+        positive(Self::NAME, "spacing_scale", self.spacing_scale)?;
+        positive(Self::NAME, "min_spacing_in", self.min_spacing_in)?;
         if !(self.shrink > 0.0 && self.shrink <= 1.0) {
-            return Err(ParamError::new(NAME, "shrink", format!("must be in (0, 1], got {}", self.shrink)));
+            return Err(ParamError::new(Self::NAME, "shrink", format!("must be in (0, 1], got {}", self.shrink)));
         }
-        positive(NAME, "max_step_scale", self.max_step_scale)?;
-        in_range(NAME, "max_iterations", self.max_iterations, 1, 1_000_000)?;
-        positive(NAME, "tolerance_in", self.tolerance_in)?;
+        positive(Self::NAME, "max_step_scale", self.max_step_scale)?;
+        in_range(Self::NAME, "max_iterations", self.max_iterations, 1, 1_000_000)?;
+        positive(Self::NAME, "tolerance_in", self.tolerance_in)?;
         Ok(Newton { params: self.clone() })
     }
 }
@@ -103,7 +103,7 @@ impl Newton {
 
 impl Estimator for Newton {
     fn name(&self) -> &'static str {
-        "newton"
+        NewtonParams::NAME
     }
 
     fn estimate(&self, input: &SearchInput) -> Result<Estimate, EstimatorError> {

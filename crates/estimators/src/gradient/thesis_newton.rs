@@ -1,7 +1,7 @@
 //! `thesis-newton`: Eqs. 3.18-3.21 exactly as printed.
 
 use super::QuadraticFit;
-use crate::core::{Estimate, Estimator, EstimatorError, ParamError, SearchInput, Status};
+use crate::core::{Estimate, Estimator, EstimatorError, EstimatorParams, ParamError, SearchInput, Status};
 use crate::search::{in_range, inverse2, positive, Search};
 use serde::{Deserialize, Serialize};
 
@@ -22,15 +22,17 @@ impl Default for ThesisNewtonParams {
     }
 }
 
-impl ThesisNewtonParams {
-    /// One line for `driftlock list estimators`.
-    pub const DESCRIPTION: &'static str =
+impl EstimatorParams for ThesisNewtonParams {
+    const NAME: &'static str = "thesis-newton";
+    const DESCRIPTION: &'static str =
         "the thesis's gradient method as printed: quadratic fit k = B Phi on a 3x3 mask, H = [[k4, 2k5], [2k5, k6]], step +H^-1 grad (both wrong; see newton)";
+    // Steps away from a minimum (tests/thesis.rs).
+    const BOWL_TOLERANCE_IN: Option<f64> = None;
+    type Estimator = ThesisNewton;
 
-    /// Validates the parameters.
-    pub fn check(&self) -> Result<ThesisNewton, ParamError> {
-        positive("thesis-newton", "spacing_in", self.spacing_in)?;
-        in_range("thesis-newton", "iterations", self.iterations, 1, 10_000)?;
+    fn check(&self) -> Result<ThesisNewton, ParamError> {
+        positive(Self::NAME, "spacing_in", self.spacing_in)?;
+        in_range(Self::NAME, "iterations", self.iterations, 1, 10_000)?;
         Ok(ThesisNewton { params: self.clone() })
     }
 }
@@ -67,7 +69,7 @@ impl ThesisNewton {
 
 impl Estimator for ThesisNewton {
     fn name(&self) -> &'static str {
-        "thesis-newton"
+        ThesisNewtonParams::NAME
     }
 
     fn estimate(&self, input: &SearchInput) -> Result<Estimate, EstimatorError> {

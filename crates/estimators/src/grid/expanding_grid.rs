@@ -1,7 +1,7 @@
 //! `expanding-grid`: Chapter VI's expanding mask.
 
 use super::strict_pass;
-use crate::core::{Estimate, Estimator, EstimatorError, ParamError, SearchInput, Status};
+use crate::core::{Estimate, Estimator, EstimatorError, EstimatorParams, ParamError, SearchInput, Status};
 use crate::search::{in_range, positive, Search};
 use serde::{Deserialize, Serialize};
 
@@ -38,27 +38,28 @@ impl Default for ExpandingGridParams {
     }
 }
 
-impl ExpandingGridParams {
-    /// One line for `driftlock list estimators`.
-    pub const DESCRIPTION: &'static str =
+impl EstimatorParams for ExpandingGridParams {
+    const NAME: &'static str = "expanding-grid";
+    const DESCRIPTION: &'static str =
         "Chapter VI's expanding mask: a grid search whose step doubles after grow_after moves in a row (up to max_expansions, max_step_scale sigma) and halves when the centre stays";
+    // Real steps down to sigma/8 = 1.5 in.
+    const BOWL_TOLERANCE_IN: Option<f64> = Some(1.1);
+    type Estimator = ExpandingGrid;
 
-    /// Validates the parameters.
-    pub fn check(&self) -> Result<ExpandingGrid, ParamError> {
-        const NAME: &str = "expanding-grid";
-        positive(NAME, "sigma_scale", self.sigma_scale)?;
-        in_range(NAME, "levels", self.levels, 1, 40)?;
-        in_range(NAME, "grow_after", self.grow_after, 1, 1_000_000)?;
-        in_range(NAME, "max_expansions", self.max_expansions, 0, 40)?;
-        positive(NAME, "max_step_scale", self.max_step_scale)?;
+    fn check(&self) -> Result<ExpandingGrid, ParamError> {
+        positive(Self::NAME, "sigma_scale", self.sigma_scale)?;
+        in_range(Self::NAME, "levels", self.levels, 1, 40)?;
+        in_range(Self::NAME, "grow_after", self.grow_after, 1, 1_000_000)?;
+        in_range(Self::NAME, "max_expansions", self.max_expansions, 0, 40)?;
+        positive(Self::NAME, "max_step_scale", self.max_step_scale)?;
         if self.max_step_scale < self.sigma_scale {
             return Err(ParamError::new(
-                NAME,
+                Self::NAME,
                 "max_step_scale",
                 format!("must be at least sigma_scale ({}), got {}", self.sigma_scale, self.max_step_scale),
             ));
         }
-        in_range(NAME, "max_passes", self.max_passes, 1, 1_000_000)?;
+        in_range(Self::NAME, "max_passes", self.max_passes, 1, 1_000_000)?;
         Ok(ExpandingGrid { params: self.clone() })
     }
 }
@@ -93,7 +94,7 @@ impl ExpandingGrid {
 
 impl Estimator for ExpandingGrid {
     fn name(&self) -> &'static str {
-        "expanding-grid"
+        ExpandingGridParams::NAME
     }
 
     fn estimate(&self, input: &SearchInput) -> Result<Estimate, EstimatorError> {

@@ -1,7 +1,7 @@
 //! `grid`: the text's grid search, Eq. 3.25.
 
 use super::strict_pass;
-use crate::core::{Estimate, Estimator, EstimatorError, ParamError, SearchInput, Status};
+use crate::core::{Estimate, Estimator, EstimatorError, EstimatorParams, ParamError, SearchInput, Status};
 use crate::search::{in_range, positive, Search};
 use serde::{Deserialize, Serialize};
 
@@ -25,16 +25,18 @@ impl Default for GridParams {
     }
 }
 
-impl GridParams {
-    /// One line for `driftlock list estimators`.
-    pub const DESCRIPTION: &'static str =
+impl EstimatorParams for GridParams {
+    const NAME: &'static str = "grid";
+    const DESCRIPTION: &'static str =
         "the text's grid search (Eq. 3.25): real steps sigma/2^n, move to a strictly smaller neighbour, halve when the centre stays";
+    // Real steps down to sigma/8 = 1.5 in.
+    const BOWL_TOLERANCE_IN: Option<f64> = Some(1.1);
+    type Estimator = Grid;
 
-    /// Validates the parameters.
-    pub fn check(&self) -> Result<Grid, ParamError> {
-        positive("grid", "sigma_scale", self.sigma_scale)?;
-        in_range("grid", "levels", self.levels, 1, 40)?;
-        in_range("grid", "max_moves", self.max_moves, 1, 1_000_000)?;
+    fn check(&self) -> Result<Grid, ParamError> {
+        positive(Self::NAME, "sigma_scale", self.sigma_scale)?;
+        in_range(Self::NAME, "levels", self.levels, 1, 40)?;
+        in_range(Self::NAME, "max_moves", self.max_moves, 1, 1_000_000)?;
         Ok(Grid { params: self.clone() })
     }
 }
@@ -62,7 +64,7 @@ impl Grid {
 
 impl Estimator for Grid {
     fn name(&self) -> &'static str {
-        "grid"
+        GridParams::NAME
     }
 
     fn estimate(&self, input: &SearchInput) -> Result<Estimate, EstimatorError> {

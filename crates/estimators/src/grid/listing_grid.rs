@@ -1,7 +1,7 @@
 //! `listing-grid`: the grid search exactly as printed, bugs included.
 
 use super::thesis_grid::listing_loop;
-use crate::core::{Estimate, Estimator, EstimatorError, ParamError, SearchInput, Status};
+use crate::core::{Estimate, Estimator, EstimatorError, EstimatorParams, ParamError, SearchInput, Status};
 use crate::search::{in_range, Search};
 use serde::{Deserialize, Serialize};
 
@@ -23,16 +23,19 @@ impl Default for ListingGridParams {
     }
 }
 
-impl ListingGridParams {
-    /// One line for `driftlock list estimators`.
-    pub const DESCRIPTION: &'static str =
+impl EstimatorParams for ListingGridParams {
+    const NAME: &'static str = "listing-grid";
+    const DESCRIPTION: &'static str =
         "the listing's grid search as printed (Phi0 from the true-position ranges, computematrix(&d1,&d2,&d3) with z passed as x): it never leaves the INS position; regression only";
+    const IN_ALL: bool = false;
+    // Never leaves the start.
+    const BOWL_TOLERANCE_IN: Option<f64> = None;
+    type Estimator = ListingGrid;
 
-    /// Validates the parameters.
-    pub fn check(&self) -> Result<ListingGrid, ParamError> {
-        in_range("listing-grid", "s", self.s, 1, 1 << 20)?;
+    fn check(&self) -> Result<ListingGrid, ParamError> {
+        in_range(Self::NAME, "s", self.s, 1, 1 << 20)?;
         if !self.d1_in.is_finite() {
-            return Err(ParamError::new("listing-grid", "d1_in", format!("must be finite, got {}", self.d1_in)));
+            return Err(ParamError::new(Self::NAME, "d1_in", format!("must be finite, got {}", self.d1_in)));
         }
         Ok(ListingGrid { params: self.clone() })
     }
@@ -73,7 +76,7 @@ impl ListingGrid {
 
 impl Estimator for ListingGrid {
     fn name(&self) -> &'static str {
-        "listing-grid"
+        ListingGridParams::NAME
     }
 
     fn estimate(&self, input: &SearchInput) -> Result<Estimate, EstimatorError> {

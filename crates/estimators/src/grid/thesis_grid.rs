@@ -1,7 +1,7 @@
 //! `thesis-grid`: the listing's grid search with its two bugs fixed.
 
 use super::{neighbour, LISTING_NEIGHBOURS};
-use crate::core::{Estimate, Estimator, EstimatorError, ParamError, SearchInput, Status};
+use crate::core::{Estimate, Estimator, EstimatorError, EstimatorParams, ParamError, SearchInput, Status};
 use crate::search::{positive, Search};
 use serde::{Deserialize, Serialize};
 
@@ -20,14 +20,17 @@ impl Default for ThesisGridParams {
     }
 }
 
-impl ThesisGridParams {
-    /// One line for `driftlock list estimators`.
-    pub const DESCRIPTION: &'static str =
+impl EstimatorParams for ThesisGridParams {
+    const NAME: &'static str = "thesis-grid";
+    const DESCRIPTION: &'static str =
         "the listing's grid search (integer steps s/f, f doubling while f < s, the `safe` counter) with Phi0 and the computematrix argument order fixed";
+    // Integer steps 12, 6, 3, 1 from an integer offset: the nearest lattice
+    // point to the bowl's minimum is 0.32 in from it.
+    const BOWL_TOLERANCE_IN: Option<f64> = Some(1.0);
+    type Estimator = ThesisGrid;
 
-    /// Validates the parameters.
-    pub fn check(&self) -> Result<ThesisGrid, ParamError> {
-        positive("thesis-grid", "sigma_scale", self.sigma_scale)?;
+    fn check(&self) -> Result<ThesisGrid, ParamError> {
+        positive(Self::NAME, "sigma_scale", self.sigma_scale)?;
         Ok(ThesisGrid { params: self.clone() })
     }
 }
@@ -124,7 +127,7 @@ pub(crate) fn listing_loop(
 
 impl Estimator for ThesisGrid {
     fn name(&self) -> &'static str {
-        "thesis-grid"
+        ThesisGridParams::NAME
     }
 
     fn estimate(&self, input: &SearchInput) -> Result<Estimate, EstimatorError> {
