@@ -1,73 +1,34 @@
 //! Every registered estimator through the same cases: it finds the minimum
 //! of a quadratic bowl from inside its basin, repeats itself bit for bit for
-//! one seed, crosses threads, and rejects bad parameters by name.
+//! one seed (and depends on the seed exactly when it is stochastic), crosses
+//! threads, tracks over frames as its searches chained by hand, and rejects
+//! bad parameters by name.
+//!
+//! Each case runs on every entry of [`registry()`], reading what it needs to
+//! know about an estimator (stochastic, bowl tolerance, in all) from the
+//! entry, so that registering an estimator is all it takes to test it:
+//! [`the_suite_runs_every_case_on_exactly_the_registry`] checks that.
 
 mod common;
 
 use common::{distance, Bowl};
-use estimators::{all_defaults, registry, Estimate, Estimator, EstimatorConfig, EstimatorError, SearchInput};
+use estimators::{
+    names, registry, Estimate, Estimator, EstimatorConfig, EstimatorError, FrameInput, RegistryEntry, SearchInput,
+};
+use std::panic::{catch_unwind, AssertUnwindSafe};
 
 /// The bowl's minimum: not on any grid the searches use.
 const MIN: [f64; 2] = [3.3, -2.1];
 const START: [f64; 2] = [7.0, -5.0];
 const SIGMA: f64 = 12.0;
 
-/// How close each estimator must get to the bowl's minimum, inches; `None`
-/// for one that is meant to miss (thesis-newton steps the wrong way, see
-/// tests/thesis.rs). A new estimator gets 1 in until it is listed here.
-fn tolerance(name: &str) -> Option<f64> {
-    match name {
-        "thesis-newton" => None,
-        // Integer steps 12, 6, 3, 1 from an integer offset: the nearest
-        // lattice point (3, -2) is 0.32 in away.
-        "thesis-grid" => Some(1.0),
-        // Real steps down to sigma/8 = 1.5 in.
-        "grid" | "expanding-grid" => Some(1.1),
-        // A 1 in window grid refined at 0.25 in.
-        "exhaustive" => Some(0.2),
-        "newton" | "lbfgs" | "gauss-newton" => Some(1e-3),
-        "nelder-mead" => Some(0.01),
-        "particle-swarm" => Some(0.1),
-        "simulated-annealing" => Some(0.3),
-        _ => Some(1.0),
-    }
-}
-
 fn run(estimator: &dyn Estimator, criterion: &Bowl, seed: u64) -> Estimate {
     let input = SearchInput { criterion, start: START, sigma_in: SIGMA, seed };
     estimator.estimate(&input).unwrap_or_else(|e| panic!("{}: {e}", estimator.name()))
 }
 
-#[test]
-fn every_estimator_finds_the_bowl_minimum_from_inside_its_basin() {
-    let mut failures = Vec::new();
-    for config in all_defaults() {
-        let Some(tol) = tolerance(config.name()) else { continue };
-        let bowl = Bowl::at(MIN);
-        let e = run(&*config.build().unwrap(), &bowl, 3);
-        let d = distance(e.position, MIN);
-        if d > tol {
-            failures.push(format!(
-                "{}: {:?} is {d:.4} in from the minimum (tolerance {tol})",
-                config.name(),
-                e.position
-            ));
-        }
-        // The reported Phi and evaluation count are the criterion's own.
-        assert_eq!(e.phi, bowl.phi(e.position), "{}", config.name());
-        assert_eq!(e.evaluations, bowl.evaluations.get(), "{}", config.name());
-        assert_eq!(e.trajectory.first().map(|p| p.position), Some(START), "{}", config.name());
-        assert_eq!(e.trajectory.last().map(|p| p.position), Some(e.position), "{}", config.name());
-        assert!(e.phi <= bowl.phi(START), "{}: ended above the start", config.name());
-    }
-    assert!(failures.is_empty(), "{}", failures.join("\n"));
-}
-
-#[test]
-fn the_thesis_grid_lands_on_the_nearest_integer_lattice_point() {
-    let bowl = Bowl::at(MIN);
-    let e = run(&*EstimatorConfig::parse("thesis-grid").unwrap().build().unwrap(), &bowl, 0);
-    assert_eq!(e.position, [3.0, -2.0]);
+fn build(entry: &RegistryEntry) -> Box<dyn Estimator> {
+    (entry.default)().build().unwrap_or_else(|e| panic!("{}: default does not build: {e}", entry.name))
 }
 
 fn same_bits(a: &Estimate, b: &Estimate) -> bool {
@@ -83,58 +44,139 @@ fn same_bits(a: &Estimate, b: &Estimate) -> bool {
                 && p.phi.to_bits() == q.phi.to_bits()
                 && p.step_in.to_bits() == q.step_in.to_bits()
         })
+        && a.covariance.map(|c| c.map(|r| r.map(f64::to_bits))) == b.covariance.map(|c| c.map(|r| r.map(f64::to_bits)))
 }
 
-#[test]
-fn the_same_seed_gives_the_same_estimate_bit_for_bit() {
+/// One case of the suite, run on one registry entry; it fails by panicking.
+type Case = fn(&RegistryEntry);
+
+/// Runs `case` on every registry entry, in registry order, and fails naming
+/// every estimator it failed for. Returns the names it ran.
+fn on_every_entry(case: Case) -> Vec<&'static str> {
+    let (mut ran, mut failures) = (Vec::new(), Vec::new());
     for entry in registry() {
-        let estimator = (entry.default)().build().unwrap();
+        if let Err(panic) = catch_unwind(AssertUnwindSafe(|| case(entry))) {
+            let message = panic
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
+                .unwrap_or_default();
+            failures.push(format!("{}: {message}", entry.name));
+        }
+        ran.push(entry.name);
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    ran
+}
+
+/// The suite: each `fn case(entry) { ... }` becomes `case::NAME`, a test of
+/// the same name running it on every registry entry, and a row of [`CASES`].
+macro_rules! cases {
+    ($( $(#[doc = $doc:literal])* fn $name:ident($entry:ident) $body:block )+) => {
+        mod case {
+            use super::*;
+            $(
+                $(#[doc = $doc])*
+                pub fn $name($entry: &RegistryEntry) $body
+            )+
+        }
+
+        $(
+            $(#[doc = $doc])*
+            #[test]
+            fn $name() {
+                assert_eq!(on_every_entry(case::$name), names());
+            }
+        )+
+
+        /// Every case of the suite, with its name.
+        const CASES: &[(&str, Case)] = &[$( (stringify!($name), case::$name as Case), )+];
+    };
+}
+
+cases! {
+    /// From inside the bowl's basin it ends within its `bowl_tolerance_in`
+    /// of the minimum (any estimator: the bookkeeping), not above the start
+    /// unless it is not meant to find the minimum.
+    fn finds_the_bowl_minimum_from_inside_its_basin(entry) {
+        let bowl = Bowl::at(MIN);
+        let e = run(&*build(entry), &bowl, 3);
+        // The reported Phi and evaluation count are the criterion's own.
+        assert_eq!(e.phi, bowl.phi(e.position), "phi");
+        assert_eq!(e.evaluations, bowl.evaluations.get(), "evaluations");
+        assert_eq!(e.trajectory.first().map(|p| p.position), Some(START), "trajectory start");
+        assert_eq!(e.trajectory.last().map(|p| p.position), Some(e.position), "trajectory end");
+        if let Some(tol) = entry.bowl_tolerance_in {
+            let d = distance(e.position, MIN);
+            assert!(d <= tol, "{:?} is {d:.4} in from the minimum (tolerance {tol})", e.position);
+            assert!(e.phi <= bowl.phi(START), "ended above the start");
+        }
+    }
+
+    /// The same seed gives the same estimate, bit for bit.
+    fn the_same_seed_gives_the_same_estimate_bit_for_bit(entry) {
+        let estimator = build(entry);
         let a = run(&*estimator, &Bowl::at(MIN), 11);
         let b = run(&*estimator, &Bowl::at(MIN), 11);
-        assert!(same_bits(&a, &b), "{}: {a:?}\nvs\n{b:?}", entry.name);
+        assert!(same_bits(&a, &b), "{a:?}\nvs\n{b:?}");
     }
-}
 
-#[test]
-fn stochastic_estimators_depend_on_the_seed() {
-    for name in ["particle-swarm", "simulated-annealing"] {
-        let estimator = EstimatorConfig::parse(name).unwrap().build().unwrap();
+    /// Two seeds give two searches exactly when the entry is stochastic.
+    fn the_seed_matters_exactly_when_stochastic(entry) {
+        let estimator = build(entry);
         let a = run(&*estimator, &Bowl::at(MIN), 1);
         let b = run(&*estimator, &Bowl::at(MIN), 2);
-        assert!(!same_bits(&a, &b), "{name}: seeds 1 and 2 gave the same search");
+        assert_eq!(!same_bits(&a, &b), entry.stochastic, "stochastic = {}: seeds 1 and 2", entry.stochastic);
     }
-}
 
-fn assert_send_sync<T: Send + Sync + ?Sized>() {}
+    /// One built estimator serves two threads at once, and its config
+    /// crosses threads too.
+    fn crosses_threads(entry) {
+        let config = (entry.default)();
+        let estimator = std::thread::spawn(move || config.build().unwrap()).join().unwrap();
+        let results: Vec<Estimate> = std::thread::scope(|s| {
+            let handles: Vec<_> = (0..2).map(|_| s.spawn(|| run(&*estimator, &Bowl::at(MIN), 5))).collect();
+            handles.into_iter().map(|h| h.join().unwrap()).collect()
+        });
+        assert!(same_bits(&results[0], &results[1]));
+    }
 
-#[test]
-fn estimators_and_configs_cross_threads() {
-    assert_send_sync::<Box<dyn Estimator>>();
-    assert_send_sync::<EstimatorConfig>();
-    assert_send_sync::<estimators::ThesisGrid>();
-    assert_send_sync::<estimators::ListingGrid>();
-    assert_send_sync::<estimators::Grid>();
-    assert_send_sync::<estimators::ExpandingGrid>();
-    assert_send_sync::<estimators::ThesisNewton>();
-    assert_send_sync::<estimators::Newton>();
-    assert_send_sync::<estimators::Exhaustive>();
-    assert_send_sync::<estimators::NelderMeadEstimator>();
-    assert_send_sync::<estimators::LbfgsEstimator>();
-    assert_send_sync::<estimators::GaussNewtonEstimator>();
-    assert_send_sync::<estimators::ParticleSwarmEstimator>();
-    assert_send_sync::<estimators::SimulatedAnnealingEstimator>();
-    // One built estimator used from several threads at once.
-    let estimator = EstimatorConfig::parse("nelder-mead").unwrap().build().unwrap();
-    let results: Vec<Estimate> = std::thread::scope(|s| {
-        let handles: Vec<_> = (0..2).map(|_| s.spawn(|| run(&*estimator, &Bowl::at(MIN), 5))).collect();
-        handles.into_iter().map(|h| h.join().unwrap()).collect()
-    });
-    assert!(same_bits(&results[0], &results[1]));
-}
+    /// Its default tracker over three frames, with motion, equals its
+    /// searches chained by hand, bit for bit.
+    fn the_tracker_equals_the_searches_chained_by_hand(entry) {
+        let estimator = build(entry);
+        let frames = [(MIN, [0.0, 0.0]), ([4.1, -1.7], [0.75, 0.4]), ([5.2, -1.2], [1.1, -0.5])];
+        let mut tracker = estimator.tracker(START, SIGMA);
+        assert_eq!(tracker.position(), START);
+        let mut position = START;
+        for (k, (min, motion_in)) in frames.into_iter().enumerate() {
+            let seed = 21 + k as u64;
+            let (a, b) = (Bowl::at(min), Bowl::at(min));
+            let tracked = tracker.update(&FrameInput { criterion: &a, motion_in, seed }).unwrap();
+            let start = [position[0] + motion_in[0], position[1] + motion_in[1]];
+            let by_hand = estimator.estimate(&SearchInput { criterion: &b, start, sigma_in: SIGMA, seed }).unwrap();
+            assert!(same_bits(&tracked, &by_hand), "frame {k}: {tracked:?}\nvs\n{by_hand:?}");
+            assert_eq!(tracked.trajectory.first().map(|p| p.position), Some(start), "frame {k} starts moved");
+            position = by_hand.position;
+            assert_eq!(tracker.position().map(f64::to_bits), position.map(f64::to_bits), "frame {k}");
+        }
+    }
 
-#[test]
-fn bad_parameter_values_are_rejected_naming_the_parameter() {
-    for entry in registry() {
+    /// Its name is the same everywhere: the built estimator's, the
+    /// config's, the serde tag.
+    fn is_named_as_registered(entry) {
+        let config = (entry.default)();
+        assert_eq!(config.name(), entry.name);
+        assert_eq!(config.description(), entry.description);
+        assert_eq!(build(entry).name(), entry.name);
+        let value = toml::Value::try_from(&config).unwrap();
+        assert_eq!(value.get("kind").and_then(|k| k.as_str()), Some(entry.name));
+        assert_eq!(EstimatorConfig::parse(entry.name).unwrap(), config);
+    }
+
+    /// Every numeric parameter rejects -1 or 0 naming itself and the
+    /// estimator, and at least one is rejected by `check()`.
+    fn rejects_bad_parameter_values_naming_the_parameter(entry) {
         let mut rejected_by_check = Vec::new();
         for (key, value) in entry.defaults() {
             if !(value.is_integer() || value.is_float()) {
@@ -157,13 +199,12 @@ fn bad_parameter_values_are_rejected_naming_the_parameter() {
                 assert!(message.contains(entry.name), "`{text}`: {message}");
             }
         }
-        assert!(!rejected_by_check.is_empty(), "{}: no parameter value rejected by check()", entry.name);
+        assert!(!rejected_by_check.is_empty(), "no parameter value rejected by check()");
     }
-}
 
-#[test]
-fn unknown_toml_fields_are_rejected_naming_the_field() {
-    for entry in registry() {
+    /// An unknown TOML field is rejected naming it, through both paths, and
+    /// the defaults read back through both.
+    fn rejects_unknown_toml_fields_naming_the_field(entry) {
         let text = format!("kind = \"{}\"\nstepm = 1", entry.name);
         let table: toml::Table = text.parse().unwrap();
         let e = EstimatorConfig::from_toml_table(&table).unwrap_err().to_string();
@@ -171,13 +212,83 @@ fn unknown_toml_fields_are_rejected_naming_the_field() {
         // serde's own path: deny_unknown_fields inside the internally tagged enum.
         let e = toml::from_str::<EstimatorConfig>(&text).unwrap_err().to_string();
         assert!(e.contains("stepm"), "{e}");
-        // And the defaults read back through both paths.
         let mut table = entry.defaults();
         table.insert("kind".into(), entry.name.into());
         let config = EstimatorConfig::from_toml_table(&table).unwrap();
         assert_eq!(config, (entry.default)());
         assert_eq!(toml::from_str::<EstimatorConfig>(&toml::to_string(&config).unwrap()).unwrap(), config);
     }
+
+    /// `describe()` gives its description, every default, and its marks.
+    fn is_described_with_its_defaults_and_marks(entry) {
+        let described = estimators::describe();
+        let (_, text) = described.iter().find(|(n, _)| *n == entry.name).expect("described");
+        assert!(text.starts_with(entry.description), "{text}");
+        for key in entry.defaults().keys() {
+            assert!(text.contains(&format!("{key}=")), "{text}");
+        }
+        assert_eq!(text.contains("(not in all)"), !entry.in_all, "{text}");
+        assert_eq!(text.contains("(stochastic)"), entry.stochastic, "{text}");
+        let all = estimators::all_defaults();
+        assert_eq!(all.iter().any(|c| c.name() == entry.name), entry.in_all, "in all_defaults()");
+    }
+
+    /// On the smooth height criterion at the reference pose it locks in from
+    /// (4, -3) in off, unless it is not meant to find a minimum.
+    fn locks_in_on_the_smooth_height_criterion_at_the_reference_pose(entry) {
+        use estimators::{CriterionKind, DropoutPolicy};
+        use terrain_sim::{Pose, Ranging, ScanPattern, Scanner, TerrainSpec};
+        if entry.bowl_tolerance_in.is_none() {
+            return;
+        }
+        let map = TerrainSpec::default().build().unwrap();
+        let pose = Pose::reference();
+        let scan = Scanner::new(ScanPattern::thesis(), Ranging::ExactBilinear).prepare(&pose);
+        let measured = scan.ranges(&map, pose.position());
+        let truth = [pose.x_in, pose.y_in];
+        let start = [truth[0] + 4.0, truth[1] - 3.0];
+        let criterion = CriterionKind::Height.build(&map, &scan, &measured, pose.z_in, DropoutPolicy::MeanScaled);
+        let input = SearchInput { criterion: &*criterion, start, sigma_in: SIGMA, seed: 9 };
+        let e = build(entry).estimate(&input).unwrap();
+        assert_eq!(e.evaluations, criterion.evaluations());
+        let error = [e.position[0] - truth[0], e.position[1] - truth[1]];
+        // SPEC 8's "locked in": within half a cell on each axis.
+        assert!(error[0].abs() <= 3.0 && error[1].abs() <= 3.0, "error {error:?}");
+    }
+}
+
+/// Registering is enough: every case of the suite runs on exactly the
+/// registered names, in registry order, so an estimator added with its file
+/// and one registry line is tested with no other edit.
+#[test]
+fn the_suite_runs_every_case_on_exactly_the_registry() {
+    let registered = names();
+    let mut unique = registered.clone();
+    unique.sort_unstable();
+    unique.dedup();
+    assert_eq!(unique.len(), registered.len(), "a name registered twice: {registered:?}");
+    assert!(CASES.len() >= 9, "cases: {:?}", CASES.iter().map(|(n, _)| *n).collect::<Vec<_>>());
+    for (name, case) in CASES {
+        assert_eq!(on_every_entry(*case), registered, "case {name}");
+    }
+}
+
+#[test]
+fn the_thesis_grid_lands_on_the_nearest_integer_lattice_point() {
+    // Integer steps 12, 6, 3, 1 from an integer offset: the nearest lattice
+    // point (3, -2), 0.32 in from the minimum.
+    let bowl = Bowl::at(MIN);
+    let e = run(&*EstimatorConfig::parse("thesis-grid").unwrap().build().unwrap(), &bowl, 0);
+    assert_eq!(e.position, [3.0, -2.0]);
+}
+
+fn assert_send_sync<T: Send + Sync + ?Sized>() {}
+
+#[test]
+fn estimators_and_configs_are_send_and_sync() {
+    assert_send_sync::<Box<dyn Estimator>>();
+    assert_send_sync::<EstimatorConfig>();
+    assert_send_sync::<RegistryEntry>();
 }
 
 #[test]
@@ -212,45 +323,4 @@ fn cli_parameters_reach_the_estimator() {
             ..Default::default()
         })
     );
-}
-
-#[test]
-fn describe_lists_every_name_with_its_defaults() {
-    let described = estimators::describe();
-    assert_eq!(described.iter().map(|(n, _)| *n).collect::<Vec<_>>(), estimators::names());
-    for ((name, text), entry) in described.iter().zip(registry()) {
-        assert!(text.starts_with(entry.description), "{name}");
-        for key in entry.defaults().keys() {
-            assert!(text.contains(&format!("{key}=")), "{name}: {text}");
-        }
-        assert_eq!(text.contains("(not in all)"), !entry.in_all, "{name}");
-    }
-}
-
-#[test]
-fn every_estimator_locks_in_on_the_smooth_height_criterion_at_the_reference_pose() {
-    use estimators::{CriterionKind, DropoutPolicy};
-    use terrain_sim::{Pose, Ranging, ScanPattern, Scanner, TerrainSpec};
-    let map = TerrainSpec::default().build().unwrap();
-    let pose = Pose::reference();
-    let scan = Scanner::new(ScanPattern::thesis(), Ranging::ExactBilinear).prepare(&pose);
-    let measured = scan.ranges(&map, pose.position());
-    let truth = [pose.x_in, pose.y_in];
-    let start = [truth[0] + 4.0, truth[1] - 3.0];
-    let mut failures = Vec::new();
-    for config in all_defaults() {
-        if tolerance(config.name()).is_none() {
-            continue;
-        }
-        let criterion = CriterionKind::Height.build(&map, &scan, &measured, pose.z_in, DropoutPolicy::MeanScaled);
-        let input = SearchInput { criterion: &*criterion, start, sigma_in: SIGMA, seed: 9 };
-        let e = config.build().unwrap().estimate(&input).unwrap();
-        assert_eq!(e.evaluations, criterion.evaluations(), "{}", config.name());
-        let error = [e.position[0] - truth[0], e.position[1] - truth[1]];
-        // SPEC 8's "locked in": within half a cell on each axis.
-        if error[0].abs() > 3.0 || error[1].abs() > 3.0 {
-            failures.push(format!("{}: error {error:?}", config.name()));
-        }
-    }
-    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
