@@ -13,7 +13,7 @@
 //! | [`gradient`] | `thesis-newton` [`ThesisNewton`] (Eqs. 3.19-3.20 as printed), `newton` [`Newton`] (corrected); [`gradient::fit_matrix`] |
 //! | [`exhaustive`] | `exhaustive` [`Exhaustive`]: every point of a window, the global-minimum bound |
 //! | [`argmin_based`] | `nelder-mead`, `lbfgs`, `gauss-newton`, `particle-swarm`, `simulated-annealing` on argmin |
-//! | [`registry`](mod@registry) | [`EstimatorConfig`]: the one list, TOML/CLI name -> params -> boxed [`Estimator`]; [`all_defaults`], [`describe`], [`names`] |
+//! | [`registry`](mod@registry) | [`EstimatorConfig`]: the one list, one line per estimator, TOML/CLI name -> params ([`EstimatorParams`]) -> boxed [`Estimator`]; [`registry()`], [`RegistryEntry`], [`all_defaults`], [`describe`], [`names`] |
 //!
 //! Core types: [`Criterion`], [`CriterionKind`], [`DropoutPolicy`],
 //! [`Evaluation`], [`SearchInput`], [`Estimator`], [`EstimatorParams`] (an

@@ -1,8 +1,8 @@
 //! The [`Criterion`] trait: what an estimator minimises over `[x, y]`.
 //!
-//! Implementations: [`RangeCriterion`](crate::RangeCriterion) (Eq. 3.10) and
-//! [`HeightCriterion`](crate::HeightCriterion), built by
-//! [`CriterionKind`](crate::CriterionKind).
+//! The implementations, `RangeCriterion` (Eq. 3.10) and `HeightCriterion`,
+//! and `CriterionKind`, which builds them, live in the `criteria` module,
+//! which depends on this one (not the other way round).
 
 /// One evaluation of a criterion.
 #[derive(Debug, Clone, Copy, PartialEq)]

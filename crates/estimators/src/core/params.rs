@@ -78,7 +78,7 @@ pub trait EstimatorParams: Default + Clone + PartialEq + Debug + Serialize + Des
     /// (default false: the same search for every seed).
     const STOCHASTIC: bool = false;
 
-    /// Whether `estimators = "all"` ([`all_defaults`](crate::all_defaults))
+    /// Whether `estimators = "all"` (the registry's `all_defaults()`)
     /// includes it (default true).
     const IN_ALL: bool = true;
 
