@@ -227,7 +227,7 @@ fn terrain_cases() -> Vec<Case> {
         t("unknown-name", "mountains", &["mountains", "thesis", "flat", "ripples", "fbm", "dem:PATH"]),
         t("unknown-name-case", "Thesis", &["Thesis", "thesis", "fbm"]),
         t("empty-name", "", &["terrain", "thesis", "fbm"]),
-        t("thesis-size-0", "thesis:size=0", &["thesis", "size", "at least 1"]),
+        t("thesis-size-0", "thesis:size=0", &["thesis", "size", "1..=8192"]),
         t("thesis-unknown-key", "thesis:sise=3", &["sise", "size", "cell_in", "single_precision"]),
         t("thesis-size-text", "thesis:size=abc", &["thesis", "abc"]),
         t("thesis-size-fraction", "thesis:size=0.5", &["thesis", "0.5"]),
@@ -1199,15 +1199,6 @@ fn run_command_line_cases() -> Vec<Case> {
         r("second-file-pose-off-map", &["a.toml", "b.toml", "--out", "out"], &["b.toml", "poses", "5000"])
             .file("a.toml", TINY)
             .file("b.toml", plus(&beta, "poses = [[5000, 5000, -120]]")),
-        r(
-            "mapping-then-lockin-sharded",
-            &["m.toml", "a.toml", "--shard", "1/2", "--out", "out"],
-            &["m.toml", "--shard", "walk", "mapping"],
-        )
-        .file("m.toml", WALK)
-        .file("a.toml", TINY),
-        r("shard-mapping", &["m.toml", "--shard", "1/2", "--out", "out"], &["m.toml", "--shard", "walk", "mapping"])
-            .file("m.toml", WALK),
         r("threads-0", &["a.toml", "--threads", "0", "--out", "out"], &["--threads", "0", "at least 1"])
             .file("a.toml", TINY),
         r("threads-0-default-suite", &["--threads", "0", "--out", "out"], &["--threads", "0", "at least 1"]),
@@ -1298,7 +1289,6 @@ fn results_cases() -> Vec<Case> {
             &["whole", "more than one shard"],
         ))
         .copy(Fixture::Whole, "whole"),
-        case("merge/mapping", &["merge", "m", "--out", "merged"], &["walk", "mapping"]).copy(Fixture::Walk, "m"),
         shards(case("merge/unfinished-shard", &["merge", "s1", "s2", "--out", "merged"], &["s2", "not finished"]))
             .prepare("s2/manifest.json: `finished` emptied", unfinish_s2),
         shards(case("merge/corrupt-manifest", &["merge", "s1", "s2", "--out", "merged"], &["s2", "manifest.json"]))

@@ -27,9 +27,9 @@
 //! DRIFTLOCK_BLESS=1 cargo test --release -p driftlock-e2e --test reference
 //! ```
 //!
-//! rewrites `digests.txt` and copies the regenerated files over the
-//! committed ones (only those already committed, plus any new file in a
-//! committed folder that git does not ignore).
+//! rewrites `digests.txt` and copies the regenerated files that moved over
+//! the committed ones (git's ignore files decide which new files are
+//! committed).
 
 use driftlock_e2e::{csv_without, ok};
 use sha2::{Digest, Sha256};
@@ -167,6 +167,10 @@ fn the_committed_reference_results_regenerate_byte_for_byte() {
             for f in files {
                 let rel = f.strip_prefix(&from).unwrap();
                 let to = root.join(dir).join(rel);
+                // Only what moved: a committed file equal up to its run-to-run fields stays as it is.
+                if to.is_file() && normalised(&to) == normalised(&f) {
+                    continue;
+                }
                 std::fs::create_dir_all(to.parent().unwrap()).unwrap();
                 std::fs::copy(&f, &to).unwrap();
             }

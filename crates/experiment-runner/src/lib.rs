@@ -1,37 +1,26 @@
 //! # experiment-runner
 //!
-//! The `driftlock` command line and the machinery behind it: experiment
-//! files, reproducible parallel sweeps, CSV output, plots and reports.
+//! The `driftlock` command line and the machinery behind it, in layers
+//! (each uses only those below it; see `ARCHITECTURE.md`):
 //!
-//! | module | what |
-//! |---|---|
-//! | [`claims`] | `[[claims]]` of an experiment: metric, 95% interval, verdict, `claims.json` |
-//! | [`commands`] | one module per subcommand: `terrain`, `scan`, `estimate`, `map`, `run`, `list`, `plot`, `merge` |
-//! | [`common`] | options shared by the simulating commands (terrain, pose, pattern, ranging, noise, seed) |
-//! | [`config`] | experiment files (`lock-in`, `mapping`), validated before anything runs |
-//! | [`sweep`] | a lock-in experiment expanded into seeded trials |
-//! | [`trial`] | one trial: frames measured once, every estimator searches them |
-//! | [`run`] | output directories, resume, shards, threads |
-//! | [`mapping`] | the mapping experiments and stored maps built from scans |
-//! | [`trials_csv`], [`summary`], [`manifest`] | the output files |
-//! | [`report`], [`sweep_plots`], [`figures`] | `report.md` and the plots |
-//! | [`progress`], [`output`], [`quick`] | progress bar, atomic writes, `--quick` |
+//! | layer | module | what |
+//! |---|---|---|
+//! | commands | [`cli`], `commands` | one module per subcommand; the one-line error contract |
+//! | kinds | [`kinds`] | one module per experiment kind (`lockin`, `mapping`), the list of kinds, the extension hook for result checks |
+//! | executor and sinks | [`exec`], [`sinks`] | output directory, manifest, resume, shards, threads, progress, typed tables; statistics, markdown, figures |
+//! | spec and world | [`spec`], `world`, `seeds` | typed experiment files; walkers and stored maps; seeds from indices |
+//!
+//! The thesis's claims are not here: `crates/thesis` implements
+//! [`kinds::checks::Checks`] and the binary registers it.
 #![warn(missing_docs)]
 
-pub mod claims;
-pub mod commands;
-pub mod common;
-pub mod config;
-pub mod figures;
-pub mod manifest;
-pub mod mapping;
-pub mod output;
-pub mod progress;
-pub mod quick;
-pub mod report;
-pub mod run;
-pub mod summary;
-pub mod sweep;
-pub mod sweep_plots;
-pub mod trial;
-pub mod trials_csv;
+pub mod cli;
+mod commands;
+pub mod exec;
+pub mod kinds;
+mod seeds;
+pub mod sinks;
+pub mod spec;
+mod world;
+
+pub use seeds::mix_seed;

@@ -1,12 +1,13 @@
 //! `driftlock estimate`: one trial of one estimator, printed as JSON or text.
 
-use crate::common::{parse_pair, WorldArgs};
-use crate::trial::{search, TrialFrames, TrialOutcome, TrialSetup};
+use super::world_args::{parse_pair, WorldArgs};
+use crate::kinds::lockin::{track, TrialFrames, TrialOutcome, TrialSetup};
 use anyhow::{bail, Context, Result};
 use clap::Args;
+use driftlock_plots::{palette, ColorMap, HeatMap, LabelledPoint, Marker, Overlay};
 use estimators::{CriterionKind, DropoutPolicy, EstimatorConfig};
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Arguments of `driftlock estimate`.
 #[derive(Debug, Clone, Args)]
@@ -67,7 +68,7 @@ pub fn run(args: EstimateArgs) -> Result<()> {
         bail!("--tolerance {}: must be a non-negative number of inches", args.tolerance);
     }
     if let Some(p) = &args.plot {
-        crate::figures::check_plot_path(p)?;
+        crate::sinks::figures::check_plot_path(p)?;
     }
     let offset = parse_pair(&args.offset, "--offset")?;
     let config = EstimatorConfig::parse(&args.estimator)?;
@@ -90,9 +91,9 @@ pub fn run(args: EstimateArgs) -> Result<()> {
         tolerance_in: args.tolerance,
     };
     let frames = TrialFrames::measure(&setup);
-    let outcome = search(&setup, &frames, estimator.as_ref()).context("the search failed")?;
+    let outcome = track(&setup, &frames, estimator.as_ref()).context("the search failed")?;
     if let Some(p) = &args.plot {
-        crate::figures::phi_landscape(&setup, &frames, &outcome, config.name(), p)?;
+        phi_landscape(&setup, &frames, &outcome, config.name(), p)?;
     }
     let text =
         if args.format == "json" { to_json(&config, &args, &outcome)? } else { to_text(&config, &args, &outcome) };
@@ -145,4 +146,68 @@ fn to_text(config: &EstimatorConfig, args: &EstimateArgs, o: &TrialOutcome) -> S
         o.iterations,
         o.status.name()
     )
+}
+
+/// log10(1 + Phi) of the first frame on a window around the truth as a colour map,
+/// with the search's trajectory, the truth, the INS start and the estimate.
+pub fn phi_landscape(
+    setup: &TrialSetup,
+    frames: &TrialFrames,
+    outcome: &TrialOutcome,
+    estimator: &str,
+    path: &Path,
+) -> Result<()> {
+    let truth = outcome.true_position;
+    let reach = outcome
+        .trajectory
+        .iter()
+        .map(|p| (p.position[0] - truth[0]).abs().max((p.position[1] - truth[1]).abs()))
+        .fold(setup.offset_in[0].abs().max(setup.offset_in[1].abs()), f64::max);
+    let half = (reach + setup.sigma_in).max(3.0 * setup.sigma_in).min(200.0).ceil();
+    let n = ((2.0 * half).min(120.0) as usize) + 1;
+    let step = 2.0 * half / (n - 1) as f64;
+    let prepared = setup.scanner.prepare(&setup.true_pose);
+    let criterion =
+        setup.criterion.build(setup.map, &prepared, &frames.frames()[0], setup.true_pose.z_in, setup.dropouts);
+    let mut values = Vec::with_capacity(n * n);
+    for i in 0..n {
+        let y = truth[1] - half + i as f64 * step;
+        for j in 0..n {
+            let x = truth[0] - half + j as f64 * step;
+            let phi = criterion.value([x, y]).phi;
+            // log10(1 + Phi): Phi spans orders of magnitude, and its valleys are the story.
+            values.push(if phi.is_finite() { phi.max(0.0).ln_1p() / std::f64::consts::LN_10 } else { f64::NAN });
+        }
+    }
+    let path_points: Vec<(f64, f64)> = outcome.trajectory.iter().map(|p| (p.position[0], p.position[1])).collect();
+    HeatMap::new(n, n, values)
+        .title(format!(
+            "Phi ({} criterion) around the truth: {} from offset ({}, {}), sigma {} in",
+            setup.criterion.name(),
+            estimator,
+            setup.offset_in[0],
+            setup.offset_in[1],
+            setup.sigma_in
+        ))
+        .extent_from_centers(truth[0] - half, truth[0] + half, truth[1] - half, truth[1] + half)
+        .equal_aspect(true)
+        .x_label("x (in)")
+        .y_label("y (in)")
+        .colorbar_label("log10(1 + Phi), Phi in in²")
+        .colormap(ColorMap::Viridis)
+        .overlay(Overlay::new(path_points).color(palette::VERMILLION).marker(Marker::Circle).width(3).label(estimator))
+        .point(LabelledPoint::new(truth[0], truth[1], "truth").color(palette::SKY_BLUE).marker(Marker::Cross))
+        .point(
+            LabelledPoint::new(outcome.ins_position[0], outcome.ins_position[1], "INS")
+                .color(palette::ORANGE)
+                .marker(Marker::Square),
+        )
+        .point(
+            LabelledPoint::new(outcome.estimate[0], outcome.estimate[1], "estimate")
+                .color(palette::VERMILLION)
+                .marker(Marker::Triangle),
+        )
+        .size(1200, 1000)
+        .save(path)?;
+    Ok(())
 }

@@ -1,5 +1,7 @@
 //! `driftlock list estimators|terrains|patterns|experiments`.
 
+use crate::kinds::checks::Checks;
+use crate::kinds::Loaded;
 use anyhow::{bail, Result};
 use clap::Args;
 
@@ -11,7 +13,7 @@ pub struct ListArgs {
 }
 
 /// Runs the command.
-pub fn run(args: ListArgs) -> Result<()> {
+pub fn run(args: ListArgs, extensions: &[&dyn Checks]) -> Result<()> {
     let items: Vec<(String, String)> = match args.what.as_str() {
         "estimators" => estimators::describe().into_iter().map(|(n, d)| (n.to_string(), d)).collect(),
         "terrains" => terrain_sim::generators::terrain_descriptions().into_iter().map(|(n, d)| (n.to_string(), d)).collect(),
@@ -20,7 +22,7 @@ pub fn run(args: ListArgs) -> Result<()> {
             ("erim".into(), "128 x 128 beams over azimuth +40..-40 deg and elevation -15..-75 deg (the ERIM scanner's frame)".into()),
             ("rect:ROWSxCOLS,EL0,EL1,AZ0,AZ1".into(), "user-defined rectangle, e.g. rect:32x64,-20,-60,30,-30".into()),
         ],
-        "experiments" => list_experiments()?,
+        "experiments" => list_experiments(extensions)?,
         other => bail!("cannot list `{other}`; valid: estimators, terrains, patterns, experiments"),
     };
     let width = items.iter().map(|(n, _)| n.len()).max().unwrap_or(0);
@@ -31,22 +33,26 @@ pub fn run(args: ListArgs) -> Result<()> {
 }
 
 /// The experiment files under `experiments/` (recursively), with their descriptions.
-fn list_experiments() -> Result<Vec<(String, String)>> {
-    let mut out: Vec<(String, String)> =
-        crate::commands::run::DEFAULT_SUITE.iter().map(|(n, t)| (format!("<embedded:{n}>"), describe(t))).collect();
+fn list_experiments(extensions: &[&dyn Checks]) -> Result<Vec<(String, String)>> {
+    let mut out: Vec<(String, String)> = crate::commands::run::DEFAULT_SUITE
+        .iter()
+        .map(|(n, t)| (format!("<embedded:{n}>"), describe(t, extensions)))
+        .collect();
     let mut files = Vec::new();
     collect_toml(std::path::Path::new("experiments"), &mut files);
     files.sort();
     for f in files {
         let text = std::fs::read_to_string(&f).unwrap_or_default();
-        out.push((f.display().to_string(), describe(&text)));
+        out.push((f.display().to_string(), describe(&text, extensions)));
     }
     Ok(out)
 }
 
-fn describe(text: &str) -> String {
-    match crate::config::parse(text, "") {
-        Ok(e) => format!("{} `{}`: {}", e.kind(), e.header().name, e.header().description),
+fn describe(text: &str, extensions: &[&dyn Checks]) -> String {
+    match Loaded::parse(text, "", extensions, false) {
+        Ok(l) => {
+            format!("{} `{}`: {}", l.experiment.kind(), l.experiment.header().name, l.experiment.header().description)
+        }
         Err(e) => format!("(invalid: {e:#})"),
     }
 }

@@ -1,10 +1,13 @@
 //! `driftlock map`: a stationary (or drifting) walker fusing N scans into
 //! the Kalman altitude map, with its files, pictures and a short report.
 
-use crate::common::{parse_pair, WorldArgs};
-use crate::mapping::{parse_cell, write_walker_files, write_walker_report, MappingSetup};
+use super::world_args::{parse_pair, WorldArgs};
+use crate::exec::output::write_atomic;
+use crate::kinds::mapping::{mapping_report, write_walker_files, MappingSetup};
+use crate::spec::Syntax;
 use anyhow::{Context, Result};
 use clap::Args;
+use elevation_map::{TrackedCell, VarianceModel};
 use std::path::PathBuf;
 
 /// Arguments of `driftlock map`.
@@ -44,7 +47,7 @@ pub fn run(args: MapArgs) -> Result<()> {
         .cells
         .split(',')
         .filter(|s| !s.trim().is_empty())
-        .map(parse_cell)
+        .map(|c| TrackedCell::parse_text(c).map_err(anyhow::Error::msg))
         .collect::<Result<Vec<_>>>()
         .context("--cells")?;
     let ins_offset = parse_pair(&args.ins_offset, "--ins-offset")?;
@@ -53,6 +56,7 @@ pub fn run(args: MapArgs) -> Result<()> {
             anyhow::bail!("--gate {g}: must be a non-negative number of sigmas (0 = off)");
         }
     }
+    let variance = VarianceModel::parse(&args.variance).map_err(anyhow::Error::msg)?;
     let world = args.world.build()?;
     let mut setup = MappingSetup::new(
         world.terrain,
@@ -60,7 +64,7 @@ pub fn run(args: MapArgs) -> Result<()> {
         world.noise,
         world.pose,
         args.scans,
-        &args.variance,
+        variance,
         args.gate,
         &cells,
         world.seed,
@@ -69,7 +73,8 @@ pub fn run(args: MapArgs) -> Result<()> {
     let result = setup.run()?;
     write_walker_files(&args.out, &setup, &result)?;
     let title = format!("Stationary walker, {} scans", args.scans);
-    write_walker_report(&args.out, &setup.truth, &title, "Written by `driftlock map`.")?;
+    let report = mapping_report(&args.out, &setup.truth, &title, "Written by `driftlock map`.", None)?;
+    write_atomic(&args.out.join("report.md"), report.as_bytes())?;
     for t in &result.tracked {
         println!(
             "{:>8}  row {:>3} col {:>3}  true {:>9.3}  filtered {:>9}  error {:>7}  sd {:>6}",

@@ -8,3 +8,4 @@ pub mod plot;
 pub mod run;
 pub mod scan;
 pub mod terrain;
+pub mod world_args;

@@ -1,8 +1,9 @@
 //! `driftlock plot DIR`: redraw summary, plots and report from the CSVs of
 //! an experiment directory (or of every experiment in a suite directory).
 
-use crate::config::{self, Experiment};
-use crate::manifest::Manifest;
+use crate::exec::manifest::Manifest;
+use crate::kinds::checks::Checks;
+use crate::kinds::{write_suite_report, Loaded};
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use std::path::{Path, PathBuf};
@@ -28,33 +29,28 @@ pub fn experiments_in(suite_dir: &Path) -> Result<Vec<String>> {
     Ok(names)
 }
 
-/// Redraws one experiment directory from its files.
-pub fn redraw(dir: &Path) -> Result<PathBuf> {
+/// The experiment a results directory holds, from its manifest (shrunk as it was run).
+pub fn loaded_from(dir: &Path, extensions: &[&dyn Checks]) -> Result<(Manifest, Loaded)> {
     let m = Manifest::read(dir)?
         .with_context(|| format!("{}: no manifest.json; not a driftlock results directory", dir.display()))?;
-    let mut exp = config::parse(&m.experiment_text, &m.experiment_file)?;
-    if m.quick {
-        crate::quick::shrink(&mut exp);
-    }
-    match &exp {
-        Experiment::LockIn(c) => {
-            if !dir.join("trials.csv").is_file() {
-                bail!("{}: no trials.csv to plot", dir.display());
-            }
-            crate::report::write_lockin_outputs(dir, c)?;
-        }
-        Experiment::Mapping(c) => crate::mapping::redraw_mapping(dir, c)?,
-    }
+    let loaded = Loaded::parse(&m.experiment_text, &m.experiment_file, extensions, m.quick)?;
+    Ok((m, loaded))
+}
+
+/// Redraws one experiment directory from its files.
+pub fn redraw(dir: &Path, extensions: &[&dyn Checks]) -> Result<PathBuf> {
+    let (_, loaded) = loaded_from(dir, extensions)?;
+    loaded.redraw(dir)?;
     Ok(dir.join("report.md"))
 }
 
 /// Runs the command.
-pub fn run(args: PlotArgs) -> Result<()> {
+pub fn run(args: PlotArgs, extensions: &[&dyn Checks]) -> Result<()> {
     if !args.dir.is_dir() {
         bail!("{}: no such directory", args.dir.display());
     }
     if args.dir.join("manifest.json").is_file() {
-        println!("{}", redraw(&args.dir)?.display());
+        println!("{}", redraw(&args.dir, extensions)?.display());
         return Ok(());
     }
     let names = experiments_in(&args.dir)?;
@@ -65,9 +61,9 @@ pub fn run(args: PlotArgs) -> Result<()> {
         );
     }
     for n in &names {
-        redraw(&args.dir.join(n))?;
+        redraw(&args.dir.join(n), extensions)?;
     }
     let title = args.dir.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-    println!("{}", crate::report::write_suite_report(&args.dir, &title, &names)?.display());
+    println!("{}", write_suite_report(&args.dir, &title, &names, extensions)?.display());
     Ok(())
 }

@@ -1,9 +1,11 @@
 //! `driftlock run`: run experiment files (or the embedded default suite).
 
-use crate::config::{self, Experiment};
-use crate::run::{output_dir, LoadedExperiment, RunOptions, Shard};
+use crate::exec::{RunOptions, Shard};
+use crate::kinds::checks::Checks;
+use crate::kinds::{write_suite_report, Loaded};
 use anyhow::{bail, Context, Result};
 use clap::Args;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::PathBuf;
 
 /// The default suite, embedded so `cargo run --release` needs no file:
@@ -43,13 +45,19 @@ pub struct RunArgs {
 /// The parent of the results directories: `--out`, else `results` (or
 /// `results/quick` with `--quick`).
 pub fn out_root(args: &RunArgs) -> PathBuf {
-    args.out
-        .clone()
-        .unwrap_or_else(|| if args.quick { PathBuf::from("results/quick") } else { PathBuf::from("results") })
+    args.out.clone().unwrap_or_else(
+        || {
+            if args.quick {
+                PathBuf::from("results/quick")
+            } else {
+                PathBuf::from("results")
+            }
+        },
+    )
 }
 
-/// Loads and validates every experiment before anything runs.
-pub fn load_all(args: &RunArgs) -> Result<Vec<LoadedExperiment>> {
+/// Loads and checks every experiment before anything runs.
+pub fn load_all(args: &RunArgs, extensions: &[&dyn Checks]) -> Result<Vec<Loaded>> {
     let sources: Vec<(String, String)> = if args.experiments.is_empty() {
         DEFAULT_SUITE.iter().map(|(n, t)| (format!("<embedded:{n}>"), t.to_string())).collect()
     } else {
@@ -63,28 +71,25 @@ pub fn load_all(args: &RunArgs) -> Result<Vec<LoadedExperiment>> {
             .collect::<Result<_>>()?
     };
     let mut out = Vec::new();
-    let mut dirs = std::collections::BTreeSet::new();
+    let mut dirs = BTreeSet::new();
     for (source, text) in sources {
-        let mut experiment = config::parse(&text, &source)?;
-        if args.quick {
-            crate::quick::shrink(&mut experiment);
-        }
-        let dir = output_dir(&experiment, &out_root(args));
+        let loaded = Loaded::parse(&text, &source, extensions, args.quick)?;
+        let dir = loaded.output_dir(&out_root(args));
         if !dirs.insert(dir.clone()) {
             bail!("{source}: another experiment also writes {}; give each a different `name`", dir.display());
         }
-        out.push(LoadedExperiment { experiment, text, source });
+        out.push(loaded);
     }
     Ok(out)
 }
 
 /// Runs the command; returns the report paths written.
-pub fn run(args: RunArgs) -> Result<Vec<PathBuf>> {
+pub fn run(args: RunArgs, extensions: &[&dyn Checks]) -> Result<Vec<PathBuf>> {
     if args.threads == Some(0) {
         bail!("--threads 0: must be at least 1");
     }
     let shard = args.shard.as_deref().map(Shard::parse).transpose()?;
-    let loaded = load_all(&args)?;
+    let loaded = load_all(&args, extensions)?;
     let opts = RunOptions {
         out: out_root(&args),
         threads: args.threads,
@@ -93,53 +98,36 @@ pub fn run(args: RunArgs) -> Result<Vec<PathBuf>> {
         force: args.force,
         quick: args.quick,
     };
-    // Plan (build terrains, sample poses, check estimators) for every experiment before any output.
-    for l in &loaded {
-        if let Experiment::LockIn(c) = &l.experiment {
-            crate::run::plan_lockin(c).with_context(|| l.source.clone())?;
-        }
-    }
+    // Plan (build terrains, sample poses, check estimators and walkers) for every experiment before any output.
+    let plans = loaded.iter().map(Loaded::plan).collect::<Result<Vec<_>>>()?;
     let mut reports = Vec::new();
-    let mut suites: std::collections::BTreeMap<String, Vec<String>> = Default::default();
-    for l in &loaded {
-        let dir = output_dir(&l.experiment, &opts.out);
+    let mut suites: BTreeMap<String, Vec<String>> = BTreeMap::new();
+    for (l, plan) in loaded.iter().zip(&plans) {
+        let dir = l.output_dir(&opts.out);
         let started = std::time::Instant::now();
-        match &l.experiment {
-            Experiment::LockIn(c) => {
-                let n = crate::run::run_lockin(c, l, &dir, &opts).with_context(|| l.source.clone())?;
-                eprintln!(
-                    "{}: {n} trials in {:.1} s -> {}",
-                    c.header.name,
-                    started.elapsed().as_secs_f64(),
-                    dir.display()
-                );
-            }
-            Experiment::Mapping(c) => {
-                crate::mapping::run_mapping(c, l, &dir, &opts).with_context(|| l.source.clone())?;
-                eprintln!(
-                    "{}: {} scans in {:.1} s -> {}",
-                    c.header.name,
-                    c.scans,
-                    started.elapsed().as_secs_f64(),
-                    dir.display()
-                );
-            }
-        }
+        let (ran, _) = plan.run(&opts)?;
+        let h = l.experiment.header();
+        eprintln!(
+            "{}: {ran} {} in {:.1} s -> {}",
+            h.name,
+            if l.experiment.kind() == "mapping" { "runs" } else { "trials" },
+            started.elapsed().as_secs_f64(),
+            dir.display()
+        );
         reports.push(dir.join("report.md"));
-        if let Some(s) = &l.experiment.header().suite {
-            suites.entry(s.clone()).or_default().push(l.experiment.header().name.clone());
+        if let Some(s) = &h.suite {
+            suites.entry(s.clone()).or_default().push(h.name.clone());
         }
     }
     for (suite, names) in &suites {
         let suite_dir = opts.out.join(suite);
-        let mut all = crate::commands::plot::experiments_in(&suite_dir)?;
+        let mut all = super::plot::experiments_in(&suite_dir)?;
         for n in names {
             if !all.contains(n) {
                 all.push(n.clone());
             }
         }
-        let path = crate::report::write_suite_report(&suite_dir, suite, &all)?;
-        reports.push(path);
+        reports.push(write_suite_report(&suite_dir, suite, &all, extensions)?);
     }
     for r in &reports {
         println!("{}", r.display());

@@ -1,6 +1,6 @@
 //! `driftlock scan`: one simulated frame from a pose, every beam.
 
-use crate::common::WorldArgs;
+use super::world_args::{World, WorldArgs};
 use anyhow::{bail, Result};
 use clap::Args;
 use serde::Serialize;
@@ -40,7 +40,7 @@ pub struct BeamRow {
 }
 
 /// Ranges one frame and describes each beam.
-pub fn beams(world: &crate::common::World, frame: u64) -> Vec<BeamRow> {
+pub fn beams(world: &World, frame: u64) -> Vec<BeamRow> {
     let ranges = world.scanner.measure(&world.terrain, &world.pose, &world.noise, world.seed, frame);
     let prepared = world.scanner.prepare(&world.pose);
     world

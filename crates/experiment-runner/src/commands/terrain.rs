@@ -1,6 +1,7 @@
 //! `driftlock terrain`: make or read a terrain; print statistics or the grid; draw it.
 
-use crate::common::build_terrain;
+use super::world_args::build_terrain;
+use crate::sinks::figures;
 use anyhow::{bail, Result};
 use clap::Args;
 use std::io::Write;
@@ -33,13 +34,13 @@ pub fn run(args: TerrainArgs) -> Result<()> {
         bail!("--format `{}`: valid formats are text, csv", args.format);
     }
     if let Some(p) = &args.plot {
-        crate::figures::check_plot_path(p)?;
+        figures::check_plot_path(p)?;
     }
     let terrain = build_terrain(&args.terrain, args.seed)?;
     let text = if args.format == "text" { describe(&terrain) } else { grid_csv(&terrain) };
     if let Some(p) = &args.plot {
-        crate::figures::terrain_map(&terrain, p)?;
-        crate::figures::terrain_oblique(&terrain, &crate::figures::sibling(p, "-oblique"))?;
+        figures::terrain_map(&terrain, p)?;
+        figures::terrain_oblique(&terrain, &figures::sibling(p, "-oblique"))?;
     }
     std::io::stdout().lock().write_all(text.as_bytes())?;
     Ok(())

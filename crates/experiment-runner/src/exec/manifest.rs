@@ -1,5 +1,6 @@
 //! `manifest.json`: what was run, by which build, where and when.
 
+use super::{RunHead, RunOptions};
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
@@ -89,25 +90,18 @@ pub fn now_rfc3339() -> String {
 }
 
 impl Manifest {
-    /// The manifest of a run starting now: the experiment and its text from
-    /// `loaded`, identified by `hash`, run with `opts` on `threads` threads,
-    /// `trials` trials (or scans) in this directory.
-    pub fn begin(
-        loaded: &crate::run::LoadedExperiment,
-        hash: String,
-        opts: &crate::run::RunOptions,
-        threads: usize,
-        trials: u64,
-    ) -> Manifest {
-        let header = loaded.experiment.header();
+    /// The manifest of a run starting now: the experiment `head`, identified
+    /// by `hash`, run with `opts` on `threads` threads, `units` units of work
+    /// in this directory.
+    pub fn begin(head: &RunHead<'_>, hash: String, opts: &RunOptions, threads: usize, units: u64) -> Manifest {
         Manifest {
-            experiment: header.name.clone(),
-            kind: loaded.experiment.kind().into(),
-            experiment_file: loaded.source.clone(),
-            experiment_text: loaded.text.clone(),
+            experiment: head.name.to_string(),
+            kind: head.kind.to_string(),
+            experiment_file: head.source.to_string(),
+            experiment_text: head.text.to_string(),
             experiment_sha256: hash,
             quick: opts.quick,
-            seed: header.seed,
+            seed: head.seed,
             git_revision: git_revision(),
             driftlock_version: env!("CARGO_PKG_VERSION").into(),
             threads,
@@ -116,7 +110,7 @@ impl Manifest {
             started: now_rfc3339(),
             finished: String::new(),
             host: host(),
-            trials,
+            trials: units,
         }
     }
 
@@ -134,7 +128,7 @@ impl Manifest {
 
     /// Writes `dir/manifest.json` atomically.
     pub fn write(&self, dir: &Path) -> Result<()> {
-        crate::output::write_atomic(&dir.join("manifest.json"), (serde_json::to_string_pretty(self)? + "\n").as_bytes())
+        super::output::write_atomic(&dir.join("manifest.json"), (serde_json::to_string_pretty(self)? + "\n").as_bytes())
     }
 }
 

@@ -1,20 +1,19 @@
 //! One trial: measure the frames from the true pose once, then let each
-//! estimator search them in turn, every scan starting from the last
-//! estimate, as the listing's main loop does. Estimators see identical
-//! frames, so comparisons between them are paired.
+//! estimator track them in turn ([`estimators::Tracker`]; a single-frame
+//! estimator searches each frame starting from the last estimate, as the
+//! listing's main loop does). Estimators see identical frames, so
+//! comparisons between them are paired.
 
-use estimators::{CriterionKind, DropoutPolicy, Estimator, SearchInput, Status, TrajectoryPoint};
+use crate::seeds::mix_seed;
+use estimators::{CriterionKind, DropoutPolicy, Estimator, FrameInput, Status, TrajectoryPoint};
 use serde::Serialize;
 use std::time::Instant;
 use terrain_sim::{Pose, PreparedScan, RangeNoise, Scanner, Terrain};
 
-/// splitmix64: a well-mixed 64-bit hash, used to derive seeds from an
-/// experiment seed and indices so that they never depend on thread order.
-pub fn mix_seed(a: u64, b: u64) -> u64 {
-    let mut z = a ^ b.wrapping_add(0x9E37_79B9_7F4A_7C15).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
+/// Whether an error `[dx, dy]` counts as locked in: within `tolerance_in`
+/// on each axis. Every "locked in" in driftlock is decided here.
+pub fn locked_in(error: [f64; 2], tolerance_in: f64) -> bool {
+    error[0].abs() <= tolerance_in && error[1].abs() <= tolerance_in
 }
 
 /// Everything that defines a trial except the estimator.
@@ -38,7 +37,7 @@ pub struct TrialSetup<'a> {
     pub offset_in: [f64; 2],
     /// Assumed INS sigma, inches.
     pub sigma_in: f64,
-    /// Number of successive frames (searches).
+    /// Number of successive frames.
     pub scans: u32,
     /// The trial's seed: frame k's noise stream and each search's seed derive from it.
     pub seed: u64,
@@ -70,6 +69,11 @@ impl TrialFrames {
     pub fn frames(&self) -> &[Vec<Option<f64>>] {
         &self.frames
     }
+
+    /// The beams of the known attitude.
+    pub fn prepared(&self) -> &PreparedScan {
+        &self.prepared
+    }
 }
 
 /// What one estimator did in one trial.
@@ -85,7 +89,7 @@ pub struct TrialOutcome {
     pub error_in: [f64; 2],
     /// Euclidean norm of the error.
     pub error_norm_in: f64,
-    /// Whether both error components are within the tolerance.
+    /// Whether the error is within the tolerance on each axis ([`locked_in`]).
     pub locked_in: bool,
     /// Error norm after each scan.
     pub error_per_scan_in: Vec<f64>,
@@ -103,8 +107,9 @@ pub struct TrialOutcome {
     pub wall_s: f64,
 }
 
-/// Runs one estimator over a trial's frames.
-pub fn search(
+/// Runs one estimator over a trial's frames, as a tracker started at the
+/// INS position; frame k's search seed is `mix_seed(seed, 1 + k)`.
+pub fn track(
     setup: &TrialSetup,
     frames: &TrialFrames,
     estimator: &dyn Estimator,
@@ -112,7 +117,7 @@ pub fn search(
     let truth = [setup.true_pose.x_in, setup.true_pose.y_in];
     let ins = [truth[0] + setup.offset_in[0], truth[1] + setup.offset_in[1]];
     let started = Instant::now();
-    let mut position = ins;
+    let mut tracker = estimator.tracker(ins, setup.sigma_in);
     let (mut evaluations, mut iterations) = (0, 0);
     let mut status = Status::Converged;
     let mut trajectory = Vec::new();
@@ -121,32 +126,30 @@ pub fn search(
     for (k, measured) in frames.frames.iter().enumerate() {
         let criterion =
             setup.criterion.build(setup.map, &frames.prepared, measured, setup.true_pose.z_in, setup.dropouts);
-        let input = SearchInput {
+        let frame = FrameInput {
             criterion: criterion.as_ref(),
-            start: position,
-            sigma_in: setup.sigma_in,
+            motion_in: [0.0, 0.0],
             seed: mix_seed(setup.seed, 1 + k as u64),
         };
-        let est = estimator.estimate(&input)?;
-        position = est.position;
+        let est = tracker.update(&frame)?;
         evaluations += est.evaluations;
         iterations += est.iterations;
         status = est.status;
         trajectory.extend(est.trajectory);
-        error_per_scan_in.push((position[0] - truth[0]).hypot(position[1] - truth[1]));
-        locked_per_scan.push(
-            (position[0] - truth[0]).abs() <= setup.tolerance_in
-                && (position[1] - truth[1]).abs() <= setup.tolerance_in,
-        );
+        let p = tracker.position();
+        let error = [p[0] - truth[0], p[1] - truth[1]];
+        error_per_scan_in.push(error[0].hypot(error[1]));
+        locked_per_scan.push(locked_in(error, setup.tolerance_in));
     }
-    let error_in = [position[0] - truth[0], position[1] - truth[1]];
+    let estimate = tracker.position();
+    let error_in = [estimate[0] - truth[0], estimate[1] - truth[1]];
     Ok(TrialOutcome {
         true_position: truth,
         ins_position: ins,
-        estimate: position,
+        estimate,
         error_in,
         error_norm_in: error_in[0].hypot(error_in[1]),
-        locked_in: error_in[0].abs() <= setup.tolerance_in && error_in[1].abs() <= setup.tolerance_in,
+        locked_in: locked_in(error_in, setup.tolerance_in),
         error_per_scan_in,
         locked_per_scan,
         evaluations,
@@ -155,16 +158,4 @@ pub fn search(
         trajectory,
         wall_s: started.elapsed().as_secs_f64(),
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn mixed_seeds_differ_and_repeat() {
-        assert_eq!(mix_seed(1, 2), mix_seed(1, 2));
-        assert_ne!(mix_seed(1, 2), mix_seed(2, 1));
-        assert_ne!(mix_seed(1, 2), mix_seed(1, 3));
-    }
 }

@@ -8,7 +8,8 @@
 //! 4. `basin_<estimator>` (offset grids): median final error per starting offset;
 //! 5. `cost_benefit`: median evaluations against lock-in rate per estimator.
 
-use crate::summary::SummaryRow;
+use super::summary::SummaryRow;
+use crate::sinks::file_safe;
 use anyhow::Result;
 use driftlock_plots::{
     palette, ColorMap, HeatMap, LabelledPoint, LegendPosition, LineChart, Marker, PanelGrid, RefLine, Series,
@@ -37,10 +38,6 @@ fn unique_sorted(v: impl Iterator<Item = f64>) -> Vec<f64> {
     v.sort_by(|a, b| a.total_cmp(b));
     v.dedup();
     v
-}
-
-fn file_safe(s: &str) -> String {
-    s.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '_' }).collect()
 }
 
 /// Draws every plot that applies into `plots_dir`; returns the PNG paths
@@ -140,8 +137,8 @@ fn save(chart_png_svg: impl Fn(&Path) -> Result<(), driftlock_plots::PlotError>,
 }
 
 fn rate_series(name: &str, pts: &[(f64, &SummaryRow)], i: usize) -> Series {
-    Series::new(name, pts.iter().map(|(x, r)| (*x, r.rate())).collect())
-        .band(pts.iter().map(|(_, r)| r.wilson.0).collect(), pts.iter().map(|(_, r)| r.wilson.1).collect())
+    Series::new(name, pts.iter().map(|(x, r)| (*x, r.lock_rate)).collect())
+        .band(pts.iter().map(|(_, r)| r.wilson_lo).collect(), pts.iter().map(|(_, r)| r.wilson_hi).collect())
         .color(palette::categorical(i))
         .marker(Marker::nth(i))
 }
@@ -231,7 +228,7 @@ fn heatmap(
         else {
             continue;
         };
-        values[i * offsets.len() + j] = r.rate();
+        values[i * offsets.len() + j] = r.lock_rate;
     }
     let map = HeatMap::new(sigmas.len(), offsets.len(), values)
         .title(format!("{name}: lock-in rate\n{}", ctx.subtitle()))
@@ -245,14 +242,14 @@ fn heatmap(
 }
 
 fn basin(rows: &[&SummaryRow], name: &str, sigma: f64, ctx: &PlotContext, base: &Path) -> Result<()> {
-    let xs = unique_sorted(rows.iter().filter_map(|r| r.offset.map(|o| o[0])));
-    let ys = unique_sorted(rows.iter().filter_map(|r| r.offset.map(|o| o[1])));
+    let xs = unique_sorted(rows.iter().filter_map(|r| r.offset().map(|o| o[0])));
+    let ys = unique_sorted(rows.iter().filter_map(|r| r.offset().map(|o| o[1])));
     if xs.is_empty() || ys.is_empty() {
         return Ok(());
     }
     let mut values = vec![f64::NAN; xs.len() * ys.len()];
     for r in rows {
-        let Some(o) = r.offset else { continue };
+        let Some(o) = r.offset() else { continue };
         let (Some(j), Some(i)) = (xs.iter().position(|&x| x == o[0]), ys.iter().position(|&y| y == o[1])) else {
             continue;
         };
@@ -282,9 +279,9 @@ fn cost_benefit(rows: &[SummaryRow], estimators: &[(usize, String)], ctx: &PlotC
         .legend(LegendPosition::OutsideRight);
     for (i, (ei, name)) in estimators.iter().enumerate() {
         let mine: Vec<&SummaryRow> = rows.iter().filter(|r| r.estimator_index == *ei).collect();
-        let (n, k): (u64, u64) = mine.iter().fold((0, 0), |(n, k), r| (n + r.trials, k + r.locked));
+        let (n, k): (u64, u64) = mine.iter().fold((0, 0), |(n, k), r| (n + r.trials, k + r.locked_in));
         let evals: Vec<f64> = mine.iter().map(|r| r.median_evaluations).collect();
-        let x = crate::summary::quantile(&evals, 0.5).max(1.0);
+        let x = crate::sinks::stats::quantile(&evals, 0.5).max(1.0);
         let y = if n > 0 { k as f64 / n as f64 } else { f64::NAN };
         chart = chart.series(
             Series::points(name.clone(), vec![(x, y)])

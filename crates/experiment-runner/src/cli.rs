@@ -1,16 +1,22 @@
-//! `driftlock`: INS drift correction by optical-radar terrain matching.
-//! Run `driftlock --help` for the commands; with no command it runs the
-//! embedded default suite into `results/default/`.
+//! The `driftlock` command line: parsing, dispatch to [`crate::commands`],
+//! and the one-line error contract. The binary (`crates/driftlock`) calls
+//! [`main`] with the extensions it registers.
 
+use crate::commands;
+use crate::kinds::checks::Checks;
 use clap::{Parser, Subcommand};
-use experiment_runner::commands;
 
 /// driftlock: simulate an optical radar on a walking vehicle, estimate INS
 /// drift by matching its ranges to a terrain map, and sweep estimators.
 /// With no command, runs the default suite (a quick lock-in sweep and a
 /// stationary walker) into results/default/.
 #[derive(Parser)]
-#[command(name = "driftlock", version, about, long_about = None)]
+#[command(
+    name = "driftlock",
+    version,
+    about = "The driftlock command line: terrain, scan, estimate, map, run, list, plot, merge",
+    long_about = None
+)]
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
@@ -36,7 +42,9 @@ enum Command {
     Merge(commands::merge::MergeArgs),
 }
 
-fn main() {
+/// Runs `driftlock` with the process's arguments and exits: 0 on success, 2
+/// with one `driftlock: error: ...` line on stderr otherwise.
+pub fn main(extensions: &[&dyn Checks]) -> ! {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e)
@@ -60,15 +68,15 @@ fn main() {
         }
     };
     let result = match cli.command {
-        None => commands::run::run(commands::run::RunArgs::default()).map(|_| ()),
+        None => commands::run::run(commands::run::RunArgs::default(), extensions).map(|_| ()),
         Some(Command::Terrain(a)) => commands::terrain::run(a),
         Some(Command::Scan(a)) => commands::scan::run(a),
         Some(Command::Estimate(a)) => commands::estimate::run(a),
         Some(Command::Map(a)) => commands::map::run(a),
-        Some(Command::Run(a)) => commands::run::run(a).map(|_| ()),
-        Some(Command::List(a)) => commands::list::run(a),
-        Some(Command::Plot(a)) => commands::plot::run(a),
-        Some(Command::Merge(a)) => commands::merge::run(a),
+        Some(Command::Run(a)) => commands::run::run(a, extensions).map(|_| ()),
+        Some(Command::List(a)) => commands::list::run(a, extensions),
+        Some(Command::Plot(a)) => commands::plot::run(a, extensions),
+        Some(Command::Merge(a)) => commands::merge::run(a, extensions),
     };
     if let Err(e) = result {
         // One line: the error and its causes.
@@ -76,4 +84,5 @@ fn main() {
         eprintln!("driftlock: error: {msg}");
         std::process::exit(2);
     }
+    std::process::exit(0)
 }

@@ -1,10 +1,10 @@
-//! Figures of single objects: the terrain (colour map and the thesis's
-//! elevation-oblique drawing) and the criterion landscape with a search's
-//! trajectory. Sweep plots live in [`crate::sweep_plots`].
+//! Figures of single objects: the terrain as a colour map and as the
+//! thesis's elevation-oblique drawing. The criterion landscape of
+//! `driftlock estimate --plot` lives with that command; sweep and walker
+//! plots with their kinds.
 
-use crate::trial::{TrialFrames, TrialOutcome, TrialSetup};
 use anyhow::{bail, Result};
-use driftlock_plots::{palette, ColorMap, HeatMap, LabelledPoint, LineDrawing, Marker, Overlay};
+use driftlock_plots::{palette, ColorMap, HeatMap, LineDrawing};
 use std::path::{Path, PathBuf};
 use terrain_sim::Terrain;
 
@@ -98,70 +98,6 @@ pub fn terrain_oblique(t: &Terrain, path: &Path) -> Result<()> {
         .equal_aspect(true)
         .x_label("u = x + 0.5 depth (in)")
         .y_label("v = altitude + 0.5 depth (in)")
-        .save(path)?;
-    Ok(())
-}
-
-/// log10(1 + Phi) of the first frame on a window around the truth as a colour map,
-/// with the search's trajectory, the truth, the INS start and the estimate.
-pub fn phi_landscape(
-    setup: &TrialSetup,
-    frames: &TrialFrames,
-    outcome: &TrialOutcome,
-    estimator: &str,
-    path: &Path,
-) -> Result<()> {
-    let truth = outcome.true_position;
-    let reach = outcome
-        .trajectory
-        .iter()
-        .map(|p| (p.position[0] - truth[0]).abs().max((p.position[1] - truth[1]).abs()))
-        .fold(setup.offset_in[0].abs().max(setup.offset_in[1].abs()), f64::max);
-    let half = (reach + setup.sigma_in).max(3.0 * setup.sigma_in).min(200.0).ceil();
-    let n = ((2.0 * half).min(120.0) as usize) + 1;
-    let step = 2.0 * half / (n - 1) as f64;
-    let prepared = setup.scanner.prepare(&setup.true_pose);
-    let criterion =
-        setup.criterion.build(setup.map, &prepared, &frames.frames()[0], setup.true_pose.z_in, setup.dropouts);
-    let mut values = Vec::with_capacity(n * n);
-    for i in 0..n {
-        let y = truth[1] - half + i as f64 * step;
-        for j in 0..n {
-            let x = truth[0] - half + j as f64 * step;
-            let phi = criterion.value([x, y]).phi;
-            // log10(1 + Phi): Phi spans orders of magnitude, and its valleys are the story.
-            values.push(if phi.is_finite() { phi.max(0.0).ln_1p() / std::f64::consts::LN_10 } else { f64::NAN });
-        }
-    }
-    let path_points: Vec<(f64, f64)> = outcome.trajectory.iter().map(|p| (p.position[0], p.position[1])).collect();
-    HeatMap::new(n, n, values)
-        .title(format!(
-            "Phi ({} criterion) around the truth: {} from offset ({}, {}), sigma {} in",
-            setup.criterion.name(),
-            estimator,
-            setup.offset_in[0],
-            setup.offset_in[1],
-            setup.sigma_in
-        ))
-        .extent_from_centers(truth[0] - half, truth[0] + half, truth[1] - half, truth[1] + half)
-        .equal_aspect(true)
-        .x_label("x (in)")
-        .y_label("y (in)")
-        .colorbar_label("log10(1 + Phi), Phi in in²")
-        .colormap(ColorMap::Viridis)
-        .overlay(Overlay::new(path_points).color(palette::VERMILLION).marker(Marker::Circle).width(3).label(estimator))
-        .point(LabelledPoint::new(truth[0], truth[1], "truth").color(palette::SKY_BLUE).marker(Marker::Cross))
-        .point(
-            LabelledPoint::new(outcome.ins_position[0], outcome.ins_position[1], "INS")
-                .color(palette::ORANGE)
-                .marker(Marker::Square),
-        )
-        .point(
-            LabelledPoint::new(outcome.estimate[0], outcome.estimate[1], "estimate")
-                .color(palette::VERMILLION)
-                .marker(Marker::Triangle),
-        )
-        .size(1200, 1000)
         .save(path)?;
     Ok(())
 }

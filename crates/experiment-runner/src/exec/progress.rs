@@ -15,18 +15,22 @@ pub struct Progress {
     resumed: u64,
     total: u64,
     label: String,
+    units: &'static str,
     every: Duration,
 }
 
 impl Progress {
-    /// Progress over `total` items (`done` already finished), labelled.
-    pub fn new(label: &str, total: u64, done: u64) -> Self {
+    /// Progress over `total` units called `units` (`trials`; `done` already
+    /// finished), labelled.
+    pub fn new(label: &str, units: &'static str, total: u64, done: u64) -> Self {
         let bar = std::io::stderr().is_terminal().then(|| {
             let b = ProgressBar::new(total);
             b.set_style(
-                ProgressStyle::with_template("{msg} [{bar:40.cyan/blue}] {pos}/{len} trials, {per_sec}, ETA {eta}")
-                    .unwrap_or_else(|_| ProgressStyle::default_bar())
-                    .progress_chars("=> "),
+                ProgressStyle::with_template(&format!(
+                    "{{msg}} [{{bar:40.cyan/blue}}] {{pos}}/{{len}} {units}, {{per_sec}}, ETA {{eta}}"
+                ))
+                .unwrap_or_else(|_| ProgressStyle::default_bar())
+                .progress_chars("=> "),
             );
             b.set_message(label.to_string());
             b.set_position(done);
@@ -40,6 +44,7 @@ impl Progress {
             resumed: done,
             total,
             label: label.to_string(),
+            units,
             every: Duration::from_secs(5),
         }
     }
@@ -59,7 +64,7 @@ impl Progress {
             let rate = (g.1 - self.resumed) as f64 / secs;
             let eta =
                 if rate > 0.0 { format!(", ETA {:.0} s", (self.total - g.1) as f64 / rate) } else { String::new() };
-            eprintln!("{}: {}/{} trials ({rate:.1}/s{eta})", self.label, g.1, self.total);
+            eprintln!("{}: {}/{} {} ({rate:.1}/s{eta})", self.label, g.1, self.total, self.units);
         }
     }
 

@@ -1,0 +1,168 @@
+//! `kind = "lock-in"`: a sweep of seeded trials over terrain, sigma and
+//! starting offset; every estimator tracks the same measured frames of a
+//! trial, so comparisons are paired. Rows: [`TrialRow`] in `trials.csv`.
+
+mod plots;
+mod report;
+mod row;
+mod spec;
+mod summary;
+mod sweep;
+mod trial;
+
+pub use row::TrialRow;
+pub use spec::{Directions, EstimatorChoice, LockInFile, LockInSpec, OffsetGrid, Offsets};
+pub use summary::SummaryRow;
+pub use sweep::TrialPoint;
+pub use trial::{locked_in, track, TrialFrames, TrialOutcome, TrialSetup};
+
+use super::checks::CheckSet;
+use crate::exec::{table, ExperimentKind};
+use crate::world::stored_map;
+use anyhow::{Context, Result};
+use estimators::Estimator;
+use std::path::Path;
+use terrain_sim::{Pose, RangeNoise, Scanner, Terrain};
+
+/// A lock-in experiment with everything built and checked before any output:
+/// terrains, poses, stored maps, estimators and the trials.
+pub struct LockInPlan<'a> {
+    spec: &'a LockInSpec,
+    checks: &'a [Box<dyn CheckSet>],
+    terrains: Vec<Terrain>,
+    /// The stored maps, one per terrain and pose (`maps[t][p]`).
+    maps: Vec<Vec<Terrain>>,
+    poses: Vec<Vec<Pose>>,
+    scanner: Scanner,
+    noise: RangeNoise,
+    estimators: Vec<Box<dyn Estimator>>,
+    trials: Vec<TrialPoint>,
+}
+
+impl<'a> LockInPlan<'a> {
+    /// Builds the plan (terrains, sampled poses, stored maps, estimators, trials).
+    pub fn new(spec: &'a LockInSpec, checks: &'a [Box<dyn CheckSet>]) -> Result<Self> {
+        let scanner = spec.world.scanner();
+        let noise = spec.world.noise();
+        let terrains: Vec<Terrain> = spec.terrains.iter().map(|t| Ok(t.value.build()?)).collect::<Result<_>>()?;
+        let poses: Vec<Vec<Pose>> = terrains
+            .iter()
+            .enumerate()
+            .map(|(i, t)| {
+                let mut p = spec.poses.on(t, &scanner, i)?;
+                if spec.reference_trials > 0 {
+                    p.push(Pose::reference());
+                }
+                Ok(p)
+            })
+            .collect::<Result<_>>()?;
+        let maps = terrains
+            .iter()
+            .zip(&poses)
+            .map(|(t, ps)| {
+                ps.iter()
+                    .map(|p| stored_map(spec.map, t, &scanner, &noise, p, spec.header.seed))
+                    .collect::<Result<Vec<_>>>()
+            })
+            .collect::<Result<_>>()?;
+        let estimators = spec
+            .estimators
+            .iter()
+            .map(|e| e.config.build().with_context(|| format!("estimator `{}`", e.label)))
+            .collect::<Result<_>>()?;
+        let trials = sweep::trials(spec, &poses.iter().map(Vec::len).collect::<Vec<_>>());
+        Ok(LockInPlan { spec, checks, terrains, maps, poses, scanner, noise, estimators, trials })
+    }
+
+    /// The setup of trial `t`.
+    fn setup(&self, t: &TrialPoint) -> TrialSetup<'_> {
+        TrialSetup {
+            truth: &self.terrains[t.terrain],
+            map: &self.maps[t.terrain][t.pose],
+            scanner: &self.scanner,
+            noise: self.noise,
+            criterion: self.spec.criterion,
+            dropouts: self.spec.dropouts,
+            true_pose: self.poses[t.terrain][t.pose],
+            offset_in: t.offset,
+            sigma_in: t.sigma_in,
+            scans: self.spec.scans,
+            seed: t.seed,
+            tolerance_in: self.spec.tolerance_in,
+        }
+    }
+}
+
+impl ExperimentKind for LockInPlan<'_> {
+    type Row = TrialRow;
+
+    fn table(&self) -> &'static str {
+        "trials.csv"
+    }
+
+    fn header(&self) -> Vec<String> {
+        table::struct_header::<TrialRow>()
+    }
+
+    fn unit_name(&self) -> &'static str {
+        "trials"
+    }
+
+    fn units(&self) -> u64 {
+        self.trials.len() as u64
+    }
+
+    fn rows_per_unit(&self) -> usize {
+        self.estimators.len()
+    }
+
+    fn row_key(&self, row: &TrialRow) -> (u64, usize) {
+        (row.trial, row.estimator_index)
+    }
+
+    /// One trial: frames measured once, then every estimator; one row each.
+    fn run_unit(&self, index: u64) -> Result<Vec<TrialRow>> {
+        let t = &self.trials[index as usize];
+        let setup = self.setup(t);
+        let frames = TrialFrames::measure(&setup);
+        let ctx = row::RowContext {
+            terrain: &self.spec.terrains[t.terrain].text,
+            criterion: self.spec.criterion.name(),
+            ranging: self.scanner.ranging.name(),
+            noise: self.noise.kind.name(),
+            scans: self.spec.scans,
+            tolerance_in: self.spec.tolerance_in,
+            truth: [setup.true_pose.x_in, setup.true_pose.y_in],
+        };
+        Ok(self
+            .estimators
+            .iter()
+            .enumerate()
+            .map(|(i, est)| {
+                // A failed search is a row with status `error`, not a failed run.
+                let outcome = track(&setup, &frames, est.as_ref()).ok();
+                TrialRow::new(t, &ctx, i, &self.spec.estimators[i].label, outcome.as_ref())
+            })
+            .collect())
+    }
+
+    fn finish(&self, dir: &Path, rows: &[TrialRow]) -> Result<()> {
+        report::write_outputs(dir, self.spec, self.checks, rows)
+    }
+}
+
+/// Redraws summary, plots and report of a lock-in directory from its `trials.csv`.
+pub fn redraw(spec: &LockInSpec, checks: &[Box<dyn CheckSet>], dir: &Path) -> Result<()> {
+    let path = dir.join("trials.csv");
+    if !path.is_file() {
+        anyhow::bail!("{}: no trials.csv to plot", dir.display());
+    }
+    let rows: Vec<TrialRow> = table::read_rows(&path, &table::struct_header::<TrialRow>())?;
+    report::write_outputs(dir, spec, checks, &rows)
+}
+
+/// Writes the merged rows of shards into `dir` and its outputs.
+pub fn write_merged(spec: &LockInSpec, checks: &[Box<dyn CheckSet>], dir: &Path, rows: &[TrialRow]) -> Result<()> {
+    table::write_all(&dir.join("trials.csv"), &table::struct_header::<TrialRow>(), rows)?;
+    report::write_outputs(dir, spec, checks, rows)
+}

@@ -1,0 +1,381 @@
+//! A `lock-in` experiment file: its keys as written ([`LockInFile`]) and
+//! checked ([`LockInSpec`]), and how `--quick` shrinks it.
+
+use crate::spec::{positive, Header, Parsed, PosesFile, PosesSpec, StoredMap, WorldSpec};
+use anyhow::{bail, Context, Result};
+use estimators::{CriterionKind, DropoutPolicy, EstimatorConfig};
+use serde::{Deserialize, Serialize};
+use terrain_sim::TerrainSpec;
+
+/// Offset directions as written: N evenly spaced, or `"random"`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum DirectionsFile {
+    /// N evenly spaced directions starting at +x.
+    Even(usize),
+    /// `"random"`.
+    Random(String),
+}
+
+/// A rectangular grid of offsets: from `min_in` to `max_in` by `step_in`, on both axes.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OffsetGrid {
+    /// Smallest offset component, inches.
+    pub min_in: f64,
+    /// Largest offset component, inches.
+    pub max_in: f64,
+    /// Spacing, inches.
+    pub step_in: f64,
+}
+
+/// Estimators as written: `"all"`, one name, or a list of names,
+/// `name:key=value` strings or tables (with an optional `label`).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum EstimatorsFile {
+    /// `"all"` (every registered estimator `all` includes) or one name.
+    One(String),
+    /// A list.
+    List(Vec<toml::Value>),
+}
+
+/// The keys of a lock-in file (besides the header), as written.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LockInFile {
+    /// Terrains (names as `--terrain` takes them).
+    #[serde(default = "thesis_list")]
+    pub terrains: Vec<Parsed<TerrainSpec>>,
+    /// Stored map: `truth` or `built:N`.
+    #[serde(default = "truth")]
+    pub map: Parsed<StoredMap>,
+    /// True poses.
+    #[serde(default)]
+    pub poses: PosesFile,
+    /// Scanner and noise.
+    #[serde(default)]
+    pub world: WorldSpec,
+    /// Criterion.
+    #[serde(default)]
+    pub criterion: CriterionKind,
+    /// Dropout policy of the range criterion.
+    #[serde(default)]
+    pub dropouts: DropoutPolicy,
+    /// Assumed INS sigmas, inches.
+    pub sigmas_in: Vec<f64>,
+    /// Offset magnitudes, inches (with `directions`).
+    #[serde(default)]
+    pub offsets_in: Vec<f64>,
+    /// Offset directions (default 8 evenly spaced).
+    #[serde(default = "eight")]
+    pub directions: DirectionsFile,
+    /// Offsets on a grid.
+    #[serde(default)]
+    pub offset_grid: Option<OffsetGrid>,
+    /// Explicit offsets `[[dx, dy], ...]`, inches.
+    #[serde(default)]
+    pub offsets_xy_in: Vec<[f64; 2]>,
+    /// Extra trials per axis point at the reference pose.
+    #[serde(default)]
+    pub reference_trials: usize,
+    /// Estimators.
+    pub estimators: EstimatorsFile,
+    /// Frames per trial.
+    #[serde(default = "one_u32")]
+    pub scans: u32,
+    /// Trials per axis point.
+    pub trials: usize,
+    /// Lock-in tolerance on each axis, inches.
+    #[serde(default = "three")]
+    pub tolerance_in: f64,
+}
+
+fn thesis_list() -> Vec<Parsed<TerrainSpec>> {
+    vec![Parsed { text: "thesis".into(), value: TerrainSpec::default() }]
+}
+fn truth() -> Parsed<StoredMap> {
+    Parsed { text: "truth".into(), value: StoredMap::Truth }
+}
+fn eight() -> DirectionsFile {
+    DirectionsFile::Even(8)
+}
+fn one_u32() -> u32 {
+    1
+}
+fn three() -> f64 {
+    3.0
+}
+
+/// Offset directions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Directions {
+    /// N evenly spaced directions starting at +x; trial r uses direction r mod N.
+    Even(usize),
+    /// One uniform draw per trial from its seed.
+    Random,
+}
+
+/// The starting offsets of a sweep.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Offsets {
+    /// Magnitudes, inches, in directions.
+    Magnitudes {
+        /// The magnitudes.
+        values: Vec<f64>,
+        /// The directions.
+        directions: Directions,
+    },
+    /// A rectangular grid of `[dx, dy]`.
+    Grid(OffsetGrid),
+    /// Listed `[dx, dy]` points.
+    Points(Vec<[f64; 2]>),
+}
+
+/// One estimator of the sweep, with the label its rows carry.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EstimatorChoice {
+    /// The label (the name, or a table's `label`); unique in the experiment.
+    pub label: String,
+    /// The validated configuration.
+    pub config: EstimatorConfig,
+}
+
+/// A checked lock-in experiment.
+#[derive(Debug, Clone)]
+pub struct LockInSpec {
+    /// Name, suite, description, seed.
+    pub header: Header,
+    /// Terrains, with the text each was named by.
+    pub terrains: Vec<Parsed<TerrainSpec>>,
+    /// The stored map.
+    pub map: StoredMap,
+    /// True poses.
+    pub poses: PosesSpec,
+    /// Scanner and noise.
+    pub world: WorldSpec,
+    /// Criterion.
+    pub criterion: CriterionKind,
+    /// Dropout policy of the range criterion.
+    pub dropouts: DropoutPolicy,
+    /// Assumed INS sigmas, inches.
+    pub sigmas_in: Vec<f64>,
+    /// Starting offsets.
+    pub offsets: Offsets,
+    /// Extra trials per axis point at the reference pose, after `trials`.
+    pub reference_trials: usize,
+    /// Estimators with their labels.
+    pub estimators: Vec<EstimatorChoice>,
+    /// Frames per trial; each search starts from the last estimate.
+    pub scans: u32,
+    /// Trials per axis point.
+    pub trials: usize,
+    /// Lock-in tolerance on each axis, inches.
+    pub tolerance_in: f64,
+}
+
+impl LockInFile {
+    /// Checks every value; returns the checked experiment.
+    pub fn check(self, header: Header) -> Result<LockInSpec> {
+        if self.terrains.is_empty() {
+            bail!("`terrains` is empty: give at least one terrain");
+        }
+        if self.sigmas_in.is_empty() {
+            bail!("`sigmas_in` is empty: give at least one sigma");
+        }
+        for s in &self.sigmas_in {
+            positive("sigmas_in", *s)?;
+        }
+        let ways = usize::from(self.offset_grid.is_some())
+            + usize::from(!self.offsets_in.is_empty())
+            + usize::from(!self.offsets_xy_in.is_empty());
+        if ways > 1 {
+            bail!("give one of `offsets_in` (with `directions`), `offset_grid` and `offsets_xy_in`, not several");
+        }
+        for o in &self.offsets_xy_in {
+            if !o.iter().all(|v| v.is_finite()) {
+                bail!("`offsets_xy_in`: {o:?} must be two finite numbers of inches");
+            }
+        }
+        let offsets = match (self.offset_grid, self.offsets_in.is_empty()) {
+            (None, true) if self.offsets_xy_in.is_empty() => {
+                bail!("`offsets_in` is empty: give offset magnitudes, an `offset_grid` or `offsets_xy_in`")
+            }
+            (None, true) => Offsets::Points(self.offsets_xy_in.clone()),
+            (Some(_), false) => unreachable!("checked above"),
+            (Some(g), true) => {
+                positive("offset_grid.step_in", g.step_in)?;
+                if !(g.min_in.is_finite() && g.max_in.is_finite() && g.min_in <= g.max_in) {
+                    bail!("`offset_grid`: need finite min_in <= max_in, got {} and {}", g.min_in, g.max_in);
+                }
+                if ((g.max_in - g.min_in) / g.step_in) > 400.0 {
+                    bail!("`offset_grid`: at most 401 x 401 points");
+                }
+                Offsets::Grid(g)
+            }
+            (None, false) => {
+                for o in &self.offsets_in {
+                    if !(o.is_finite() && *o >= 0.0) {
+                        bail!("`offsets_in` = {o}: must be a non-negative finite number of inches");
+                    }
+                }
+                let directions = match &self.directions {
+                    DirectionsFile::Even(0) => bail!("`directions` = 0: must be at least 1 (or \"random\")"),
+                    DirectionsFile::Even(n) => Directions::Even(*n),
+                    DirectionsFile::Random(s) if s == "random" => Directions::Random,
+                    DirectionsFile::Random(s) => bail!("`directions` = {s:?}: must be a count or \"random\""),
+                };
+                Offsets::Magnitudes { values: self.offsets_in.clone(), directions }
+            }
+        };
+        if self.trials == 0 {
+            bail!("`trials` = 0: must be at least 1");
+        }
+        if self.scans == 0 || self.scans > 1000 {
+            bail!("`scans` = {}: must be in 1..=1000", self.scans);
+        }
+        if !(self.tolerance_in.is_finite() && self.tolerance_in >= 0.0) {
+            bail!("`tolerance_in` = {}: must be a non-negative number of inches", self.tolerance_in);
+        }
+        let estimators = estimator_choices(&self.estimators)?;
+        for e in &estimators {
+            e.config.build().with_context(|| format!("`estimators`: `{}`", e.label))?;
+        }
+        let poses = self.poses.check()?;
+        if self.reference_trials > 0 && poses == PosesSpec::Reference {
+            bail!(
+                "`reference_trials` adds reference-pose trials to sampled or listed `poses`; with poses = \"reference\" use `trials`"
+            );
+        }
+        Ok(LockInSpec {
+            header,
+            terrains: self.terrains,
+            map: self.map.value,
+            poses,
+            world: self.world,
+            criterion: self.criterion,
+            dropouts: self.dropouts,
+            sigmas_in: self.sigmas_in,
+            offsets,
+            reference_trials: self.reference_trials,
+            estimators,
+            scans: self.scans,
+            trials: self.trials,
+            tolerance_in: self.tolerance_in,
+        })
+    }
+}
+
+/// The estimators with their labels (a table may carry `label = "..."` to
+/// tell two configurations of one kind apart). Labels must be unique.
+fn estimator_choices(e: &EstimatorsFile) -> Result<Vec<EstimatorChoice>> {
+    let choice = |label: String, config: EstimatorConfig| EstimatorChoice { label, config };
+    let out: Vec<EstimatorChoice> = match e {
+        EstimatorsFile::One(s) if s == "all" => {
+            estimators::all_defaults().into_iter().map(|c| choice(c.name().to_string(), c)).collect()
+        }
+        EstimatorsFile::One(s) => {
+            let c = EstimatorConfig::parse(s).context("`estimators`")?;
+            vec![choice(c.name().to_string(), c)]
+        }
+        EstimatorsFile::List(list) => {
+            if list.is_empty() {
+                bail!("`estimators` is empty: give \"all\" or a list");
+            }
+            list.iter()
+                .map(|v| match v {
+                    toml::Value::String(s) => Ok(choice(s.clone(), EstimatorConfig::parse(s).context("`estimators`")?)),
+                    toml::Value::Table(t) => {
+                        let mut t = t.clone();
+                        let label = t.remove("label").and_then(|l| l.as_str().map(String::from));
+                        let c = EstimatorConfig::from_toml_table(t).context("`estimators`")?;
+                        Ok(choice(label.unwrap_or_else(|| c.name().to_string()), c))
+                    }
+                    other => bail!("`estimators`: {other} is neither a name nor a table"),
+                })
+                .collect::<Result<_>>()?
+        }
+    };
+    let mut seen = std::collections::BTreeSet::new();
+    for c in &out {
+        if !seen.insert(c.label.clone()) {
+            bail!("`estimators`: `{}` appears twice; give one a `label`", c.label);
+        }
+    }
+    Ok(out)
+}
+
+impl LockInSpec {
+    /// Whether offsets are given as `[dx, dy]` points (a grid or a list).
+    pub fn xy_offsets(&self) -> bool {
+        !matches!(self.offsets, Offsets::Magnitudes { .. })
+    }
+
+    /// Whether offsets are a grid.
+    pub fn grid(&self) -> bool {
+        matches!(self.offsets, Offsets::Grid(_))
+    }
+
+    /// The estimator labels, in experiment order.
+    pub fn labels(&self) -> Vec<&str> {
+        self.estimators.iter().map(|e| e.label.as_str()).collect()
+    }
+
+    /// Shrinks the sweep to a smoke run (`--quick`).
+    ///
+    /// By default: 1 trial per point, at most 2 sigmas (first and last), 3
+    /// offsets (first, middle, last), an offset grid at most 5 x 5 (coarser
+    /// step), 2 directions, 2 sampled poses, 2 scans.
+    ///
+    /// With `keep_axes` (checks select on the axis values) everything they
+    /// select on is kept (sigmas, offsets, directions, scans) so that each
+    /// is measured on the same quantity with fewer samples: at most 4
+    /// sampled poses, one trial per direction and pose pair that remains (at
+    /// most `trials`), at most one reference trial per direction; an offset
+    /// grid is kept whole with one trial per point.
+    pub fn shrink(&mut self, keep_axes: bool) {
+        if keep_axes {
+            self.poses.truncate(4);
+            let n_dir = match self.offsets {
+                Offsets::Magnitudes { directions: Directions::Even(n), .. } => n,
+                _ => 1,
+            };
+            self.trials = self.trials.min(n_dir * self.poses.len()).max(1);
+            self.reference_trials = self.reference_trials.min(n_dir);
+            if self.grid() {
+                self.trials = 1;
+                self.reference_trials = self.reference_trials.min(1);
+            }
+            return;
+        }
+        self.trials = 1;
+        ends_and_middle(&mut self.sigmas_in, 2);
+        match &mut self.offsets {
+            Offsets::Magnitudes { values, directions } => {
+                ends_and_middle(values, 3);
+                if let Directions::Even(n) = directions {
+                    *n = (*n).min(2);
+                }
+            }
+            Offsets::Points(p) => p.truncate(3),
+            Offsets::Grid(g) => {
+                while (g.max_in - g.min_in) / g.step_in > 4.0 + 1e-9 {
+                    g.step_in *= 2.0;
+                }
+            }
+        }
+        if let PosesSpec::Sample { sample, .. } = &mut self.poses {
+            *sample = (*sample).min(2);
+        }
+        self.reference_trials = self.reference_trials.min(1);
+        self.scans = self.scans.min(2);
+    }
+}
+
+fn ends_and_middle(v: &mut Vec<f64>, keep: usize) {
+    if v.len() > keep {
+        let picked: Vec<f64> = (0..keep).map(|i| v[i * (v.len() - 1) / (keep - 1).max(1)]).collect();
+        *v = picked;
+        v.dedup();
+    }
+}

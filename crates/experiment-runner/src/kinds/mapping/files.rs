@@ -1,0 +1,329 @@
+//! The files of a mapping directory: `runs.csv` ([`RunRow`]: every run,
+//! one row per scan), and the first run's walker files (`cells.csv`,
+//! `scans.csv`, `map.csv`, `summary.json`).
+
+use super::walker::{MappingRun, MappingSetup};
+use crate::exec::format;
+use crate::exec::output::write_atomic;
+use anyhow::{anyhow, Context, Result};
+use elevation_map::{ErrorStats, WalkerResult};
+use serde::{Deserialize, Deserializer, Serialize};
+use std::path::Path;
+
+/// The fixed columns of a row of `runs.csv`: one walker run after one scan.
+/// `true_x_in`, `true_y_in` are the run's starting true position;
+/// `raw_sd_in` and `raw_mean_in` are over all scans of the run.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct RunFields {
+    /// The run's noise seed.
+    pub run_seed: u64,
+    /// `reference` (the experiment's `pose`) or `sampled`.
+    pub pose_set: String,
+    /// Pose index within its set.
+    pub pose_index: usize,
+    /// Repeat at the pose.
+    pub repeat: usize,
+    /// Starting true x, inches.
+    #[serde(serialize_with = "format::display")]
+    pub true_x_in: f64,
+    /// Starting true y, inches.
+    #[serde(serialize_with = "format::display")]
+    pub true_y_in: f64,
+    /// Scan number, 1-based.
+    pub scan: usize,
+    /// Believed minus true x after this scan, inches.
+    #[serde(serialize_with = "format::fixed6")]
+    pub believed_dx_in: f64,
+    /// Believed minus true y, inches.
+    #[serde(serialize_with = "format::fixed6")]
+    pub believed_dy_in: f64,
+    /// Norm of the believed position's error, inches.
+    #[serde(serialize_with = "format::fixed6")]
+    pub position_error_in: f64,
+    /// Observed cells of the map.
+    pub map_cells: usize,
+    /// Mean error of the map over observed cells, inches.
+    #[serde(serialize_with = "format::fixed6")]
+    pub map_bias_in: f64,
+    /// Rms error of the map, inches.
+    #[serde(serialize_with = "format::fixed6")]
+    pub map_rms_in: f64,
+    /// Raw altitude scatter over all scans of the run, inches.
+    #[serde(serialize_with = "format::fixed6")]
+    pub raw_sd_in: f64,
+    /// Raw altitude mean error over all scans of the run, inches.
+    #[serde(serialize_with = "format::fixed6")]
+    pub raw_mean_in: f64,
+}
+
+/// A tracked cell's filtered error in a row of `runs.csv` (six decimals; empty while unobserved).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct CellError(#[serde(serialize_with = "format::fixed6_opt")] pub Option<f64>);
+
+/// A row of `runs.csv`: the fixed columns, then one `error_<cell>_in`
+/// column per tracked cell, in the order of `cells`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct RunRow(pub RunFields, pub Vec<CellError>);
+
+/// The `runs.csv` column of a tracked cell's error (`beam61` -> `error_beam61_in`).
+pub fn cell_column(label: &str) -> String {
+    format!("error_{}_in", label.replace(':', "_"))
+}
+
+/// The header of `runs.csv` for tracked cells labelled `cells` (`beam61`, `3:4`).
+pub fn runs_header(cells: &[String]) -> Vec<String> {
+    let mut h = crate::exec::table::struct_header::<RunFields>();
+    h.extend(cells.iter().map(|c| cell_column(c)));
+    h
+}
+
+impl RunRow {
+    /// A run's rows, one per scan.
+    pub fn of_run(run: &MappingRun, r: &WalkerResult) -> Vec<RunRow> {
+        r.scans
+            .iter()
+            .map(|s| {
+                let (dx, dy) = (s.believed_pose.x_in - s.true_pose.x_in, s.believed_pose.y_in - s.true_pose.y_in);
+                let fields = RunFields {
+                    run_seed: run.seed,
+                    pose_set: run.pose_set.to_string(),
+                    pose_index: run.pose_index,
+                    repeat: run.repeat,
+                    true_x_in: run.pose.x_in,
+                    true_y_in: run.pose.y_in,
+                    scan: s.scan,
+                    believed_dx_in: dx,
+                    believed_dy_in: dy,
+                    position_error_in: dx.hypot(dy),
+                    map_cells: s.map_error.count,
+                    map_bias_in: s.map_error.mean_in,
+                    map_rms_in: s.map_error.rms_in,
+                    raw_sd_in: r.raw_scatter.std_in,
+                    raw_mean_in: r.raw_scatter.mean_in,
+                };
+                let cells = r
+                    .tracked
+                    .iter()
+                    .map(|t| {
+                        CellError(
+                            r.samples
+                                .iter()
+                                .find(|x| x.scan == s.scan && x.cell == t.cell)
+                                .and_then(|x| x.filtered_altitude_in.map(|f| f - x.true_altitude_in)),
+                        )
+                    })
+                    .collect();
+                RunRow(fields, cells)
+            })
+            .collect()
+    }
+}
+
+/// Error statistics as `summary.json` writes them.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct StatsDoc {
+    /// Number of errors.
+    pub count: usize,
+    /// Largest absolute error, inches.
+    #[serde(deserialize_with = "nan_if_null")]
+    pub max_abs_in: f64,
+    /// Mean error, inches.
+    #[serde(deserialize_with = "nan_if_null")]
+    pub mean_in: f64,
+    /// Root mean square, inches.
+    #[serde(deserialize_with = "nan_if_null")]
+    pub rms_in: f64,
+    /// Sample standard deviation, inches.
+    #[serde(deserialize_with = "nan_if_null")]
+    pub std_in: f64,
+}
+
+impl From<&ErrorStats> for StatsDoc {
+    fn from(s: &ErrorStats) -> Self {
+        StatsDoc { count: s.count, max_abs_in: s.max_abs_in, mean_in: s.mean_in, rms_in: s.rms_in, std_in: s.std_in }
+    }
+}
+
+/// The map's error over observed cells.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct MapErrorDoc {
+    /// Mean error (the bias), inches.
+    #[serde(deserialize_with = "nan_if_null")]
+    pub bias_in: f64,
+    /// Largest absolute error, inches.
+    #[serde(deserialize_with = "nan_if_null")]
+    pub max_abs_in: f64,
+    /// Mean error, inches (equals `bias_in`).
+    #[serde(deserialize_with = "nan_if_null")]
+    pub mean_in: f64,
+    /// Observed cells.
+    pub observed_cells: usize,
+    /// Rms error, inches.
+    #[serde(deserialize_with = "nan_if_null")]
+    pub rms_in: f64,
+}
+
+/// A tracked cell at the end of the first run.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct TrackedDoc {
+    /// Beam azimuth, degrees (tracked beams).
+    pub azimuth_deg: Option<f64>,
+    /// Beam number, 1-based (tracked beams).
+    pub beam: Option<usize>,
+    /// Cell label.
+    pub cell: String,
+    /// Column.
+    pub col: usize,
+    /// Measurements fused into the cell.
+    pub count: u64,
+    /// Beam elevation, degrees (tracked beams).
+    pub elevation_deg: Option<f64>,
+    /// Filtered altitude, inches.
+    pub final_altitude_in: Option<f64>,
+    /// Filtered minus true altitude, inches.
+    pub final_error_in: Option<f64>,
+    /// Filter variance, square inches.
+    pub final_variance_in2: Option<f64>,
+    /// Raw error statistics.
+    pub raw_error: StatsDoc,
+    /// Row.
+    pub row: usize,
+    /// True altitude, inches.
+    #[serde(deserialize_with = "nan_if_null")]
+    pub true_altitude_in: f64,
+}
+
+/// The correction as `summary.json` records it.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct CorrectionDoc {
+    /// Criterion name.
+    pub criterion: String,
+    /// Estimator name.
+    pub estimator: String,
+    /// The estimator's configuration.
+    pub params: serde_json::Value,
+    /// Assumed INS sigma, inches.
+    pub sigma_in: f64,
+}
+
+/// `summary.json`: the first run of a walker directory. Fields are in
+/// alphabetical order, as the file lists them.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct WalkerSummary {
+    /// The correction, if any.
+    pub correction: Option<CorrectionDoc>,
+    /// The believed position after the last scan.
+    pub final_believed_position: Option<[f64; 2]>,
+    /// The true position after the last scan.
+    pub final_true_position: Option<[f64; 2]>,
+    /// The gate in sigmas (`null` = off).
+    pub gate_sigma: Option<f64>,
+    /// INS error, inches.
+    pub ins_offset_in: [f64; 2],
+    /// The map's error over observed cells.
+    pub map_error: MapErrorDoc,
+    /// Noise model.
+    pub noise: String,
+    /// Scan pattern.
+    pub pattern: String,
+    /// The first true pose: x, y, z, azimuth, elevation, roll.
+    pub pose: [f64; 6],
+    /// Ranging method.
+    pub ranging: String,
+    /// Raw altitude error over all beams and scans.
+    pub raw_altitude_error: StatsDoc,
+    /// Scans.
+    pub scans: usize,
+    /// Noise seed.
+    pub seed: u64,
+    /// True displacement per scan, inches.
+    pub step_in: [f64; 2],
+    /// Terrain name.
+    pub terrain: String,
+    /// Tracked cells at the end.
+    pub tracked: Vec<TrackedDoc>,
+    /// Variance model.
+    pub variance: String,
+}
+
+fn nan_if_null<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
+impl WalkerSummary {
+    /// The summary of a walker's first run.
+    pub fn new(setup: &MappingSetup, result: &WalkerResult) -> Self {
+        let w = &setup.walker;
+        let p = &w.true_pose;
+        WalkerSummary {
+            correction: setup.correction.as_ref().map(|c| CorrectionDoc {
+                criterion: c.spec.criterion.name().to_string(),
+                estimator: c.spec.estimator.name().to_string(),
+                params: serde_json::to_value(&c.spec.estimator).unwrap_or(serde_json::Value::Null),
+                sigma_in: c.spec.sigma_in,
+            }),
+            final_believed_position: result.scans.last().map(|s| [s.believed_pose.x_in, s.believed_pose.y_in]),
+            final_true_position: result.scans.last().map(|s| [s.true_pose.x_in, s.true_pose.y_in]),
+            gate_sigma: setup.gate,
+            ins_offset_in: w.ins_offset_in,
+            map_error: MapErrorDoc {
+                bias_in: result.map_error.mean_in,
+                max_abs_in: result.map_error.max_abs_in,
+                mean_in: result.map_error.mean_in,
+                observed_cells: result.map_error.count,
+                rms_in: result.map_error.rms_in,
+            },
+            noise: w.noise.kind.name().to_string(),
+            pattern: w.pattern.clone(),
+            pose: [p.x_in, p.y_in, p.z_in, p.azimuth_deg, p.elevation_deg, p.roll_deg],
+            ranging: w.ranging.name().to_string(),
+            raw_altitude_error: (&result.raw_scatter).into(),
+            scans: w.scans,
+            seed: w.seed,
+            step_in: w.step_in,
+            terrain: setup.truth.name().to_string(),
+            tracked: result
+                .tracked
+                .iter()
+                .map(|t| TrackedDoc {
+                    azimuth_deg: t.azimuth_deg,
+                    beam: t.beam,
+                    cell: t.cell.clone(),
+                    col: t.col,
+                    count: t.count as u64,
+                    elevation_deg: t.elevation_deg,
+                    final_altitude_in: t.final_altitude_in,
+                    final_error_in: t.final_error_in,
+                    final_variance_in2: t.final_variance_in2,
+                    raw_error: (&t.raw).into(),
+                    row: t.row,
+                    true_altitude_in: t.true_altitude_in,
+                })
+                .collect(),
+            variance: setup.variance.name().to_string(),
+        }
+    }
+
+    /// Reads `dir/summary.json`.
+    pub fn read(dir: &Path) -> Result<Self> {
+        let path = dir.join("summary.json");
+        let text = std::fs::read_to_string(&path).with_context(|| format!("cannot read {}", path.display()))?;
+        serde_json::from_str(&text).with_context(|| format!("{}: not a walker summary", path.display()))
+    }
+}
+
+/// Writes the first run's walker files into `dir`: `cells.csv`,
+/// `scans.csv`, `map.csv` and `summary.json`, each atomically.
+pub fn write_walker_files(dir: &Path, setup: &MappingSetup, result: &WalkerResult) -> Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let csv = |f: &dyn Fn(&mut Vec<u8>) -> Result<(), elevation_map::ElevationMapError>| -> Result<Vec<u8>> {
+        let mut buf = Vec::new();
+        f(&mut buf).map_err(|e| anyhow!("{e}"))?;
+        Ok(buf)
+    };
+    write_atomic(&dir.join("cells.csv"), &csv(&|b| result.write_tracked_csv(b))?)?;
+    write_atomic(&dir.join("scans.csv"), &csv(&|b| result.write_scans_csv(b))?)?;
+    write_atomic(&dir.join("map.csv"), &csv(&|b| result.map.write_csv(b))?)?;
+    let doc = WalkerSummary::new(setup, result);
+    write_atomic(&dir.join("summary.json"), (serde_json::to_string_pretty(&doc)? + "\n").as_bytes())
+}

@@ -1,0 +1,160 @@
+//! The pictures of a walker directory, drawn from its files alone (plus
+//! the terrain): `cells.png/svg` (the tracked cells against scan, the
+//! thesis's Figures 10-15), `map_error.png/svg` and `map_std.png/svg`.
+
+use anyhow::{Context, Result};
+use driftlock_plots::{palette, ColorMap, HeatMap, LegendPosition, LineChart, Marker, PanelGrid, RefLine, Series};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use terrain_sim::Terrain;
+
+/// One row of `cells.csv`.
+struct CellSample {
+    scan: f64,
+    cell: String,
+    filtered: Option<f64>,
+    variance: Option<f64>,
+    truth: f64,
+    raw: Option<f64>,
+}
+
+fn read_cells(path: &Path) -> Result<Vec<CellSample>> {
+    let mut r = csv::Reader::from_path(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let opt = |s: &str| s.parse::<f64>().ok();
+    let mut out = Vec::new();
+    for rec in r.records() {
+        let rec = rec.with_context(|| format!("{}: bad row", path.display()))?;
+        out.push(CellSample {
+            scan: opt(&rec[0]).unwrap_or(f64::NAN),
+            cell: rec[1].to_string(),
+            filtered: opt(&rec[4]),
+            variance: opt(&rec[5]),
+            truth: opt(&rec[6]).unwrap_or(f64::NAN),
+            raw: opt(&rec[7]),
+        });
+    }
+    Ok(out)
+}
+
+/// `map.csv` as dense altitude and variance grids (`NaN` where unobserved).
+fn read_map(path: &Path, rows: usize, cols: usize) -> Result<(Vec<f64>, Vec<f64>)> {
+    let mut alt = vec![f64::NAN; rows * cols];
+    let mut var = vec![f64::NAN; rows * cols];
+    let mut r = csv::Reader::from_path(path).with_context(|| format!("cannot read {}", path.display()))?;
+    for rec in r.records() {
+        let rec = rec.with_context(|| format!("{}: bad row", path.display()))?;
+        let (row, col): (usize, usize) = (rec[0].parse()?, rec[1].parse()?);
+        if row < rows && col < cols {
+            alt[row * cols + col] = rec[2].parse()?;
+            var[row * cols + col] = rec[3].parse()?;
+        }
+    }
+    Ok((alt, var))
+}
+
+/// Draws `cells.png/svg`, `map_error.png/svg` and `map_std.png/svg` into
+/// `dir` from its `cells.csv` and `map.csv`; returns (file, caption) pairs.
+pub fn draw_walker_plots(dir: &Path, truth: &Terrain, subtitle: &str) -> Result<Vec<(PathBuf, String)>> {
+    let samples = read_cells(&dir.join("cells.csv"))?;
+    let mut by_cell: BTreeMap<usize, (String, Vec<&CellSample>)> = BTreeMap::new();
+    let mut order: Vec<String> = Vec::new();
+    for s in &samples {
+        if !order.contains(&s.cell) {
+            order.push(s.cell.clone());
+        }
+        let i = order.iter().position(|c| c == &s.cell).unwrap_or(0);
+        by_cell.entry(i).or_insert_with(|| (s.cell.clone(), Vec::new())).1.push(s);
+    }
+    let mut out = Vec::new();
+    if !by_cell.is_empty() {
+        let panels: Vec<LineChart> = by_cell
+            .values()
+            .map(|(cell, rows)| {
+                let filtered: Vec<(f64, f64)> = rows.iter().filter_map(|r| r.filtered.map(|f| (r.scan, f))).collect();
+                let sd: Vec<f64> =
+                    rows.iter().filter(|r| r.filtered.is_some()).map(|r| r.variance.unwrap_or(0.0).sqrt()).collect();
+                let lo = filtered.iter().zip(&sd).map(|((_, f), s)| f - s).collect();
+                let hi = filtered.iter().zip(&sd).map(|((_, f), s)| f + s).collect();
+                let raw: Vec<(f64, f64)> = rows.iter().filter_map(|r| r.raw.map(|v| (r.scan, v))).collect();
+                let truth_alt = rows.first().map_or(f64::NAN, |r| r.truth);
+                let label = cell.replace("beam", "beam ");
+                let mut chart = LineChart::new(format!("cell of {label}"))
+                    .x_label("scan")
+                    .y_label("altitude (in)")
+                    .legend(LegendPosition::UpperRight);
+                chart = chart
+                    .series(Series::points("raw measurement", raw).color(palette::SKY_BLUE).marker(Marker::Circle));
+                chart =
+                    chart.series(Series::line("filtered (±1 sd)", filtered).band(lo, hi).color(palette::VERMILLION));
+                if truth_alt.is_finite() {
+                    chart = chart.ref_line(RefLine::horizontal(truth_alt).label("truth"));
+                }
+                chart
+            })
+            .collect();
+        let n = panels.len();
+        let cols = n.min(3);
+        let grid = PanelGrid::new(format!("Filtered altitude against scan\n{subtitle}"), cols)
+            .panels(panels)
+            .size(560 * cols as u32, 440 * n.div_ceil(cols) as u32 + 60);
+        grid.save_png_and_svg(dir.join("cells"))?;
+        out.push((PathBuf::from("cells.png"), "Filtered altitude of the tracked cells against scan, ±1 filter standard deviation, raw measurements as points and the true altitude as a line (the thesis's Figures 10-15)".to_string()));
+    }
+
+    let (alt, var) = read_map(&dir.join("map.csv"), truth.rows(), truth.cols())?;
+    // Crop to the observed cells, with a margin of two cells.
+    let observed: Vec<(usize, usize)> = (0..truth.rows())
+        .flat_map(|r| (0..truth.cols()).map(move |c| (r, c)))
+        .filter(|(r, c)| !alt[r * truth.cols() + c].is_nan())
+        .collect();
+    if observed.is_empty() {
+        return Ok(out);
+    }
+    let r0 = observed.iter().map(|p| p.0).min().unwrap_or(0).saturating_sub(2);
+    let r1 = (observed.iter().map(|p| p.0).max().unwrap_or(0) + 3).min(truth.rows());
+    let c0 = observed.iter().map(|p| p.1).min().unwrap_or(0).saturating_sub(2);
+    let c1 = (observed.iter().map(|p| p.1).max().unwrap_or(0) + 3).min(truth.cols());
+    let (nr, nc) = (r1 - r0, c1 - c0);
+    let crop = |f: &dyn Fn(usize, usize) -> f64| -> Vec<f64> {
+        (r0..r1).flat_map(|r| (c0..c1).map(move |c| (r, c))).map(|(r, c)| f(r, c)).collect()
+    };
+    let err = crop(&|r, c| alt[r * truth.cols() + c] - truth.cell_altitude_raw(r, c));
+    let sd = crop(&|r, c| var[r * truth.cols() + c].sqrt());
+    let cell = truth.cell_in();
+    let (x_min, x_max) = (truth.x0_in() + c0 as f64 * cell, truth.x0_in() + c1 as f64 * cell);
+    let (y_max, y_min) = (truth.y0_in() - r0 as f64 * cell, truth.y0_in() - r1 as f64 * cell);
+    let max_err = err.iter().filter(|v| v.is_finite()).fold(0.0f64, |m, v| m.max(v.abs())).max(1e-6);
+    HeatMap::new(nr, nc, err)
+        .title(format!("Filtered altitude error (map − truth)\n{subtitle}"))
+        .extent(x_min, x_max, y_min, y_max)
+        .rows_top_down(true)
+        .equal_aspect(true)
+        .x_label("x, forward (in)")
+        .y_label("y, right (in)")
+        .colorbar_label("error (in)")
+        .colormap(ColorMap::RdBu)
+        .value_range(-max_err, max_err)
+        .size(1100, 900)
+        .save_png_and_svg(dir.join("map_error"))?;
+    out.push((
+        PathBuf::from("map_error.png"),
+        "Altitude error of the filtered map against the truth over the observed cells (grey: never observed)"
+            .to_string(),
+    ));
+    HeatMap::new(nr, nc, sd)
+        .title(format!("Filter standard deviation\n{subtitle}"))
+        .extent(x_min, x_max, y_min, y_max)
+        .rows_top_down(true)
+        .equal_aspect(true)
+        .x_label("x, forward (in)")
+        .y_label("y, right (in)")
+        .colorbar_label("standard deviation (in)")
+        .colormap(ColorMap::Viridis)
+        .size(1100, 900)
+        .save_png_and_svg(dir.join("map_std"))?;
+    out.push((
+        PathBuf::from("map_std.png"),
+        "Standard deviation of the filtered altitude, sqrt(P), over the observed cells".to_string(),
+    ));
+    Ok(out)
+}

@@ -1,0 +1,204 @@
+//! A `mapping` experiment file: its keys as written ([`MappingFile`]) and
+//! checked ([`MappingSpec`]), and how `--quick` shrinks it.
+
+use crate::spec::{pose_from_vec, positive, Header, Parsed, PosesFile, PosesSpec, WorldSpec};
+use anyhow::{bail, Context, Result};
+use elevation_map::{TrackedCell, VarianceModel};
+use estimators::{CriterionKind, DropoutPolicy, EstimatorConfig};
+use serde::Deserialize;
+use terrain_sim::{Pose, TerrainSpec};
+
+/// The keys of a mapping file (besides the header), as written.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MappingFile {
+    /// Terrain.
+    #[serde(default = "thesis")]
+    pub terrain: Parsed<TerrainSpec>,
+    /// True pose `[x, y, z]` or `[x, y, z, az, el, roll]`.
+    #[serde(default = "reference_pose")]
+    pub pose: Vec<f64>,
+    /// Scanner and noise.
+    #[serde(default)]
+    pub world: WorldSpec,
+    /// Number of scans.
+    pub scans: u32,
+    /// Variance model: `listing`, `text`, `propagated`.
+    #[serde(default = "listing")]
+    pub variance: Parsed<VarianceModel>,
+    /// Mahalanobis gate in sigmas: omit for the variance model's preset
+    /// (off for `listing` and `text`, 2.5 for `propagated`), 0 for off.
+    #[serde(default)]
+    pub gate: Option<f64>,
+    /// Tracked cells: `beam:N` or `ROW:COL` (default: the walker's, beams 61, 204 and 336).
+    #[serde(default = "default_cells")]
+    pub cells: Vec<Parsed<TrackedCell>>,
+    /// True displacement per scan `[dx, dy]`, inches (default: stationary).
+    #[serde(default)]
+    pub step_in: [f64; 2],
+    /// INS error `[dx, dy]`, inches.
+    #[serde(default)]
+    pub ins_offset_in: [f64; 2],
+    /// A correction of the believed pose before each fusion.
+    #[serde(default)]
+    pub correction: Option<CorrectionFile>,
+    /// More true poses, run after `pose`.
+    #[serde(default)]
+    pub poses: Option<PosesFile>,
+    /// Runs per pose, each with its own noise seed (default 1).
+    #[serde(default = "one_usize")]
+    pub repeats: usize,
+}
+
+fn thesis() -> Parsed<TerrainSpec> {
+    Parsed { text: "thesis".into(), value: TerrainSpec::default() }
+}
+fn reference_pose() -> Vec<f64> {
+    let p = Pose::reference();
+    vec![p.x_in, p.y_in, p.z_in]
+}
+fn listing() -> Parsed<VarianceModel> {
+    Parsed { text: "listing".into(), value: VarianceModel::Listing }
+}
+fn default_cells() -> Vec<Parsed<TrackedCell>> {
+    let text = |c: &TrackedCell| match c {
+        TrackedCell::Beam(n) => format!("beam:{n}"),
+        other => other.to_string(),
+    };
+    TrackedCell::thesis_defaults().into_iter().map(|c| Parsed { text: text(&c), value: c }).collect()
+}
+fn one_usize() -> usize {
+    1
+}
+
+/// `correction = { ... }` as written.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CorrectionFile {
+    /// Estimator (`name` or `name:key=value,...`).
+    pub estimator: Parsed<EstimatorConfig>,
+    /// Assumed INS sigma, inches.
+    pub sigma_in: f64,
+    /// Criterion.
+    #[serde(default)]
+    pub criterion: CriterionKind,
+    /// Dropout policy of the range criterion.
+    #[serde(default)]
+    pub dropouts: DropoutPolicy,
+}
+
+/// The estimator that corrects the believed pose before each fusion: a
+/// tracker started at the first INS pose, each frame's motion the true
+/// displacement per scan, matched against the pre-stored map (the terrain).
+#[derive(Debug, Clone)]
+pub struct CorrectionSpec {
+    /// The estimator.
+    pub estimator: EstimatorConfig,
+    /// Assumed INS sigma, inches.
+    pub sigma_in: f64,
+    /// Criterion.
+    pub criterion: CriterionKind,
+    /// Dropout policy of the range criterion.
+    pub dropouts: DropoutPolicy,
+}
+
+/// A checked mapping experiment.
+#[derive(Debug, Clone)]
+pub struct MappingSpec {
+    /// Name, suite, description, seed.
+    pub header: Header,
+    /// Terrain, with its text.
+    pub terrain: Parsed<TerrainSpec>,
+    /// The first run's true pose.
+    pub pose: Pose,
+    /// Scanner and noise.
+    pub world: WorldSpec,
+    /// Scans per run.
+    pub scans: u32,
+    /// Variance model.
+    pub variance: VarianceModel,
+    /// Gate override in sigmas (`None`: the model's preset; 0: off).
+    pub gate: Option<f64>,
+    /// Tracked cells, with their text.
+    pub cells: Vec<Parsed<TrackedCell>>,
+    /// True displacement per scan.
+    pub step_in: [f64; 2],
+    /// INS error.
+    pub ins_offset_in: [f64; 2],
+    /// Pose correction before fusion.
+    pub correction: Option<CorrectionSpec>,
+    /// More true poses after `pose`.
+    pub poses: Option<PosesSpec>,
+    /// Runs per pose.
+    pub repeats: usize,
+}
+
+impl MappingFile {
+    /// Checks every value; returns the checked experiment.
+    pub fn check(self, header: Header) -> Result<MappingSpec> {
+        let pose = pose_from_vec(&self.pose).context("`pose`")?;
+        if self.scans == 0 || self.scans > 10_000 {
+            bail!("`scans` = {}: must be in 1..=10000", self.scans);
+        }
+        if let Some(g) = self.gate {
+            if !(g.is_finite() && g >= 0.0) {
+                bail!("`gate` = {g}: must be a non-negative number of sigmas (0 = off)");
+            }
+        }
+        if self.step_in.iter().chain(&self.ins_offset_in).any(|v| !v.is_finite()) {
+            bail!("`step_in` and `ins_offset_in` must be finite");
+        }
+        let correction = match self.correction {
+            None => None,
+            Some(c) => {
+                positive("correction.sigma_in", c.sigma_in)?;
+                Some(CorrectionSpec {
+                    estimator: c.estimator.value,
+                    sigma_in: c.sigma_in,
+                    criterion: c.criterion,
+                    dropouts: c.dropouts,
+                })
+            }
+        };
+        if self.repeats == 0 || self.repeats > 10_000 {
+            bail!("`repeats` = {}: must be in 1..=10000", self.repeats);
+        }
+        let poses = self.poses.as_ref().map(PosesFile::check).transpose()?;
+        Ok(MappingSpec {
+            header,
+            terrain: self.terrain,
+            pose,
+            world: self.world,
+            scans: self.scans,
+            variance: self.variance.value,
+            gate: self.gate,
+            cells: self.cells,
+            step_in: self.step_in,
+            ins_offset_in: self.ins_offset_in,
+            correction,
+            poses,
+            repeats: self.repeats,
+        })
+    }
+}
+
+impl MappingSpec {
+    /// Shrinks to a smoke run (`--quick`): at most 4 scans; with `keep_axes`
+    /// (checks select on the runs) the scans are kept and at most 4 sampled
+    /// poses and 2 repeats run instead.
+    pub fn shrink(&mut self, keep_axes: bool) {
+        if keep_axes {
+            if let Some(p) = &mut self.poses {
+                p.truncate(4);
+            }
+            self.repeats = self.repeats.min(2);
+        } else {
+            self.scans = self.scans.min(4);
+        }
+    }
+
+    /// The tracked cells.
+    pub fn tracked(&self) -> Vec<TrackedCell> {
+        self.cells.iter().map(|c| c.value).collect()
+    }
+}

@@ -1,0 +1,163 @@
+//! The walker of a mapping experiment (and of `driftlock map`): set up from
+//! the spec, optionally correcting its pose with a tracker before each
+//! fusion, and its runs (the first pose, then the sampled or listed ones,
+//! each repeated).
+
+use super::spec::{CorrectionSpec, MappingSpec};
+use crate::seeds::mix_seed;
+use crate::world::{map_params, walker_config};
+use anyhow::{anyhow, Result};
+use elevation_map::{run_walker, try_run_walker_with, TrackedCell, VarianceModel, WalkerConfig, WalkerResult};
+use estimators::{Estimator, FrameInput};
+use terrain_sim::{Pose, RangeNoise, Scanner, Terrain};
+
+/// The estimator that corrects a walker's pose before each fusion.
+pub struct Correction {
+    /// What the experiment asked for.
+    pub spec: CorrectionSpec,
+    /// The built estimator.
+    pub estimator: Box<dyn Estimator>,
+}
+
+/// A walker, fully built.
+pub struct MappingSetup {
+    /// The terrain scanned (and the pre-stored map a correction matches against).
+    pub truth: Terrain,
+    /// The walker of the first run.
+    pub walker: WalkerConfig,
+    /// Pose correction before fusion, if any.
+    pub correction: Option<Correction>,
+    /// The variance model.
+    pub variance: VarianceModel,
+    /// The gate in sigmas (`None` = off).
+    pub gate: Option<f64>,
+}
+
+impl MappingSetup {
+    /// A walker from its parts, checked.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        truth: Terrain,
+        scanner: &Scanner,
+        noise: RangeNoise,
+        pose: Pose,
+        scans: usize,
+        variance: VarianceModel,
+        gate: Option<f64>,
+        cells: &[TrackedCell],
+        seed: u64,
+    ) -> Result<Self> {
+        let map = map_params(variance, gate)?;
+        let gate = map.check_ref().map_err(|e| anyhow!("{e}"))?.gate_sigma();
+        let walker = walker_config(scanner, noise, pose, scans, map, cells, seed)?;
+        Ok(MappingSetup { truth, walker, correction: None, variance, gate })
+    }
+
+    /// A mapping experiment's walker; the tracked cells and the pose are
+    /// checked against the terrain (a one-scan dry run) before anything is written.
+    pub fn from_spec(c: &MappingSpec) -> Result<Self> {
+        let truth = c.terrain.value.build()?;
+        let scanner = c.world.scanner();
+        let mut setup = MappingSetup::new(
+            truth,
+            &scanner,
+            c.world.noise(),
+            c.pose,
+            c.scans as usize,
+            c.variance,
+            c.gate,
+            &c.tracked(),
+            c.header.seed,
+        )?;
+        setup.walker.step_in = c.step_in;
+        setup.walker.ins_offset_in = c.ins_offset_in;
+        if let Some(k) = &c.correction {
+            let estimator = k.estimator.build().map_err(|e| anyhow!("`correction.estimator`: {e}"))?;
+            setup.correction = Some(Correction { spec: k.clone(), estimator });
+        }
+        let dry = WalkerConfig { scans: 1, ..setup.walker.clone() };
+        run_walker(&dry, &setup.truth).map_err(|e| anyhow!("{e}"))?;
+        Ok(setup)
+    }
+
+    /// Runs the first run's walker.
+    pub fn run(&self) -> Result<WalkerResult> {
+        self.run_walker(&self.walker)
+    }
+
+    /// Runs this setup's walker from another true pose with another seed.
+    pub fn run_at(&self, pose: Pose, seed: u64) -> Result<WalkerResult> {
+        let walker = WalkerConfig { true_pose: pose, seed, ..self.walker.clone() };
+        self.run_walker(&walker)
+    }
+
+    /// Believing the INS pose, or the correction's estimate: a tracker
+    /// started at the first INS position, each frame's motion the true step
+    /// per scan, frame k's seed `mix_seed(walker seed, k)`.
+    fn run_walker(&self, walker: &WalkerConfig) -> Result<WalkerResult> {
+        let result = match &self.correction {
+            None => run_walker(walker, &self.truth),
+            Some(corr) => {
+                let mut tracker = None;
+                let step = walker.step_in;
+                let seed = walker.seed;
+                try_run_walker_with(walker, &self.truth, |ctx| {
+                    let tracker = tracker.get_or_insert_with(|| {
+                        corr.estimator.tracker([ctx.ins_pose.x_in, ctx.ins_pose.y_in], corr.spec.sigma_in)
+                    });
+                    let motion_in = if ctx.frame_index == 0 { [0.0, 0.0] } else { step };
+                    // The attitude is known; rays are relative to the position.
+                    let prepared = ctx.scanner.prepare(&ctx.ins_pose);
+                    let criterion = corr.spec.criterion.build(
+                        &self.truth,
+                        &prepared,
+                        ctx.ranges,
+                        ctx.ins_pose.z_in,
+                        corr.spec.dropouts,
+                    );
+                    let frame =
+                        FrameInput { criterion: criterion.as_ref(), motion_in, seed: mix_seed(seed, ctx.frame_index) };
+                    tracker.update(&frame)?;
+                    let p = tracker.position();
+                    Ok::<_, estimators::EstimatorError>(ctx.ins_pose.with_xy(p[0], p[1]))
+                })
+            }
+        };
+        result.map_err(|e| anyhow!("{e}"))
+    }
+}
+
+/// One walker run of a mapping experiment.
+#[derive(Debug, Clone)]
+pub struct MappingRun {
+    /// `reference` (the experiment's `pose`) or `sampled` (from `poses`).
+    pub pose_set: &'static str,
+    /// Index within its set.
+    pub pose_index: usize,
+    /// The true pose.
+    pub pose: Pose,
+    /// Repeat at this pose.
+    pub repeat: usize,
+    /// The run's seed (run 0 keeps the experiment seed).
+    pub seed: u64,
+}
+
+/// The runs: `pose` x `repeats`, then each of `poses` x `repeats`.
+pub fn mapping_runs(c: &MappingSpec, setup: &MappingSetup) -> Result<Vec<MappingRun>> {
+    let scanner = c.world.scanner();
+    let mut sets: Vec<(&'static str, Vec<Pose>)> = vec![("reference", vec![setup.walker.true_pose])];
+    if let Some(p) = &c.poses {
+        sets.push(("sampled", p.on(&setup.truth, &scanner, 0)?));
+    }
+    let mut runs = Vec::new();
+    for (set, poses) in sets {
+        for (pi, pose) in poses.into_iter().enumerate() {
+            for repeat in 0..c.repeats {
+                let i = runs.len() as u64;
+                let seed = if i == 0 { c.header.seed } else { mix_seed(c.header.seed, i) };
+                runs.push(MappingRun { pose_set: set, pose_index: pi, pose, repeat, seed });
+            }
+        }
+    }
+    Ok(runs)
+}

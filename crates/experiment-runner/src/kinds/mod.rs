@@ -1,0 +1,218 @@
+//! The experiment kinds, one module each, and the one list of them.
+//!
+//! A kind is a module with a spec type (its keys of an experiment file,
+//! checked), a plan that implements [`crate::exec::ExperimentKind`] (its
+//! units of work, how a unit becomes rows, what it writes at the end), and
+//! `redraw` / `write_merged` for `driftlock plot` and `driftlock merge`.
+//! Adding a kind is its module plus one line in `kinds!` below.
+
+pub mod checks;
+pub mod lockin;
+pub mod mapping;
+
+use crate::exec::{execute, output, table, ExperimentKind, RunHead, RunOptions};
+use crate::spec::{self, Header};
+use anyhow::{Context, Result};
+use checks::{CheckSet, Checks};
+use std::path::{Path, PathBuf};
+
+macro_rules! kinds {
+    ($( $variant:ident($module:ident, $file:ty => $spec:ty, $plan:ident) = $name:literal; )+) => {
+        /// Every kind name, in list order.
+        pub const KIND_NAMES: &[&str] = &[$($name),+];
+
+        /// A checked experiment of any kind.
+        #[derive(Debug, Clone)]
+        pub enum Experiment {
+            $(
+                #[doc = concat!("`kind = \"", $name, "\"`.")]
+                $variant($spec),
+            )+
+        }
+
+        impl Experiment {
+            /// Reads the kind's keys into its checked spec.
+            fn from_parts(parts: spec::FileParts, source: &str) -> Result<Experiment> {
+                let spec::FileParts { kind, header, table, .. } = parts;
+                match kind.as_str() {
+                    $(
+                        $name => {
+                            let file: $file = spec::kind_table(table, source)?;
+                            header.validate().with_context(|| source.to_string())?;
+                            Ok(Experiment::$variant(file.check(header).with_context(|| source.to_string())?))
+                        }
+                    )+
+                    other => unreachable!("kind {other} was checked by spec::split"),
+                }
+            }
+
+            /// The header.
+            pub fn header(&self) -> &Header {
+                match self {
+                    $( Experiment::$variant(s) => &s.header, )+
+                }
+            }
+
+            /// The kind's name.
+            pub fn kind(&self) -> &'static str {
+                match self {
+                    $( Experiment::$variant(_) => $name, )+
+                }
+            }
+
+            /// Shrinks to a smoke run (`--quick`).
+            pub fn shrink(&mut self, keep_axes: bool) {
+                match self {
+                    $( Experiment::$variant(s) => s.shrink(keep_axes), )+
+                }
+            }
+        }
+
+        impl Loaded {
+            /// Builds the plan: terrains, poses, maps, estimators and the
+            /// units of work, everything checked, before any output.
+            pub fn plan(&self) -> Result<Plan<'_>> {
+                let runner: Box<dyn PlanRunner + '_> = match &self.experiment {
+                    $( Experiment::$variant(s) => Box::new($module::$plan::new(s, &self.checks).with_context(|| self.source.clone())?), )+
+                };
+                Ok(Plan { loaded: self, runner })
+            }
+
+            /// Redraws an experiment directory from its files.
+            pub fn redraw(&self, dir: &Path) -> Result<()> {
+                match &self.experiment {
+                    $( Experiment::$variant(s) => $module::redraw(s, &self.checks, dir), )+
+                }
+            }
+
+            /// Merges shard directories into `out`; returns the units merged.
+            pub fn merge(&self, dirs: &[PathBuf], out: &Path) -> Result<u64> {
+                match &self.experiment {
+                    $( Experiment::$variant(s) => {
+                        let plan = $module::$plan::new(s, &self.checks)?;
+                        let rows = merged_rows(&plan, dirs)?;
+                        std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+                        let units = crate::exec::complete_units(&plan, rows.clone()).len() as u64;
+                        $module::write_merged(s, &self.checks, out, &rows)?;
+                        Ok(units)
+                    } )+
+                }
+            }
+        }
+    };
+}
+
+kinds! {
+    LockIn(lockin, lockin::LockInFile => lockin::LockInSpec, LockInPlan) = "lock-in";
+    Mapping(mapping, mapping::MappingFile => mapping::MappingSpec, MappingPlan) = "mapping";
+}
+
+/// A plan the executor can run, whatever its kind.
+trait PlanRunner {
+    /// Runs it into `dir`; returns the units run now and the units in all.
+    fn execute(&self, head: &RunHead<'_>, dir: &Path, opts: &RunOptions) -> Result<(u64, u64)>;
+}
+
+impl<K: ExperimentKind> PlanRunner for K {
+    fn execute(&self, head: &RunHead<'_>, dir: &Path, opts: &RunOptions) -> Result<(u64, u64)> {
+        Ok((execute(self, head, dir, opts)?, self.units()))
+    }
+}
+
+/// The rows of every shard directory, each shard's complete units only; a
+/// unit in two shards is an error.
+fn merged_rows<K: ExperimentKind>(kind: &K, dirs: &[PathBuf]) -> Result<Vec<K::Row>> {
+    let mut all = std::collections::BTreeMap::new();
+    for d in dirs {
+        let rows = table::read_rows(&d.join(kind.table()), &kind.header())?;
+        for (t, r) in crate::exec::complete_units(kind, rows) {
+            if all.insert(t, r).is_some() {
+                anyhow::bail!(
+                    "trial {t} appears in more than one shard ({}); were the same shards given twice?",
+                    d.display()
+                );
+            }
+        }
+    }
+    Ok(all.into_values().flatten().collect())
+}
+
+/// An experiment ready to run: checked, with its checks, its text and where it came from.
+pub struct Loaded {
+    /// The checked experiment (already shrunk with `--quick`).
+    pub experiment: Experiment,
+    /// The checks of the registered extensions whose keys the file uses.
+    pub checks: Vec<Box<dyn CheckSet>>,
+    /// The file's text.
+    pub text: String,
+    /// The file's path, or `<embedded:NAME>`.
+    pub source: String,
+}
+
+impl Loaded {
+    /// Parses and checks experiment text (`source` names it in errors),
+    /// with the extensions `checks`, shrunk when `quick`.
+    pub fn parse(text: &str, source: &str, extensions: &[&dyn Checks], quick: bool) -> Result<Loaded> {
+        let keys: Vec<&str> = extensions.iter().map(|e| e.key()).collect();
+        let parts = spec::split(text, source, KIND_NAMES, &keys)?;
+        let values = parts.extensions.clone();
+        let mut experiment = Experiment::from_parts(parts, source)?;
+        let mut checks = Vec::new();
+        for (key, value) in &values {
+            let ext = extensions.iter().find(|e| e.key() == key).expect("split only sets aside registered keys");
+            checks.push(ext.parse(value, &experiment).with_context(|| source.to_string())?);
+        }
+        if quick {
+            experiment.shrink(checks.iter().any(|c| c.quick_keeps_axes()));
+        }
+        Ok(Loaded { experiment, checks, text: text.to_string(), source: source.to_string() })
+    }
+
+    /// The results directory under `out`: `OUT/[SUITE/]NAME`.
+    pub fn output_dir(&self, out: &Path) -> PathBuf {
+        let h = self.experiment.header();
+        match &h.suite {
+            Some(s) => out.join(s).join(&h.name),
+            None => out.join(&h.name),
+        }
+    }
+}
+
+/// An experiment's plan, built once and handed to the executor.
+pub struct Plan<'a> {
+    loaded: &'a Loaded,
+    runner: Box<dyn PlanRunner + 'a>,
+}
+
+impl Plan<'_> {
+    /// Runs the experiment into its directory under `opts.out`; returns the
+    /// units run now and the units in all.
+    pub fn run(&self, opts: &RunOptions) -> Result<(u64, u64)> {
+        let l = self.loaded;
+        let h = l.experiment.header();
+        let head = RunHead { name: &h.name, kind: l.experiment.kind(), source: &l.source, text: &l.text, seed: h.seed };
+        let dir = l.output_dir(&opts.out);
+        self.runner.execute(&head, &dir, opts).with_context(|| l.source.clone())
+    }
+}
+
+/// Writes `DIR/report.md` for a suite: each extension's section (the
+/// verdict table of claims, say), the list of experiments, then each
+/// experiment's report, in order, with headings demoted, image links
+/// rewritten to point into the experiment's folder and SVG links dropped
+/// (the PNGs are what a reader of the suite report sees).
+pub fn write_suite_report(
+    suite_dir: &Path,
+    title: &str,
+    experiments: &[String],
+    extensions: &[&dyn Checks],
+) -> Result<PathBuf> {
+    let mut out = format!("# Suite `{title}`\n\n");
+    for e in extensions {
+        out += &e.suite_section(suite_dir, experiments)?;
+    }
+    out += &crate::sinks::markdown::suite_body(suite_dir, experiments);
+    let path = suite_dir.join("report.md");
+    output::write_atomic(&path, out.as_bytes())?;
+    Ok(path)
+}

@@ -1,0 +1,142 @@
+//! # thesis
+//!
+//! M. D. Rickenbach, *Correction of Inertial Navigation System Drift Errors
+//! for an Autonomous Land Vehicle Using Optical Radar Terrain Data*, M.S.
+//! thesis, Naval Postgraduate School, 1987, checked against driftlock's
+//! results.
+//!
+//! An experiment file may carry `[[claims]]` tables ([`ClaimConfig`]). After
+//! the run, each claim selects trials (`trials.csv`) or walker runs
+//! (`runs.csv`), computes its metric with a 95% interval and gives a
+//! verdict:
+//!
+//! - a thesis claim is **reproduced** when the point estimate lies within
+//!   `[expect_min, expect_max]`; otherwise **explained** when it carries an
+//!   `explanation` and names the experiments that show it (`explained_by`),
+//!   else **not reproduced** (an `explanation` without `explained_by` is
+//!   shown as a note: a reading of the data, not a demonstration);
+//! - an explanation (`role = "explanation"`), driftlock's own hypothesis for
+//!   a difference, is **confirmed** or **refuted** by the same rule.
+//!
+//! Intervals: Wilson score for rates; a percentile bootstrap (2000
+//! resamples, seeded from the claim id, so reruns are identical) for the
+//! median error and the 50% lock-in radius; Student's t for mapping
+//! claims, over poses: the runs (repeats) at one pose are averaged first,
+//! because they share its terrain, and `n` counts poses. The results go to
+//! `claims.json` of the experiment, and the suite report opens with a table
+//! of them.
+//!
+//! The runner knows nothing of this crate: [`Claims`] implements its
+//! extension hook ([`experiment_runner::kinds::checks::Checks`]) and the
+//! `driftlock` binary registers it.
+#![warn(missing_docs)]
+
+mod evaluate;
+mod results;
+mod schema;
+
+pub use evaluate::{evaluate_lockin, evaluate_mapping, radius50, REFERENCE_XY};
+pub use results::{explanations, read, section, suite_section, table, write, ClaimResult};
+pub use schema::{ClaimConfig, ClaimRole, Metric, PoseSelect};
+
+use anyhow::{bail, Result};
+use experiment_runner::kinds::checks::{CheckSet, Checks, Results};
+use experiment_runner::kinds::Experiment;
+use std::path::Path;
+
+/// The `[[claims]]` extension.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Claims;
+
+/// The claims of one experiment.
+#[derive(Debug, Clone)]
+pub struct ClaimSet {
+    claims: Vec<ClaimConfig>,
+}
+
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ClaimsKey {
+    claims: Vec<ClaimConfig>,
+}
+
+impl Checks for Claims {
+    fn key(&self) -> &'static str {
+        "claims"
+    }
+
+    fn parse(&self, value: &toml::Value, experiment: &Experiment) -> Result<Box<dyn CheckSet>> {
+        let table = toml::Value::Table(toml::Table::from_iter([("claims".to_string(), value.clone())]));
+        let key: ClaimsKey = serde_path_to_error::deserialize(table).map_err(|e| {
+            let path = e.path().to_string();
+            anyhow::anyhow!("key `{path}`: {}", experiment_runner::spec::one_line(&e.into_inner().to_string()))
+        })?;
+        let claims = key.claims;
+        let (lockin, scans) = match experiment {
+            Experiment::LockIn(s) => (true, s.scans),
+            Experiment::Mapping(s) => (false, s.scans),
+        };
+        let mut seen = std::collections::BTreeSet::new();
+        for c in &claims {
+            c.validate(lockin, scans)?;
+            if !seen.insert(c.id.clone()) {
+                bail!("`claims`: id {:?} appears twice", c.id);
+            }
+        }
+        match experiment {
+            Experiment::LockIn(s) => {
+                let labels = s.labels();
+                for c in &claims {
+                    if let Some(e) = &c.estimator {
+                        if !labels.contains(&e.as_str()) {
+                            bail!(
+                                "`claims` {}: estimator `{e}` is not among the experiment's estimators ({})",
+                                c.id,
+                                labels.join(", ")
+                            );
+                        }
+                    }
+                }
+            }
+            Experiment::Mapping(s) => {
+                for c in &claims {
+                    if let Some(cell) = &c.cell {
+                        let want = elevation_map::TrackedCell::parse(cell).ok();
+                        if !s.cells.iter().any(|t| Some(t.value) == want) {
+                            bail!(
+                                "`claims` {}: cell `{cell}` is not among the tracked `cells` ({})",
+                                c.id,
+                                s.cells.iter().map(|t| t.text.as_str()).collect::<Vec<_>>().join(", ")
+                            );
+                        }
+                    }
+                }
+            }
+        }
+        Ok(Box::new(ClaimSet { claims }))
+    }
+
+    fn suite_section(&self, suite_dir: &Path, experiments: &[String]) -> Result<String> {
+        suite_section(suite_dir, experiments)
+    }
+}
+
+impl CheckSet for ClaimSet {
+    fn quick_keeps_axes(&self) -> bool {
+        !self.claims.is_empty()
+    }
+
+    fn evaluate(&self, dir: &Path, results: Results<'_>) -> Result<String> {
+        let evaluated = match results {
+            Results::LockIn { spec, rows } => evaluate_lockin(&self.claims, rows, &spec.header.name, spec.scans),
+            Results::Mapping { spec, runs } => {
+                let cells: Vec<String> = spec.tracked().iter().map(ToString::to_string).collect();
+                evaluate_mapping(&self.claims, runs, &cells, &spec.header.name, spec.scans)
+            }
+        };
+        if !evaluated.is_empty() {
+            write(dir, &evaluated)?;
+        }
+        Ok(section(&evaluated))
+    }
+}

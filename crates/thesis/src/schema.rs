@@ -1,0 +1,220 @@
+//! The claim schema: what a `[[claims]]` table of an experiment file says.
+
+use anyhow::{bail, Context, Result};
+use serde::{Deserialize, Serialize};
+
+/// What a claim measures. Lock-in: `lock-rate` (locked-in fraction after
+/// `scan`, Wilson 95% interval), `stay-rate` (fraction whose final estimate
+/// is the INS position, Wilson), `median-error` (median error norm after
+/// `scan`, inches, bootstrap interval), `radius50` (the offset magnitude at
+/// which the lock-in rate first falls below 50%, interpolated, bootstrap
+/// interval). Mapping (means over runs, t interval): `cell-error` (signed
+/// filtered error at `cell` after `scan`), `cell-abs-error`,
+/// `mean-abs-cell-error` (|error| averaged over the tracked cells),
+/// `raw-sd` (raw altitude scatter over all scans of a run), `map-bias`,
+/// `map-rms`, `position-error` (believed minus true position after `scan`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Metric {
+    /// Locked-in fraction.
+    LockRate,
+    /// Fraction that never left the INS position.
+    StayRate,
+    /// Median error norm.
+    MedianError,
+    /// 50% lock-in radius.
+    Radius50,
+    /// Signed cell error.
+    CellError,
+    /// Absolute cell error.
+    CellAbsError,
+    /// Mean absolute error over the tracked cells.
+    MeanAbsCellError,
+    /// Raw altitude scatter.
+    RawSd,
+    /// Map bias.
+    MapBias,
+    /// Map rms error.
+    MapRms,
+    /// Position error of the believed pose.
+    PositionError,
+}
+
+impl Metric {
+    /// The kebab-case name.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Metric::LockRate => "lock-rate",
+            Metric::StayRate => "stay-rate",
+            Metric::MedianError => "median-error",
+            Metric::Radius50 => "radius50",
+            Metric::CellError => "cell-error",
+            Metric::CellAbsError => "cell-abs-error",
+            Metric::MeanAbsCellError => "mean-abs-cell-error",
+            Metric::RawSd => "raw-sd",
+            Metric::MapBias => "map-bias",
+            Metric::MapRms => "map-rms",
+            Metric::PositionError => "position-error",
+        }
+    }
+
+    /// Whether the metric applies to lock-in sweeps (else to mapping runs).
+    pub fn is_lockin(&self) -> bool {
+        matches!(self, Metric::LockRate | Metric::StayRate | Metric::MedianError | Metric::Radius50)
+    }
+
+    /// Whether the value is a fraction (shown as a percentage).
+    pub fn is_rate(&self) -> bool {
+        matches!(self, Metric::LockRate | Metric::StayRate)
+    }
+}
+
+/// Which true poses a claim covers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PoseSelect {
+    /// Every trial or run.
+    #[default]
+    All,
+    /// All but those at the reference pose (the many-pose figure).
+    Sampled,
+    /// Only those at the reference pose (150, -303.125, -120).
+    Reference,
+}
+
+/// A claim's role: a thesis claim (verdict reproduced / not reproduced /
+/// explained) or a driftlock hypothesis that explains one (confirmed / refuted).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ClaimRole {
+    /// A claim of the thesis.
+    #[default]
+    Thesis,
+    /// An explanation driftlock offers.
+    Explanation,
+}
+
+/// One claim: what the thesis says, which trials or runs measure it, the
+/// metric, the range of values that would reproduce it, and the
+/// explanation shown when the result differs. Every selector is optional;
+/// an omitted one selects everything. Offset bounds are inclusive.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ClaimConfig {
+    /// Short id, e.g. `3a`; the verdict table is sorted by it.
+    pub id: String,
+    /// The claim, in words.
+    pub text: String,
+    /// The thesis's figure, as text (e.g. "locked in after scan 1 (Fig. 16a)").
+    pub thesis: String,
+    /// `thesis` (default) or `explanation`.
+    #[serde(default)]
+    pub role: ClaimRole,
+    /// What is measured.
+    pub metric: Metric,
+    /// Lock-in: the estimator label.
+    #[serde(default)]
+    pub estimator: Option<String>,
+    /// Lock-in: the sigma, inches.
+    #[serde(default)]
+    pub sigma_in: Option<f64>,
+    /// Lock-in: smallest offset magnitude, inches.
+    #[serde(default)]
+    pub offset_min_in: Option<f64>,
+    /// Lock-in: largest offset magnitude, inches.
+    #[serde(default)]
+    pub offset_max_in: Option<f64>,
+    /// Lock-in: smallest offset / sigma.
+    #[serde(default)]
+    pub ratio_min: Option<f64>,
+    /// Lock-in: largest offset / sigma.
+    #[serde(default)]
+    pub ratio_max: Option<f64>,
+    /// Lock-in: exactly this offset `[dx, dy]`, inches.
+    #[serde(default)]
+    pub offset_xy_in: Option<[f64; 2]>,
+    /// The scan after which to measure (1-based; default the last).
+    #[serde(default)]
+    pub scan: Option<u32>,
+    /// Which poses: `all` (default), `sampled` or `reference`.
+    #[serde(default)]
+    pub poses: PoseSelect,
+    /// Mapping: the tracked cell (`beam:N` or `ROW:COL`) for cell metrics.
+    #[serde(default)]
+    pub cell: Option<String>,
+    /// The claim holds when the value is at least this.
+    #[serde(default)]
+    pub expect_min: Option<f64>,
+    /// The claim holds when the value is at most this.
+    #[serde(default)]
+    pub expect_max: Option<f64>,
+    /// Why the result differs from the thesis (turns "not reproduced" into "explained").
+    #[serde(default)]
+    pub explanation: String,
+    /// Experiments (names in the same suite) that show the explanation.
+    #[serde(default)]
+    pub explained_by: Vec<String>,
+}
+
+impl ClaimConfig {
+    /// Checks the claim for an experiment of the given kind and number of scans.
+    pub fn validate(&self, lockin: bool, scans: u32) -> Result<()> {
+        let id = &self.id;
+        if id.is_empty() || !id.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_' || c == '.') {
+            bail!("`claims`: id {id:?} must be non-empty letters, digits, '-', '_' or '.'");
+        }
+        if self.metric.is_lockin() != lockin {
+            bail!(
+                "`claims` {id}: metric `{}` applies to {} experiments; this is a {} experiment",
+                self.metric.name(),
+                if self.metric.is_lockin() { "lock-in" } else { "mapping" },
+                if lockin { "lock-in" } else { "mapping" }
+            );
+        }
+        if self.expect_min.is_none() && self.expect_max.is_none() {
+            bail!("`claims` {id}: give `expect_min`, `expect_max` or both");
+        }
+        if let (Some(a), Some(b)) = (self.expect_min, self.expect_max) {
+            if a > b {
+                bail!("`claims` {id}: expect_min {a} > expect_max {b}");
+            }
+        }
+        if let Some(k) = self.scan {
+            if k == 0 || k > scans {
+                bail!("`claims` {id}: scan {k} must be in 1..={scans}");
+            }
+        }
+        if !lockin {
+            for (k, set) in [
+                ("estimator", self.estimator.is_some()),
+                ("sigma_in", self.sigma_in.is_some()),
+                ("offset_min_in", self.offset_min_in.is_some()),
+                ("offset_max_in", self.offset_max_in.is_some()),
+                ("ratio_min", self.ratio_min.is_some()),
+                ("ratio_max", self.ratio_max.is_some()),
+                ("offset_xy_in", self.offset_xy_in.is_some()),
+            ] {
+                if set {
+                    bail!("`claims` {id}: `{k}` selects lock-in trials; a mapping experiment has none");
+                }
+            }
+            let needs_cell = matches!(self.metric, Metric::CellError | Metric::CellAbsError);
+            match (&self.cell, needs_cell) {
+                (None, true) => bail!("`claims` {id}: metric `{}` needs `cell`", self.metric.name()),
+                (Some(_), false) => bail!("`claims` {id}: `cell` applies only to cell-error and cell-abs-error"),
+                (Some(c), true) => {
+                    elevation_map::TrackedCell::parse(c)
+                        .map_err(anyhow::Error::msg)
+                        .with_context(|| format!("`claims` {id}: `cell`"))?;
+                }
+                _ => {}
+            }
+        } else if self.cell.is_some() {
+            bail!("`claims` {id}: `cell` applies to mapping experiments");
+        }
+        if self.metric == Metric::Radius50 && (self.offset_xy_in.is_some()) {
+            bail!("`claims` {id}: radius50 needs several offset magnitudes; drop `offset_xy_in`");
+        }
+        Ok(())
+    }
+}
