@@ -25,3 +25,6 @@ pub use range::RangeCriterion;
 pub(crate) fn mean_scale(beams_in_frame: usize, used: usize) -> Option<f64> {
     (used > 0).then(|| beams_in_frame as f64 / used as f64)
 }
+
+#[cfg(test)]
+mod digest;
