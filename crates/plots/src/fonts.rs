@@ -6,8 +6,9 @@
 //! because text extents are measured with the font. [`ensure_fonts`]
 //! registers Noto Sans (regular and bold) once per process; every figure in
 //! this crate calls it before drawing, so callers only need it when they
-//! draw with plotters directly. The SVG writer passes its text through
-//! `fix_svg_fonts` so SVG `font-size`s and families match the PNG layout.
+//! draw with plotters directly. Figures saved by this crate draw their text
+//! themselves from the same font (see `text.rs`): PNG text rasterised with
+//! ab_glyph, SVG text as glyph outlines, so no SVG names a font.
 
 use std::sync::Once;
 
@@ -51,32 +52,8 @@ pub fn ensure_fonts() {
 
 /// plotters' ab_glyph backend treats a font size as the font's full height
 /// (ascender − descender), which for Noto Sans is 1.362 em; multiplying by
-/// this makes the sizes above true em sizes (CSS `font-size`) in PNGs;
-/// [`fix_svg_fonts`] rescales SVG `font-size` attributes to match.
+/// this makes the sizes above true em sizes (CSS `font-size`).
 pub(crate) const PLOTTERS_SIZE_PER_EM: f64 = (2189.0 + 600.0) / 2048.0;
-
-/// Make SVG text match the PNG layout: plotters writes `font-size` as
-/// size / 1.24 while text was measured with ab_glyph at size / 1.362 em, so
-/// rescale every `font-size`; and ask viewers for Noto Sans (the font text
-/// was measured with) before metric-compatible fallbacks.
-pub(crate) fn fix_svg_fonts(svg: &str) -> String {
-    const KEY: &str = "font-size=\"";
-    let factor = 1.24 / PLOTTERS_SIZE_PER_EM;
-    let mut out = String::with_capacity(svg.len() + 1024);
-    let mut rest = svg;
-    while let Some(i) = rest.find(KEY) {
-        let (head, tail) = rest.split_at(i + KEY.len());
-        out.push_str(head);
-        let end = tail.find('"').unwrap_or(0);
-        match tail[..end].parse::<f64>() {
-            Ok(v) => out.push_str(&format!("{:.2}", v * factor)),
-            Err(_) => out.push_str(&tail[..end]),
-        }
-        rest = &tail[end..];
-    }
-    out.push_str(rest);
-    out.replace("font-family=\"sans-serif\"", "font-family=\"'Noto Sans', Arial, Helvetica, sans-serif\"")
-}
 
 fn style(size_em_px: f64, font_style: FontStyle) -> TextStyle<'static> {
     FontDesc::new(FontFamily::SansSerif, size_em_px * PLOTTERS_SIZE_PER_EM, font_style).color(&BLACK)

@@ -50,6 +50,7 @@
 //! ```
 #![warn(missing_docs)]
 
+mod backend;
 mod common;
 pub mod fonts;
 mod heatmap;
@@ -58,6 +59,7 @@ mod line_drawing;
 pub mod output;
 pub mod palette;
 mod panel_grid;
+mod text;
 
 pub use common::{LegendPosition, Marker};
 pub use fonts::ensure_fonts;

@@ -7,10 +7,11 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 use plotters::coord::Shift;
 use plotters::drawing::DrawingAreaErrorKind;
-use plotters::prelude::{BitMapBackend, DrawingArea, DrawingBackend, IntoDrawingArea, SVGBackend};
+use plotters::prelude::{DrawingArea, DrawingBackend, IntoDrawingArea};
 use plotters::style::colors::WHITE;
 
-use crate::fonts::{ensure_fonts, fix_svg_fonts};
+use crate::backend::{ActiveGuard, Kind, PngCanvas, SvgCanvas};
+use crate::fonts::ensure_fonts;
 
 /// Default figure size in pixels (PNG pixels; SVG user units).
 pub const DEFAULT_SIZE: (u32, u32) = (1200, 800);
@@ -172,18 +173,20 @@ fn write_tmp<F: Figure + ?Sized>(figure: &F, path: &Path, tmp: &Path, format: Fo
     }
     match format {
         Format::Png => {
-            let root = BitMapBackend::new(tmp, size).into_drawing_area();
+            let _active = ActiveGuard::new(Kind::Png);
+            let root = PngCanvas::new(tmp, size).into_drawing_area();
             draw_root(figure, &root).map_err(|e| e.with_path(path))?;
             root.present().map_err(|e| DrawError::from(e).with_path(path))?;
         }
         Format::Svg => {
+            let _active = ActiveGuard::new(Kind::Svg);
             let mut svg = String::new();
             {
-                let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
+                let root = SvgCanvas::new(&mut svg, size).into_drawing_area();
                 draw_root(figure, &root).map_err(|e| e.with_path(path))?;
                 root.present().map_err(|e| DrawError::from(e).with_path(path))?;
             }
-            fs::write(tmp, fix_svg_fonts(&svg)).map_err(|source| PlotError::Io { path: tmp.to_path_buf(), source })?;
+            fs::write(tmp, &svg).map_err(|source| PlotError::Io { path: tmp.to_path_buf(), source })?;
         }
     }
     Ok(())
