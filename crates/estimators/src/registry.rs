@@ -233,19 +233,10 @@ impl EstimatorConfig {
     /// malformed list. Parameter *values* are checked by
     /// [`build`](EstimatorConfig::build).
     pub fn parse(text: &str) -> Result<EstimatorConfig, EstimatorError> {
-        let (name, rest) = text.split_once(':').unwrap_or((text, ""));
-        let entry = lookup(name.trim())?;
-        let mut table = toml::Table::new();
-        for item in rest.split(',').map(str::trim).filter(|s| !s.is_empty()) {
-            let Some((key, value)) = item.split_once('=') else {
-                return Err(bad(entry.name, format!("expected `key=value`, got `{item}`")));
-            };
-            let (key, value) = (key.trim(), value.trim());
-            if table.insert(key.to_string(), toml_value(value)).is_some() {
-                return Err(bad(entry.name, format!("parameter `{key}` given twice")));
-            }
-        }
-        (entry.from_table)(&table)
+        let name = text.split_once(':').map_or(text, |(n, _)| n).trim();
+        let entry = lookup(name)?;
+        let named = terrain_sim::named::parse(text, false).map_err(|m| bad(entry.name, m))?;
+        (entry.from_table)(&named.options)
     }
 
     /// Reads a TOML table with `kind = "NAME"` and the parameters (an
@@ -289,15 +280,6 @@ fn lookup(name: &str) -> Result<&'static RegistryEntry, EstimatorError> {
         hint: closest.map_or_else(String::new, |(_, n)| format!(", did you mean `{n}`?")),
         valid: names().join(", "),
     })
-}
-
-/// A CLI value as a TOML value; anything TOML cannot read is a string.
-fn toml_value(text: &str) -> toml::Value {
-    format!("v = {text}")
-        .parse::<toml::Table>()
-        .ok()
-        .and_then(|mut t| t.remove("v"))
-        .unwrap_or_else(|| toml::Value::String(text.to_string()))
 }
 
 /// A params struct as a TOML table.
@@ -380,15 +362,6 @@ mod tests {
         assert!(!is_kebab_case_of("gauss-newtons", "GaussNewton"));
         assert!(!is_kebab_case_of("l-bfgs", "Lbfgs"));
         assert!(!is_kebab_case_of("", "Grid"));
-    }
-
-    #[test]
-    fn cli_values_are_toml_values_and_bare_words_strings() {
-        assert_eq!(toml_value("12"), toml::Value::Integer(12));
-        assert_eq!(toml_value("0.5"), toml::Value::Float(0.5));
-        assert_eq!(toml_value("true"), toml::Value::Boolean(true));
-        assert_eq!(toml_value("\"a b\""), toml::Value::String("a b".into()));
-        assert_eq!(toml_value("mean-scaled"), toml::Value::String("mean-scaled".into()));
     }
 
     #[test]

@@ -32,6 +32,7 @@
 pub mod dem;
 pub mod generators;
 pub mod geometry;
+pub mod named;
 pub mod noise;
 pub mod pattern;
 pub mod ranging;

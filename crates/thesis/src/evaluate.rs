@@ -12,9 +12,6 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::collections::BTreeMap;
 
-/// The reference pose's horizontal position (SPEC section 11).
-pub const REFERENCE_XY: [f64; 2] = [150.0, -303.125];
-
 /// Bootstrap resamples.
 const RESAMPLES: usize = 2000;
 
@@ -46,15 +43,14 @@ fn verdict(c: &ClaimConfig, value: f64, n: u64) -> String {
     }
 }
 
-fn at_reference(x: f64, y: f64) -> bool {
-    (x - REFERENCE_XY[0]).abs() < 1e-9 && (y - REFERENCE_XY[1]).abs() < 1e-9
-}
-
-fn poses_ok(sel: PoseSelect, x: f64, y: f64) -> bool {
+/// Whether a row whose pose belongs to `pose_set` is selected: `reference`
+/// rows are those labelled so (the reference pose of a sweep, or a mapping
+/// experiment's own `pose`), `sampled` every other.
+fn poses_ok(sel: PoseSelect, pose_set: &str) -> bool {
     match sel {
         PoseSelect::All => true,
-        PoseSelect::Sampled => !at_reference(x, y),
-        PoseSelect::Reference => at_reference(x, y),
+        PoseSelect::Sampled => pose_set != "reference",
+        PoseSelect::Reference => pose_set == "reference",
     }
 }
 
@@ -182,7 +178,7 @@ pub fn evaluate_lockin(claims: &[ClaimConfig], rows: &[TrialRow], experiment: &s
                         && c.offset_xy_in.is_none_or(|o| {
                             (r.offset_dx_in - o[0]).abs() < 1e-9 && (r.offset_dy_in - o[1]).abs() < 1e-9
                         })
-                        && poses_ok(c.poses, r.true_x_in, r.true_y_in)
+                        && poses_ok(c.poses, &r.pose_set)
                 })
                 .collect();
             let locked = |r: &TrialRow| r.locked_after(k);
@@ -254,7 +250,7 @@ pub fn evaluate_mapping(
         .map(|c| {
             let k = c.scan.unwrap_or(scans) as usize;
             let sel: Vec<&RunRow> =
-                runs.iter().filter(|r| r.0.scan == k && poses_ok(c.poses, r.0.true_x_in, r.0.true_y_in)).collect();
+                runs.iter().filter(|r| r.0.scan == k && poses_ok(c.poses, &r.0.pose_set)).collect();
             let cell_index = c.cell.as_deref().and_then(|spec| {
                 let label = elevation_map::TrackedCell::parse(spec).map(|t| t.to_string()).unwrap_or_default();
                 cells.iter().position(|l| *l == label)

@@ -35,7 +35,7 @@ mod evaluate;
 mod results;
 mod schema;
 
-pub use evaluate::{evaluate_lockin, evaluate_mapping, radius50, REFERENCE_XY};
+pub use evaluate::{evaluate_lockin, evaluate_mapping, radius50};
 pub use results::{explanations, read, section, suite_section, table, write, ClaimResult};
 pub use schema::{ClaimConfig, ClaimRole, Metric, PoseSelect};
 

@@ -73,7 +73,7 @@ pub fn run(args: MapArgs) -> Result<()> {
     let result = setup.run()?;
     write_walker_files(&args.out, &setup, &result)?;
     let title = format!("Stationary walker, {} scans", args.scans);
-    let report = mapping_report(&args.out, &setup.truth, &title, "Written by `driftlock map`.", None)?;
+    let report = mapping_report(&args.out, &setup.truth, &title, "Written by `driftlock map`.", None, None)?;
     write_atomic(&args.out.join("report.md"), report.as_bytes())?;
     for t in &result.tracked {
         println!(

@@ -114,6 +114,15 @@ impl PosesSpec {
         }
     }
 
+    /// The label result rows give these poses: `reference`, `listed` or `sampled`.
+    pub fn label(&self) -> &'static str {
+        match self {
+            PosesSpec::Reference => "reference",
+            PosesSpec::List(_) => "listed",
+            PosesSpec::Sample { .. } => "sampled",
+        }
+    }
+
     /// Whether there are none (never, once checked).
     pub fn is_empty(&self) -> bool {
         self.len() == 0

@@ -207,22 +207,15 @@ impl TerrainSpec {
     /// Parses `NAME[:key=value,...]` (or `dem:PATH[,key=value,...]`), with
     /// values read as TOML scalars. Unknown keys are rejected with the allowed ones.
     pub fn parse(text: &str) -> Result<Self, GeneratorError> {
-        let (name, rest) = match text.split_once(':') {
-            Some((n, r)) => (n.trim(), r),
-            None => (text.trim(), ""),
-        };
+        let name = text.split_once(':').map_or(text, |(n, _)| n).trim();
         let entry = lookup(name)?;
-        let mut table = toml::Table::new();
-        let mut pairs: Vec<&str> = rest.split(',').filter(|s| !s.trim().is_empty()).collect();
+        let named = crate::named::parse(text, entry.positional.is_some()).map_err(|m| bad(entry.name, m))?;
+        let mut table = named.options;
         if let Some(key) = entry.positional {
-            if pairs.is_empty() {
+            let Some(value) = named.positional else {
                 return Err(bad(entry.name, format!("needs a {key}: {}", entry.usage)));
-            }
-            table.insert(key.into(), toml::Value::String(pairs.remove(0).trim().to_string()));
-        }
-        for p in pairs {
-            let (k, v) = p.split_once('=').ok_or_else(|| bad(entry.name, format!("option `{p}` is not key=value")))?;
-            table.insert(k.trim().to_string(), parse_scalar(v.trim()));
+            };
+            table.insert(key.into(), toml::Value::String(value));
         }
         (entry.from_table)(&table)
     }
@@ -244,19 +237,6 @@ fn bad(generator: &str, message: String) -> GeneratorError {
 
 fn lookup(name: &str) -> Result<&'static GeneratorEntry, GeneratorError> {
     REGISTRY.iter().find(|e| e.name == name).ok_or_else(|| GeneratorError::UnknownTerrain(name.to_string()))
-}
-
-/// A CLI value: an integer, else a float, else a boolean, else a string.
-fn parse_scalar(v: &str) -> toml::Value {
-    if let Ok(i) = v.parse::<i64>() {
-        toml::Value::Integer(i)
-    } else if let Ok(f) = v.parse::<f64>() {
-        toml::Value::Float(f)
-    } else if let Ok(b) = v.parse::<bool>() {
-        toml::Value::Boolean(b)
-    } else {
-        toml::Value::String(v.to_string())
-    }
 }
 
 /// A params struct as a TOML table.
@@ -325,7 +305,7 @@ mod tests {
         let e = TerrainSpec::parse("ripples:count=many").unwrap_err().to_string();
         assert!(e.contains("parameter `count` = \"many\"") && e.contains("`seed`"), "{e}");
         let e = TerrainSpec::parse("ripples:count").unwrap_err().to_string();
-        assert!(e.contains("option `count` is not key=value"), "{e}");
+        assert!(e.contains("expected `key=value`, got `count`"), "{e}");
     }
 
     /// Every registered generator: its name gives its default spec, whose

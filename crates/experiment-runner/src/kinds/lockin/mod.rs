@@ -74,6 +74,15 @@ impl<'a> LockInPlan<'a> {
         Ok(LockInPlan { spec, checks, terrains, maps, poses, scanner, noise, estimators, trials })
     }
 
+    /// The set trial `t`'s pose belongs to.
+    fn pose_set(&self, t: &TrialPoint) -> &'static str {
+        let extra_reference = self.spec.reference_trials > 0 && t.pose + 1 == self.poses[t.terrain].len();
+        if extra_reference {
+            return "reference";
+        }
+        self.spec.poses.label()
+    }
+
     /// The setup of trial `t`.
     fn setup(&self, t: &TrialPoint) -> TrialSetup<'_> {
         TrialSetup {
@@ -127,6 +136,7 @@ impl ExperimentKind for LockInPlan<'_> {
         let frames = TrialFrames::measure(&setup);
         let ctx = row::RowContext {
             terrain: &self.spec.terrains[t.terrain].text,
+            pose_set: self.pose_set(t),
             criterion: self.spec.criterion.name(),
             ranging: self.scanner.ranging.name(),
             noise: self.noise.kind.name(),

@@ -83,10 +83,11 @@ pub fn write_outputs(dir: &Path, c: &LockInSpec, checks: &[Box<dyn CheckSet>], r
         c.header.seed
     );
     if c.reference_trials > 0 {
+        let p = terrain_sim::Pose::reference();
         let _ = writeln!(
             report,
-            "Each axis point has {} trials on the sampled poses and {} at the reference pose (150, -303.125, -120).\n",
-            c.trials, c.reference_trials
+            "Each axis point has {} trials on the sampled poses and {} at the reference pose ({}, {}, {}).\n",
+            c.trials, c.reference_trials, p.x_in, p.y_in, p.z_in
         );
     }
     report += &checked;

@@ -18,6 +18,9 @@ pub struct TrialRow {
     pub terrain: String,
     /// Pose index within the terrain's poses.
     pub pose: usize,
+    /// Which set the pose belongs to: `sampled`, `listed` or `reference`
+    /// (the reference pose, by default or from `reference_trials`).
+    pub pose_set: String,
     /// Assumed INS sigma, inches.
     #[serde(serialize_with = "format::display")]
     pub sigma_in: f64,
@@ -100,6 +103,8 @@ pub struct TrialRow {
 pub struct RowContext<'a> {
     /// Terrain label.
     pub terrain: &'a str,
+    /// The pose's set label.
+    pub pose_set: &'a str,
     /// Criterion name.
     pub criterion: &'a str,
     /// Ranging name.
@@ -144,6 +149,7 @@ impl TrialRow {
             seed: t.seed,
             terrain: ctx.terrain.to_string(),
             pose: t.pose,
+            pose_set: ctx.pose_set.to_string(),
             sigma_in: t.sigma_in,
             offset_in: t.offset_in,
             direction_deg: t.direction_deg,

@@ -11,7 +11,7 @@ mod walker;
 
 pub use files::{cell_column, runs_header, write_walker_files, CellError, RunFields, RunRow, WalkerSummary};
 pub use report::{mapping_report, walker_report};
-pub use spec::{CorrectionSpec, MappingFile, MappingSpec};
+pub use spec::{CorrectionSpec, ExpectedSpec, MappingFile, MappingSpec};
 pub use walker::{mapping_runs, Correction, MappingRun, MappingSetup};
 
 use super::checks::{CheckSet, Results};
@@ -105,7 +105,8 @@ fn write_report(
     }
     let cells: Vec<String> = spec.tracked().iter().map(ToString::to_string).collect();
     let over_runs = (several || !checks.is_empty()).then_some((rows, &cells[..], checked.as_str(), spec.scans));
-    let report = mapping_report(dir, truth, &spec.header.name, &spec.header.description, over_runs)?;
+    let report =
+        mapping_report(dir, truth, &spec.header.name, &spec.header.description, spec.expected.as_ref(), over_runs)?;
     write_atomic(&dir.join("report.md"), report.as_bytes())
 }
 

@@ -5,15 +5,11 @@
 
 use super::files::{RunRow, WalkerSummary};
 use super::plots::draw_walker_plots;
+use super::spec::ExpectedSpec;
 use crate::sinks::stats::mean_t;
 use std::collections::BTreeSet;
 use std::fmt::Write as _;
 use std::path::PathBuf;
-
-/// The thesis's figures for the stationary walker (Chapter V B.1): final
-/// filtered error at the cells of beams 61, 204 and 336, inches, and the raw
-/// altitude scatter (standard deviation), inches.
-pub const THESIS_STATIONARY: ([(usize, f64); 3], f64) = ([(61, 0.25), (204, 1.1), (336, 0.25)], 2.95);
 
 /// A one-line description of the walker for titles.
 pub fn subtitle(s: &WalkerSummary) -> String {
@@ -28,18 +24,33 @@ fn f3(v: Option<f64>) -> String {
     v.filter(|x| !x.is_nan()).map_or("–".into(), |x| format!("{x:.3}"))
 }
 
-/// The walker's report from its summary and figures.
-pub fn walker_report(title: &str, description: &str, s: &WalkerSummary, figures: &[(PathBuf, String)]) -> String {
+/// The walker's report from its summary and figures, with the `expected`
+/// figures beside its own when given.
+pub fn walker_report(
+    title: &str,
+    description: &str,
+    s: &WalkerSummary,
+    figures: &[(PathBuf, String)],
+    expected: Option<&ExpectedSpec>,
+) -> String {
     let mut out = format!("# {title}\n\n{description}\n\n{}.\n\n", subtitle(s));
-    out += "| tracked cell | elevation (deg) | true altitude (in) | filtered (in) | final error (in) | filter sd (in) | measurements | raw error sd (in) | thesis final error (in) |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+    out += "| tracked cell | elevation (deg) | true altitude (in) | filtered (in) | final error (in) | filter sd (in) | measurements | raw error sd (in) |";
+    if let Some(e) = expected {
+        let _ = write!(out, " {} final error (in) |", e.source);
+    }
+    out += "\n|---|---:|---:|---:|---:|---:|---:|---:|";
+    if expected.is_some() {
+        out += "---:|";
+    }
+    out += "\n";
     for t in &s.tracked {
-        let thesis = t
-            .beam
-            .and_then(|b| THESIS_STATIONARY.0.iter().find(|(n, _)| *n == b))
-            .map_or("–".into(), |(_, e)| format!("{e}"));
+        let theirs = expected.map(|e| {
+            let cell = elevation_map::TrackedCell::parse(&t.cell).ok();
+            e.final_error_in.iter().find(|(c, _)| Some(*c) == cell).map_or("–".into(), |(_, v)| format!("{v}"))
+        });
         let _ = writeln!(
             out,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {thesis} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} |{}",
             t.cell,
             t.elevation_deg.filter(|x| !x.is_nan()).map_or("–".into(), |x| format!("{x:.1}")),
             f3(Some(t.true_altitude_in)),
@@ -48,15 +59,16 @@ pub fn walker_report(title: &str, description: &str, s: &WalkerSummary, figures:
             t.final_variance_in2.filter(|x| !x.is_nan()).map_or("–".into(), |v| format!("{:.3}", v.sqrt())),
             t.count,
             f3(Some(t.raw_error.std_in)),
+            theirs.map_or(String::new(), |v| format!(" {v} |")),
         );
     }
     let raw = &s.raw_altitude_error;
     let m = &s.map_error;
+    let theirs = expected.and_then(|e| e.raw_sd_in.map(|r| format!(" ({}: {r} in)", e.source))).unwrap_or_default();
     let _ = writeln!(
         out,
-        "\nRaw altitude error over all beams and scans: standard deviation {} in (thesis: {} in), mean {} in, {} measurements.\n",
+        "\nRaw altitude error over all beams and scans: standard deviation {} in{theirs}, mean {} in, {} measurements.\n",
         f3(Some(raw.std_in)),
-        THESIS_STATIONARY.1,
         f3(Some(raw.mean_in)),
         raw.count
     );
@@ -86,11 +98,12 @@ pub fn mapping_report(
     truth: &terrain_sim::Terrain,
     title: &str,
     description: &str,
+    expected: Option<&ExpectedSpec>,
     over_runs: Option<(&[RunRow], &[String], &str, u32)>,
 ) -> anyhow::Result<String> {
     let summary = WalkerSummary::read(dir)?;
     let figures = draw_walker_plots(dir, truth, &subtitle(&summary))?;
-    let report = walker_report(title, description, &summary, &figures);
+    let report = walker_report(title, description, &summary, &figures, expected);
     let Some((runs, cells, checked, scans)) = over_runs else { return Ok(report) };
     // The walker report opens with the first run; put the checks first.
     let (head, rest) =

@@ -48,6 +48,35 @@ pub struct MappingFile {
     /// Runs per pose, each with its own noise seed (default 1).
     #[serde(default = "one_usize")]
     pub repeats: usize,
+    /// Published figures the first run's report shows beside its own.
+    #[serde(default)]
+    pub expected: Option<ExpectedFile>,
+}
+
+/// `[expected]` as written: figures from elsewhere (a paper, a thesis) for
+/// the report to show beside the walker's own.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExpectedFile {
+    /// Where the figures come from; it heads the report's column (`thesis`).
+    pub source: String,
+    /// Final filtered error per tracked cell (`"beam:61" = 0.25`), inches.
+    #[serde(default)]
+    pub final_error_in: std::collections::BTreeMap<String, f64>,
+    /// Raw altitude scatter (standard deviation over all scans), inches.
+    #[serde(default)]
+    pub raw_sd_in: Option<f64>,
+}
+
+/// Checked `[expected]` figures.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExpectedSpec {
+    /// Where the figures come from.
+    pub source: String,
+    /// Final filtered error per tracked cell, inches.
+    pub final_error_in: Vec<(TrackedCell, f64)>,
+    /// Raw altitude scatter, inches.
+    pub raw_sd_in: Option<f64>,
 }
 
 fn thesis() -> Parsed<TerrainSpec> {
@@ -131,6 +160,8 @@ pub struct MappingSpec {
     pub poses: Option<PosesSpec>,
     /// Runs per pose.
     pub repeats: usize,
+    /// Figures from elsewhere for the report.
+    pub expected: Option<ExpectedSpec>,
 }
 
 impl MappingFile {
@@ -164,6 +195,34 @@ impl MappingFile {
             bail!("`repeats` = {}: must be in 1..=10000", self.repeats);
         }
         let poses = self.poses.as_ref().map(PosesFile::check).transpose()?;
+        let expected = match self.expected {
+            None => None,
+            Some(e) => {
+                if e.source.trim().is_empty() {
+                    bail!("`expected.source` is empty: name where the figures come from");
+                }
+                let mut cells = Vec::new();
+                for (k, v) in &e.final_error_in {
+                    let cell = TrackedCell::parse(k).map_err(anyhow::Error::msg).context("`expected.final_error_in`")?;
+                    if !self.cells.iter().any(|c| c.value == cell) {
+                        bail!(
+                            "`expected.final_error_in`: cell `{k}` is not among the tracked `cells` ({})",
+                            self.cells.iter().map(|c| c.text.as_str()).collect::<Vec<_>>().join(", ")
+                        );
+                    }
+                    if !v.is_finite() {
+                        bail!("`expected.final_error_in` `{k}` = {v}: must be a finite number of inches");
+                    }
+                    cells.push((cell, *v));
+                }
+                if let Some(r) = e.raw_sd_in {
+                    if !(r.is_finite() && r >= 0.0) {
+                        bail!("`expected.raw_sd_in` = {r}: must be a non-negative number of inches");
+                    }
+                }
+                Some(ExpectedSpec { source: e.source, final_error_in: cells, raw_sd_in: e.raw_sd_in })
+            }
+        };
         Ok(MappingSpec {
             header,
             terrain: self.terrain,
@@ -178,6 +237,7 @@ impl MappingFile {
             correction,
             poses,
             repeats: self.repeats,
+            expected,
         })
     }
 }
