@@ -559,7 +559,7 @@ impl DrawingBackend for SvgCanvas<'_> {
         let _ = writeln!(
             self.body,
             "<image x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" preserveAspectRatio=\"none\" \
-             image-rendering=\"optimizeSpeed\" style=\"image-rendering:pixelated\" \
+             image-rendering=\"optimizeSpeed\" \
              xlink:href=\"data:image/png;base64,{}\"/>",
             at.0,
             at.1,

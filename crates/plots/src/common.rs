@@ -286,19 +286,6 @@ pub(crate) fn fixed_or(range: Option<(f64, f64)>, log: bool, auto: impl FnOnce()
     }
 }
 
-/// Number of decimals for tick labels on an axis spanning `lo..hi` with
-/// about `n` ticks (plotters picks 1-2-5 steps).
-pub(crate) fn tick_decimals(lo: f64, hi: f64, n: usize) -> usize {
-    let span = (hi - lo).abs();
-    if span <= 0.0 || !span.is_finite() {
-        return 2;
-    }
-    let raw = span / n.max(1) as f64;
-    let mag = 10f64.powf(raw.log10().floor());
-    let step = [1.0, 2.0, 5.0, 10.0].iter().map(|m| m * mag).find(|s| *s >= raw * 0.999).unwrap_or(10.0 * mag);
-    (-step.log10()).ceil().clamp(0.0, 8.0) as usize
-}
-
 /// Format a linear tick value.
 pub(crate) fn fmt_tick(v: f64, decimals: usize) -> String {
     let a = v.abs();
@@ -314,79 +301,96 @@ pub(crate) fn fmt_tick(v: f64, decimals: usize) -> String {
     }
 }
 
-fn superscript(n: i32) -> String {
-    n.to_string()
-        .chars()
-        .map(|c| match c {
-            '-' => '\u{207B}',
-            '0' => '\u{2070}',
-            '1' => '\u{00B9}',
-            '2' => '\u{00B2}',
-            '3' => '\u{00B3}',
-            d => char::from_u32(0x2070 + d.to_digit(10).unwrap_or(0)).unwrap_or(d),
-        })
-        .collect()
-}
-
-/// Format a log-axis tick. When the axis spans two or more decades only
-/// decades are labelled (other ticks get an empty label): as plain numbers
-/// when all labelled decades lie in 10⁻³..10³, as 10ⁿ when all exponents
-/// are non-negative, otherwise as 1eN (the embedded font has no
-/// superscript minus). Narrower axes label every tick plainly.
-pub(crate) fn fmt_log_tick(v: f64, lo: f64, hi: f64) -> String {
-    let decades = (hi / lo).log10();
-    let e = v.log10().round();
-    let is_decade = (v.log10() - e).abs() < 1e-6;
-    if decades >= 2.0 {
-        if !is_decade {
-            return String::new();
-        }
-        let e = e as i32;
-        let e_lo = (lo.log10() - 1e-9).ceil() as i32;
-        let e_hi = (hi.log10() + 1e-9).floor() as i32;
-        if e_lo >= -3 && e_hi <= 3 {
-            return fmt_tick(10f64.powi(e), e.min(0).unsigned_abs() as usize);
-        }
-        if e_lo >= 0 {
-            return format!("10{}", superscript(e));
-        }
-        return format!("1e{}", e).replace('-', "\u{2212}");
-    }
-    // Over one to two decades, label only the mantissas 1, 2 and 5 so
-    // that 70, 80, 90 and 100 do not run into each other.
-    let mantissa = v / 10f64.powf((v.log10() + 1e-9).floor());
-    if decades >= 1.0 && ![1.0, 2.0, 5.0].iter().any(|k| (mantissa - k).abs() < 1e-6) {
-        return String::new();
-    }
-    let d = if v >= 10.0 { 0 } else { tick_decimals(lo, hi, 10).max(1) };
-    fmt_tick(v, d)
-}
-
-/// Values at which tick labels may appear, for sizing label areas.
-pub(crate) fn tick_samples(lo: f64, hi: f64, log: bool) -> Vec<f64> {
-    if log && lo > 0.0 && hi > lo {
-        let mut v = Vec::new();
-        let mut e = lo.log10().floor() as i32;
-        while f64::from(e) <= hi.log10().ceil() && v.len() < 400 {
-            for m in 1..10 {
-                let x = f64::from(m) * 10f64.powi(e);
-                if x >= lo && x <= hi {
-                    v.push(x);
-                }
-            }
-            e += 1;
-        }
-        v
-    } else {
-        (0..=20).map(|k| lo + (hi - lo) * f64::from(k) / 20.0).collect()
-    }
-}
-
-/// Style of a line sample.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) enum LineKind {
+/// Dash pattern of a line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Dash {
+    /// Continuous.
     Solid,
+    /// Medium dashes (12 on, 7 off).
+    #[default]
     Dashed,
+    /// Dots (3 on, 5 off).
+    Dotted,
+    /// Dash-dot (12 on, 5 off, 3 on, 5 off).
+    DashDot,
+    /// Long dashes (24 on, 8 off).
+    LongDash,
+}
+
+impl Dash {
+    /// The `i`-th pattern for successive reference lines: dashed, dotted,
+    /// dash-dot, long dashes (then again).
+    pub fn nth(i: usize) -> Dash {
+        [Dash::Dashed, Dash::Dotted, Dash::DashDot, Dash::LongDash][i % 4]
+    }
+
+    /// On/off lengths in pixels (empty for solid).
+    pub(crate) fn pattern(self) -> &'static [f64] {
+        match self {
+            Dash::Solid => &[],
+            Dash::Dashed => &[12.0, 7.0],
+            Dash::Dotted => &[3.0, 5.0],
+            Dash::DashDot => &[12.0, 5.0, 3.0, 5.0],
+            Dash::LongDash => &[24.0, 8.0],
+        }
+    }
+}
+
+/// Split a pixel polyline into the "on" pieces of a dash pattern (the
+/// pattern runs on across vertices).
+pub(crate) fn dash_pieces(pts: &[(f64, f64)], dash: Dash) -> Vec<Vec<(i32, i32)>> {
+    let pat = dash.pattern();
+    let round = |p: (f64, f64)| (p.0.round() as i32, p.1.round() as i32);
+    if pat.is_empty() {
+        return vec![pts.iter().map(|&p| round(p)).collect()];
+    }
+    let mut out = Vec::new();
+    let mut k = 0usize;
+    let mut left = pat[0];
+    let mut cur: Vec<(i32, i32)> = Vec::new();
+    for w in pts.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let len = ((b.0 - a.0).powi(2) + (b.1 - a.1).powi(2)).sqrt();
+        let mut t = 0.0;
+        while t < len {
+            let step = left.min(len - t);
+            let at = |s: f64| (a.0 + (b.0 - a.0) * s / len, a.1 + (b.1 - a.1) * s / len);
+            if k.is_multiple_of(2) {
+                if cur.is_empty() {
+                    cur.push(round(at(t)));
+                }
+                cur.push(round(at(t + step)));
+            }
+            t += step;
+            left -= step;
+            if left <= 1e-9 {
+                if k.is_multiple_of(2) && cur.len() >= 2 {
+                    out.push(std::mem::take(&mut cur));
+                }
+                cur.clear();
+                k = (k + 1) % pat.len();
+                left = pat[k];
+            }
+        }
+    }
+    if cur.len() >= 2 {
+        out.push(cur);
+    }
+    out
+}
+
+/// Draw a polyline given in sub-pixel local coordinates with a dash pattern.
+pub(crate) fn draw_dashed<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    pts: &[(f64, f64)],
+    dash: Dash,
+    color: RGBColor,
+    width: u32,
+) -> DResult {
+    for piece in dash_pieces(pts, dash) {
+        area.draw(&PathElement::new(piece, color.stroke_width(width)))?;
+    }
+    Ok(())
 }
 
 /// One legend row.
@@ -394,12 +398,37 @@ pub(crate) enum LineKind {
 pub(crate) struct LegendEntry {
     pub label: String,
     pub color: RGBColor,
-    pub line: Option<LineKind>,
+    /// Line sample and its dash pattern (None: no line).
+    pub line: Option<Dash>,
     pub width: u32,
     pub marker: Marker,
+    /// Marker radius in the legend.
+    pub marker_r: i32,
+    /// Marker outline colour (as drawn in the plot).
+    pub outline: Option<RGBColor>,
     pub band: bool,
+    /// Show a vertical error bar through the marker.
+    pub err_bar: bool,
     /// Draw the sample with a contrasting halo (as heat-map overlays are).
     pub halo: bool,
+}
+
+impl LegendEntry {
+    /// An entry with a plain solid line and nothing else.
+    pub(crate) fn line(label: impl Into<String>, color: RGBColor, dash: Dash, width: u32) -> Self {
+        LegendEntry {
+            label: label.into(),
+            color,
+            line: Some(dash),
+            width,
+            marker: Marker::None,
+            marker_r: 7,
+            outline: None,
+            band: false,
+            err_bar: false,
+            halo: false,
+        }
+    }
 }
 
 const SAMPLE_W: i32 = 46;
@@ -409,10 +438,9 @@ fn row_h() -> i32 {
     (LEGEND_PX * 1.45).round() as i32
 }
 
-fn entry_w<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, e: &LegendEntry) -> DResult<i32> {
-    let (w, _) = area.estimate_text_size(&e.label, &legend_style())?;
-    // 6 % slack: SVG viewers without Noto Sans fall back to wider fonts.
-    Ok(SAMPLE_W + 8 + (f64::from(w) * 1.06).ceil() as i32)
+fn entry_w<DB: DrawingBackend>(_area: &DrawingArea<DB, Shift>, e: &LegendEntry) -> DResult<i32> {
+    let (w, _) = crate::fonts::text_size(&e.label, &legend_style());
+    Ok(SAMPLE_W + 8 + w + 4)
 }
 
 /// Size in pixels of a boxed (vertical) legend.
@@ -431,26 +459,25 @@ fn draw_sample<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, e: &LegendEntr
     if e.band {
         area.draw(&Rectangle::new([(x, yc - 9), (x + SAMPLE_W, yc + 9)], e.color.mix(0.22).filled()))?;
     }
-    if e.halo && e.line.is_some() {
-        area.draw(&PathElement::new(
-            vec![(x, yc), (x + SAMPLE_W, yc)],
-            contrasting(e.color).mix(0.85).stroke_width(e.width + 3),
-        ))?;
+    if e.err_bar {
+        let xc = x + SAMPLE_W / 2;
+        let style = e.color.stroke_width(2);
+        area.draw(&PathElement::new(vec![(xc, yc - 11), (xc, yc + 11)], style))?;
+        area.draw(&PathElement::new(vec![(xc - 5, yc - 11), (xc + 5, yc - 11)], style))?;
+        area.draw(&PathElement::new(vec![(xc - 5, yc + 11), (xc + 5, yc + 11)], style))?;
     }
-    match e.line {
-        Some(LineKind::Solid) => {
-            area.draw(&PathElement::new(vec![(x, yc), (x + SAMPLE_W, yc)], e.color.stroke_width(e.width)))?;
+    if let Some(dash) = e.line {
+        let pts = [(f64::from(x), f64::from(yc)), (f64::from(x + SAMPLE_W), f64::from(yc))];
+        if e.halo {
+            area.draw(&PathElement::new(
+                vec![(x, yc), (x + SAMPLE_W, yc)],
+                contrasting(e.color).mix(0.85).stroke_width(e.width + 3),
+            ))?;
         }
-        Some(LineKind::Dashed) => {
-            for i in 0..3 {
-                let x0 = x + i * 17;
-                area.draw(&PathElement::new(vec![(x0, yc), (x0 + 10, yc)], e.color.stroke_width(e.width)))?;
-            }
-        }
-        None => {}
+        draw_dashed(area, &pts, dash, e.color, e.width)?;
     }
-    let outline = e.halo.then(|| contrasting(e.color));
-    draw_marker(area, (x + SAMPLE_W / 2, yc), e.marker, 7, e.color, outline)?;
+    let outline = if e.halo { Some(contrasting(e.color)) } else { e.outline };
+    draw_marker(area, (x + SAMPLE_W / 2, yc), e.marker, e.marker_r.min(9), e.color, outline)?;
     Ok(())
 }
 
@@ -588,13 +615,26 @@ pub(crate) fn draw_marker<DB: DrawingBackend>(
     color: RGBColor,
     outline: Option<RGBColor>,
 ) -> DResult {
+    draw_marker_alpha(area, c, marker, r, color, outline, 1.0)
+}
+
+/// [`draw_marker`] with an opacity for fill and outline (dense scatters).
+pub(crate) fn draw_marker_alpha<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    c: (i32, i32),
+    marker: Marker,
+    r: i32,
+    color: RGBColor,
+    outline: Option<RGBColor>,
+    alpha: f64,
+) -> DResult {
     let (x, y) = c;
     let rf = f64::from(r);
     let poly = |pts: &[(f64, f64)]| -> Vec<(i32, i32)> {
         pts.iter().map(|(dx, dy)| (x + (dx * rf).round() as i32, y + (dy * rf).round() as i32)).collect()
     };
-    let fill = color.filled();
-    let outline_style = outline.map(|o| ShapeStyle { color: o.to_rgba(), filled: false, stroke_width: 2 });
+    let fill = color.mix(alpha).filled();
+    let outline_style = outline.map(|o| ShapeStyle { color: o.mix(alpha), filled: false, stroke_width: 2 });
     let closed = |v: &Vec<(i32, i32)>| {
         let mut v = v.clone();
         v.push(v[0]);
@@ -624,9 +664,9 @@ pub(crate) fn draw_marker<DB: DrawingBackend>(
         Marker::Diamond => draw_poly(poly(&[(0.0, -1.3), (1.0, 0.0), (0.0, 1.3), (-1.0, 0.0)]))?,
         Marker::Star => {
             let mut pts = Vec::with_capacity(10);
-            for k in 0..10 {
+            for k in 0u8..10 {
                 let ang = std::f64::consts::PI * (f64::from(k) / 5.0 - 0.5);
-                let rad = if k % 2 == 0 { 1.5 } else { 0.62 };
+                let rad = if k.is_multiple_of(2) { 1.5 } else { 0.62 };
                 pts.push((rad * ang.cos(), rad * ang.sin()));
             }
             draw_poly(poly(&pts))?;
@@ -638,44 +678,60 @@ pub(crate) fn draw_marker<DB: DrawingBackend>(
                 (poly(&[(-1.2, 0.0), (1.2, 0.0)]), poly(&[(0.0, -1.2), (0.0, 1.2)]))
             };
             if let Some(o) = outline {
-                area.draw(&PathElement::new(a.clone(), o.stroke_width(6)))?;
-                area.draw(&PathElement::new(b.clone(), o.stroke_width(6)))?;
+                area.draw(&PathElement::new(a.clone(), o.mix(alpha).stroke_width(6)))?;
+                area.draw(&PathElement::new(b.clone(), o.mix(alpha).stroke_width(6)))?;
             }
-            area.draw(&PathElement::new(a, color.stroke_width(3)))?;
-            area.draw(&PathElement::new(b, color.stroke_width(3)))?;
+            area.draw(&PathElement::new(a, color.mix(alpha).stroke_width(3)))?;
+            area.draw(&PathElement::new(b, color.mix(alpha).stroke_width(3)))?;
         }
     }
     Ok(())
 }
 
-/// Draw `text` in a translucent white box next to the local pixel `p`,
-/// placed up-right of it, flipped left/down when it would leave `dim`.
-pub(crate) fn draw_point_label<DB: DrawingBackend>(
+/// Padding around point-label text inside its box.
+pub(crate) const LABEL_PAD: i32 = 3;
+
+/// Size of a point label's box.
+pub(crate) fn label_box_size(text: &str, style: &TextStyle) -> (f64, f64) {
+    let (w, h) = crate::fonts::text_size(text, style);
+    (f64::from(w + 2 * LABEL_PAD), f64::from(h + 2 * LABEL_PAD))
+}
+
+/// Draw a placed point label: translucent white box, text, and a thin
+/// leader line from the marker `p` when the label had to move away.
+pub(crate) fn draw_placed_label<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     text: &str,
+    placed: &crate::labels::Placed,
     p: (i32, i32),
-    dim: (u32, u32),
     style: &TextStyle,
 ) -> DResult {
-    if text.is_empty() {
-        return Ok(());
+    let b = placed.bx;
+    let (l, t, r, bt) = (b.l.round() as i32, b.t.round() as i32, b.r.round() as i32, b.b.round() as i32);
+    if placed.leader {
+        // From the marker towards the nearest point of the box.
+        let q = (p.0.clamp(l, r), p.1.clamp(t, bt));
+        area.draw(&PathElement::new(vec![p, q], NEUTRAL.mix(0.8).stroke_width(1)))?;
     }
-    let (tw, th) = area.estimate_text_size(text, style)?;
-    let (tw, th) = (tw as i32, th as i32);
-    let (pad, off) = (4, 9);
-    let bw = tw + 2 * pad;
-    let bh = th + 2 * pad;
-    let mut x0 = p.0 + off;
-    if x0 + bw > dim.0 as i32 - 2 {
-        x0 = p.0 - off - bw;
-    }
-    let mut y0 = p.1 - off - bh;
-    if y0 < 2 {
-        y0 = p.1 + off;
-    }
-    area.draw(&Rectangle::new([(x0, y0), (x0 + bw, y0 + bh)], WHITE.mix(0.8).filled()))?;
+    area.draw(&Rectangle::new([(l, t), (r, bt)], WHITE.mix(0.8).filled()))?;
     let s = style.pos(Pos::new(HPos::Left, VPos::Center));
-    draw_text(area, text, &s, (x0 + pad, y0 + bh / 2))
+    draw_text(area, text, &s, (l + LABEL_PAD, (t + bt) / 2))
+}
+
+/// Choose the inside corner for a legend (as [`best_corner`]) and report how
+/// many `points` it covers there.
+pub(crate) fn best_corner_cost(
+    pos: LegendPosition,
+    dim: (u32, u32),
+    size: (i32, i32),
+    points: &[(i32, i32)],
+) -> ((i32, i32), usize) {
+    let c = best_corner(pos, dim, size, points);
+    let n = points
+        .iter()
+        .filter(|p| p.0 >= c.0 - 6 && p.0 <= c.0 + size.0 + 6 && p.1 >= c.1 - 6 && p.1 <= c.1 + size.1 + 6)
+        .count();
+    (c, n)
 }
 
 /// Draw a polyline (local pixels) with a contrasting halo underneath.
@@ -691,26 +747,57 @@ pub(crate) fn draw_halo_path<DB: DrawingBackend>(
     Ok(())
 }
 
+/// Title lines with their styles: the first paragraph in `style`, later
+/// paragraphs (after `\n`, e.g. a subtitle naming the run) in the regular
+/// weight at the panel-title size when `style` is bold; each wrapped at
+/// words to `max_w` pixels.
+fn title_lines(title: &str, max_w: u32, style: &TextStyle<'static>) -> Vec<(String, TextStyle<'static>)> {
+    let bold = matches!(style.font.get_style(), plotters::style::FontStyle::Bold);
+    let mut out = Vec::new();
+    for (k, para) in title.split('\n').enumerate() {
+        let st = if k > 0 && bold { crate::fonts::subtitle_style() } else { style.clone() };
+        for line in wrap_title(para, max_w, |t| crate::fonts::text_size(t, &st).0.max(0) as u32) {
+            out.push((line, st.clone()));
+        }
+    }
+    out
+}
+
+fn line_height(style: &TextStyle) -> i32 {
+    (style.font.get_size() / crate::fonts::PLOTTERS_SIZE_PER_EM * 1.32).round() as i32
+}
+
+/// Height of the title strip [`split_title`] takes for `title` over a
+/// width of `w` pixels.
+pub(crate) fn title_height(title: &str, w: u32, style: &TextStyle<'static>) -> i32 {
+    if title.is_empty() {
+        return 12;
+    }
+    let lines = title_lines(title, w.saturating_sub(24), style);
+    let em = style.font.get_size() / crate::fonts::PLOTTERS_SIZE_PER_EM;
+    lines.iter().map(|(_, st)| line_height(st)).sum::<i32>() + (em * 0.8).round() as i32
+}
+
 /// Split a title strip off the top of `area` and draw `title` centred in
 /// it (no-op for an empty title).
 pub(crate) fn split_title<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     title: &str,
-    style: &TextStyle,
+    style: &TextStyle<'static>,
 ) -> DResult<DrawingArea<DB, Shift>> {
     if title.is_empty() {
         return Ok(area.margin(12, 0, 0, 0));
     }
     let (w, _) = area.dim_in_pixel();
-    let lines =
-        wrap_title(title, w.saturating_sub(24), |t| area.estimate_text_size(t, style).map(|(tw, _)| tw).unwrap_or(0));
-    let size = style.font.get_size();
-    let line_h = (size * 1.3).round() as i32;
-    let h = line_h * lines.len() as i32 + (size * 0.7).round() as i32;
+    let h = title_height(title, w, style);
     let (top, rest) = area.split_vertically(h);
-    let s = style.pos(Pos::new(HPos::Center, VPos::Center));
-    for (i, line) in lines.iter().enumerate() {
-        draw_text(&top, line, &s, (w as i32 / 2, (size * 0.35).round() as i32 + line_h * i as i32 + line_h / 2 + 2))?;
+    let em = style.font.get_size() / crate::fonts::PLOTTERS_SIZE_PER_EM;
+    let mut y = (em * 0.5).round() as i32;
+    for (line, st) in title_lines(title, w.saturating_sub(24), style) {
+        let lh = line_height(&st);
+        let s = st.pos(Pos::new(HPos::Center, VPos::Center));
+        draw_text(&top, &line, &s, (w as i32 / 2, y + lh / 2))?;
+        y += lh;
     }
     Ok(rest)
 }
@@ -764,21 +851,19 @@ mod tests {
 
     #[test]
     fn tick_text() {
-        assert_eq!(tick_decimals(0.0, 1.0, 10), 1);
-        assert_eq!(tick_decimals(0.0, 100.0, 10), 0);
         assert_eq!(fmt_tick(-0.0, 1), "0.0");
         assert_eq!(fmt_tick(-1.5, 1), "\u{2212}1.5");
-        assert_eq!(fmt_log_tick(1000.0, 10.0, 1e5), "10\u{00B3}");
-        assert_eq!(fmt_log_tick(2000.0, 10.0, 1e5), "");
-        assert_eq!(fmt_log_tick(0.01, 0.005, 20.0), "0.01");
-        assert_eq!(fmt_log_tick(10.0, 0.005, 20.0), "10");
-        assert_eq!(fmt_log_tick(1e-5, 1e-6, 1e2), "1e\u{2212}5");
-        assert_eq!(fmt_log_tick(100.0, 1e-6, 1e2), "1e2");
-        // One to two decades: only mantissas 1, 2, 5 are labelled.
-        assert_eq!(fmt_log_tick(50.0, 10.0, 550.0), "50");
-        assert_eq!(fmt_log_tick(80.0, 10.0, 550.0), "");
-        assert_eq!(fmt_log_tick(7.0, 5.0, 9.0), "7.0");
         assert_eq!(padded(Some((3.0, 3.0)), false, 0.05), (2.7, 3.3));
         assert_eq!(padded(Some((0.0, 0.0)), false, 0.05), (-1.0, 1.0));
+    }
+
+    #[test]
+    fn dashes_alternate_on_and_off() {
+        let pieces = dash_pieces(&[(0.0, 0.0), (100.0, 0.0)], Dash::Dashed);
+        assert_eq!(pieces.len(), 6, "{pieces:?}");
+        assert_eq!(pieces[0], vec![(0, 0), (12, 0)]);
+        assert_eq!(pieces[1], vec![(19, 0), (31, 0)]);
+        assert_ne!(Dash::nth(0).pattern(), Dash::nth(1).pattern());
+        assert_eq!(dash_pieces(&[(0.0, 0.0), (10.0, 0.0)], Dash::Solid), vec![vec![(0, 0), (10, 0)]]);
     }
 }

@@ -64,6 +64,11 @@ pub(crate) fn title_style() -> TextStyle<'static> {
     style(TITLE_PX, FontStyle::Bold)
 }
 
+/// Subtitle style (later lines of a bold title): regular weight, panel-title size.
+pub(crate) fn subtitle_style() -> TextStyle<'static> {
+    style(PANEL_TITLE_PX, FontStyle::Normal)
+}
+
 /// Panel title style (regular weight, slightly smaller than the title).
 pub(crate) fn panel_title_style() -> TextStyle<'static> {
     style(PANEL_TITLE_PX, FontStyle::Normal)
@@ -87,4 +92,12 @@ pub(crate) fn legend_style() -> TextStyle<'static> {
 /// Annotation style.
 pub(crate) fn annotation_style() -> TextStyle<'static> {
     style(ANNOTATION_PX, FontStyle::Normal)
+}
+
+/// Width and height in pixels of `text` in `style` (as every backend of
+/// this crate measures it; no drawing area needed).
+pub(crate) fn text_size(text: &str, style: &TextStyle) -> (i32, i32) {
+    let bold = matches!(style.font.get_style(), FontStyle::Bold);
+    let (w, h) = crate::text::measure(text, style.font.get_size(), bold);
+    (w as i32, h as i32)
 }

@@ -50,10 +50,12 @@
 //! ```
 #![warn(missing_docs)]
 
+mod axis;
 mod backend;
 mod common;
 pub mod fonts;
 mod heatmap;
+mod labels;
 mod line_chart;
 mod line_drawing;
 pub mod output;
@@ -61,7 +63,7 @@ pub mod palette;
 mod panel_grid;
 mod text;
 
-pub use common::{LegendPosition, Marker};
+pub use common::{Dash, LegendPosition, Marker};
 pub use fonts::ensure_fonts;
 pub use heatmap::{HeatMap, LabelledPoint, Overlay};
 pub use line_chart::{LineChart, Orientation, RefLine, ScatterChart, Series, SeriesStyle};

@@ -1,22 +1,22 @@
-//! Line and scatter charts with legends, confidence bands, reference lines
-//! and optional log axes.
+//! Line and scatter charts with legends, confidence bands, error bars,
+//! reference lines and optional log axes.
 
-use plotters::chart::{ChartBuilder, ChartContext};
-use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
-use plotters::coord::{cartesian::Cartesian2d, Shift};
-use plotters::element::Polygon;
-use plotters::prelude::{DrawingArea, DrawingBackend, IntoLogRange, LineSeries, Ranged};
-use plotters::series::DashedLineSeries;
-use plotters::style::{Color, RGBColor, ShapeStyle, TRANSPARENT};
+use plotters::coord::Shift;
+use plotters::element::{PathElement, Polygon};
+use plotters::prelude::{DrawingArea, DrawingBackend};
+use plotters::style::{Color, RGBColor};
 
+use crate::axis::{
+    draw_axes, draw_frame_lines, fitting_ticks, x_axis_height, y_desc_width, y_ticks_width, AxesStyle, Frame, TickRule,
+    Ticks, TICK_LEN,
+};
 use crate::common::{
-    best_corner, clip_polygon, clip_polyline, densify, draw_legend_box, draw_marker, draw_point_label, finite_range,
-    fixed_or, fmt_log_tick, fmt_tick, legend_box_size, legend_rows, padded, split_title, tick_decimals, tick_samples,
-    visible, AxisMap, DResult, LegendEntry, LegendPosition, LineKind, Marker, LINE_WIDTH,
+    best_corner_cost, clip_polygon, clip_polyline, densify, draw_dashed, draw_legend_box, draw_marker_alpha,
+    draw_placed_label, finite_range, fixed_or, label_box_size, legend_box_size, legend_rows, padded, split_title,
+    visible, AxisMap, DResult, Dash, LegendEntry, LegendPosition, Marker, LINE_WIDTH,
 };
-use crate::fonts::{
-    annotation_style, axis_label_style, panel_title_style, tick_style, title_style, AXIS_LABEL_PX, TICK_PX,
-};
+use crate::fonts::{annotation_style, panel_title_style, text_size, tick_style, title_style};
+use crate::labels::{place_labels, Bx, LabelReq};
 use crate::output::{impl_save, DrawError, Figure, DEFAULT_SIZE};
 use crate::palette::{categorical, BLACK, NEUTRAL};
 
@@ -41,8 +41,17 @@ pub struct Series {
     color: Option<RGBColor>,
     marker: Option<Marker>,
     width: u32,
+    dash: Dash,
     band: Option<(Vec<f64>, Vec<f64>)>,
+    y_err: Option<(Vec<f64>, Vec<f64>)>,
+    x_err: Option<(Vec<f64>, Vec<f64>)>,
     labels: Vec<String>,
+    marker_size: Option<u32>,
+    opacity: f64,
+    outline: Option<bool>,
+    in_legend: bool,
+    /// A grey context line of a small-multiples panel.
+    pub(crate) context: bool,
 }
 
 impl Series {
@@ -55,8 +64,16 @@ impl Series {
             color: None,
             marker: None,
             width: LINE_WIDTH,
+            dash: Dash::Solid,
             band: None,
+            y_err: None,
+            x_err: None,
             labels: Vec::new(),
+            marker_size: None,
+            opacity: 1.0,
+            outline: None,
+            in_legend: true,
+            context: false,
         }
     }
 
@@ -76,21 +93,37 @@ impl Series {
         self
     }
 
-    /// Fix the colour (default: the next Okabe–Ito colour).
+    /// Fix the colour (default: the categorical colour of the series'
+    /// position in the chart; prefer [`Series::category`] so a thing keeps
+    /// its colour from figure to figure).
     pub fn color(mut self, color: RGBColor) -> Self {
         self.color = Some(color);
         self
     }
 
-    /// Fix the marker shape (default: one per series index).
+    /// Fix the marker shape (default: one per series position).
     pub fn marker(mut self, marker: Marker) -> Self {
         self.marker = Some(marker);
         self
     }
 
+    /// Colour and marker from a stable category id (e.g. an estimator's
+    /// position in the registry): [`crate::palette::categorical`]`(id)` and
+    /// [`Marker::nth`]`(id)`, the same in every figure whatever else is
+    /// plotted. Equivalent to `.color(categorical(id)).marker(Marker::nth(id))`.
+    pub fn category(self, id: usize) -> Self {
+        self.color(categorical(id)).marker(Marker::nth(id))
+    }
+
     /// Line width in pixels (default 3).
     pub fn width(mut self, width: u32) -> Self {
         self.width = width.max(1);
+        self
+    }
+
+    /// Dash pattern of the line (default solid).
+    pub fn dash(mut self, dash: Dash) -> Self {
+        self.dash = dash;
         self
     }
 
@@ -102,17 +135,82 @@ impl Series {
         self
     }
 
+    /// Vertical error bars (whiskers with caps) from `lower[i]` to
+    /// `upper[i]` (absolute y values, e.g. a Wilson interval of a rate),
+    /// one per point; non-finite values skip that bar. Shown in the legend.
+    pub fn y_errors(mut self, lower: Vec<f64>, upper: Vec<f64>) -> Self {
+        self.y_err = Some((lower, upper));
+        self
+    }
+
+    /// Horizontal error bars from `lower[i]` to `upper[i]` (absolute x
+    /// values, e.g. an interquartile range), one per point.
+    pub fn x_errors(mut self, lower: Vec<f64>, upper: Vec<f64>) -> Self {
+        self.x_err = Some((lower, upper));
+        self
+    }
+
     /// A text label for each point, drawn next to it (e.g. the estimator
     /// name on a cost-vs-benefit scatter). Empty strings draw nothing; the
-    /// vector may be shorter than the points.
+    /// vector may be shorter than the points. Labels are placed where they
+    /// hide no marker and no other label.
     pub fn point_labels<S: Into<String>>(mut self, labels: impl IntoIterator<Item = S>) -> Self {
         self.labels = labels.into_iter().map(Into::into).collect();
+        self
+    }
+
+    /// Marker radius in pixels (default 6 on lines, 8 for scatter points).
+    pub fn marker_size(mut self, radius: u32) -> Self {
+        self.marker_size = Some(radius.max(1));
+        self
+    }
+
+    /// Opacity of markers and line, 0..1 (default 1): below 1 for dense
+    /// scatters whose points overlap.
+    pub fn opacity(mut self, alpha: f64) -> Self {
+        self.opacity = if alpha.is_finite() { alpha.clamp(0.05, 1.0) } else { 1.0 };
+        self
+    }
+
+    /// Draw a dark outline around markers (default: on for scatter points,
+    /// off on lines).
+    pub fn outline(mut self, on: bool) -> Self {
+        self.outline = Some(on);
+        self
+    }
+
+    /// List the series in the legend (default true).
+    pub fn in_legend(mut self, on: bool) -> Self {
+        self.in_legend = on;
         self
     }
 
     /// The series name.
     pub fn name(&self) -> &str {
         &self.name
+    }
+
+    /// The points.
+    pub fn data(&self) -> &[(f64, f64)] {
+        &self.points
+    }
+
+    fn radius(&self) -> i32 {
+        self.marker_size.map_or(if self.style == SeriesStyle::Points { 8 } else { 6 }, |r| r as i32)
+    }
+
+    fn outlined(&self) -> Option<RGBColor> {
+        self.outline.unwrap_or(self.style == SeriesStyle::Points).then_some(BLACK)
+    }
+
+    /// A copy reduced to a thin grey context line (small multiples).
+    pub(crate) fn as_context(&self) -> Series {
+        let mut s = Series::line(self.name.clone(), self.points.clone())
+            .color(crate::palette::CONTEXT)
+            .width(1)
+            .in_legend(false);
+        s.context = true;
+        s
     }
 }
 
@@ -125,24 +223,28 @@ pub enum Orientation {
     Vertical,
 }
 
-/// A dashed reference line across the whole plot (e.g. a threshold or the
-/// nominal value).
+/// A reference line across the whole plot (e.g. a threshold or the nominal
+/// value). Successive reference lines of a chart get different dash
+/// patterns (dashed, dotted, dash-dot, long dashes) unless one is fixed
+/// with [`RefLine::dash`], so their legend entries differ.
 #[derive(Debug, Clone)]
 pub struct RefLine {
     orientation: Orientation,
     value: f64,
     label: Option<String>,
     color: RGBColor,
+    dash: Option<Dash>,
+    width: u32,
 }
 
 impl RefLine {
     /// Horizontal line at y = `y`.
     pub fn horizontal(y: f64) -> Self {
-        RefLine { orientation: Orientation::Horizontal, value: y, label: None, color: NEUTRAL }
+        RefLine { orientation: Orientation::Horizontal, value: y, label: None, color: NEUTRAL, dash: None, width: 2 }
     }
     /// Vertical line at x = `x`.
     pub fn vertical(x: f64) -> Self {
-        RefLine { orientation: Orientation::Vertical, value: x, label: None, color: NEUTRAL }
+        RefLine { orientation: Orientation::Vertical, value: x, label: None, color: NEUTRAL, dash: None, width: 2 }
     }
     /// Name shown in the legend.
     pub fn label(mut self, label: impl Into<String>) -> Self {
@@ -154,11 +256,22 @@ impl RefLine {
         self.color = color;
         self
     }
+    /// Dash pattern (default: [`Dash::nth`] of the line's position among the
+    /// chart's reference lines).
+    pub fn dash(mut self, dash: Dash) -> Self {
+        self.dash = Some(dash);
+        self
+    }
+    /// Line width in pixels (default 2).
+    pub fn width(mut self, width: u32) -> Self {
+        self.width = width.max(1);
+        self
+    }
 }
 
 /// A chart of named (x, y) series: lines, lines with markers or scatter
-/// points, with optional bands, per-point labels, reference lines and
-/// log-scaled axes. Also used as a panel of a [`crate::PanelGrid`].
+/// points, with optional bands, error bars, per-point labels, reference
+/// lines and log-scaled axes. Also used as a panel of a [`crate::PanelGrid`].
 ///
 /// ```no_run
 /// use driftlock_plots::{LineChart, Series, RefLine};
@@ -167,7 +280,8 @@ impl RefLine {
 ///     .y_label("lock rate")
 ///     .y_range(0.0, 1.0)
 ///     .series(Series::new("NM", vec![(1.0, 0.9), (2.0, 0.7)])
-///         .band(vec![0.85, 0.6], vec![0.95, 0.8]))
+///         .band(vec![0.85, 0.6], vec![0.95, 0.8])
+///         .category(3))
 ///     .ref_line(RefLine::horizontal(0.5).label("chance"))
 ///     .save_png_and_svg("results/lock_rate")?;
 /// # Ok::<(), driftlock_plots::PlotError>(())
@@ -185,8 +299,17 @@ pub struct LineChart {
     log_y: bool,
     legend: LegendPosition,
     size: (u32, u32),
-    x_ticks: usize,
-    y_ticks: usize,
+    x_rule: TickRule,
+    y_rule: TickRule,
+    pad_fixed: bool,
+    /// Set by a panel grid: ranges already final (shared, padded).
+    exact_x: bool,
+    exact_y: bool,
+    /// Set by a panel grid for inner panels.
+    show_y_tick_labels: bool,
+    show_x_desc: bool,
+    show_y_desc: bool,
+    y_axis_w: Option<i32>,
 }
 
 /// A scatter chart is a [`LineChart`] whose series use
@@ -215,8 +338,15 @@ impl LineChart {
             log_y: false,
             legend: LegendPosition::Best,
             size: DEFAULT_SIZE,
-            x_ticks: 10,
-            y_ticks: 8,
+            x_rule: TickRule::Auto(10),
+            y_rule: TickRule::Auto(8),
+            pad_fixed: true,
+            exact_x: false,
+            exact_y: false,
+            show_y_tick_labels: true,
+            show_x_desc: true,
+            show_y_desc: true,
+            y_axis_w: None,
         }
     }
 
@@ -244,16 +374,28 @@ impl LineChart {
         self
     }
 
-    /// Fix the x range (default: data range plus a small margin).
+    /// Fix the x range (default: data range plus a small margin). A fixed
+    /// range is widened by 2.5 % on each side so points on its ends are not
+    /// drawn on the frame (see [`LineChart::pad_fixed_ranges`]); ticks stay
+    /// inside the given range.
     pub fn x_range(mut self, lo: f64, hi: f64) -> Self {
         self.x_range = Some((lo, hi));
         self
     }
 
     /// Fix the y range, e.g. `0.0, 1.0` for rates (default: data range
-    /// plus a small margin). Data outside it is clipped.
+    /// plus a small margin). Data outside it is clipped; padded like
+    /// [`LineChart::x_range`].
     pub fn y_range(mut self, lo: f64, hi: f64) -> Self {
         self.y_range = Some((lo, hi));
+        self
+    }
+
+    /// Widen fixed ranges by 2.5 % each side (default true) so markers at
+    /// the ends (a rate of 0, an offset of 0) sit inside the plot, not on
+    /// its frame. `false` uses fixed ranges exactly.
+    pub fn pad_fixed_ranges(mut self, on: bool) -> Self {
+        self.pad_fixed = on;
         self
     }
 
@@ -269,8 +411,10 @@ impl LineChart {
         self
     }
 
-    /// Legend placement (default [`LegendPosition::Best`]). The legend lists
-    /// every series and every labelled reference line.
+    /// Legend placement (default [`LegendPosition::Best`]: the inside corner
+    /// covering no data, or outside on the right when every corner would
+    /// cover some). The legend lists every series and every labelled
+    /// reference line.
     pub fn legend(mut self, position: LegendPosition) -> Self {
         self.legend = position;
         self
@@ -283,10 +427,24 @@ impl LineChart {
     }
 
     /// Approximate number of labelled ticks on the x and y axes
-    /// (default 10 and 8).
+    /// (default 10 and 8; fewer when labels would touch).
     pub fn ticks(mut self, x: usize, y: usize) -> Self {
-        self.x_ticks = x.max(2);
-        self.y_ticks = y.max(2);
+        self.x_rule = TickRule::Auto(x.max(2));
+        self.y_rule = TickRule::Auto(y.max(2));
+        self
+    }
+
+    /// Ticks on the x axis exactly at `values` (e.g. the sampled offsets),
+    /// a mark at each, labels thinned to a regular stride where they would
+    /// touch.
+    pub fn x_ticks_at(mut self, values: &[f64]) -> Self {
+        self.x_rule = TickRule::At(values.to_vec());
+        self
+    }
+
+    /// Ticks on the y axis exactly at `values`.
+    pub fn y_ticks_at(mut self, values: &[f64]) -> Self {
+        self.y_rule = TickRule::At(values.to_vec());
         self
     }
 
@@ -306,6 +464,19 @@ impl LineChart {
 
     pub(crate) fn set_y_range(&mut self, range: (f64, f64)) {
         self.y_range = Some(range);
+        self.exact_y = true;
+    }
+
+    pub(crate) fn set_x_range(&mut self, range: (f64, f64)) {
+        self.x_range = Some(range);
+        self.exact_x = true;
+    }
+
+    pub(crate) fn set_inner(&mut self, y_labels: bool, x_desc: bool, y_axis_w: Option<i32>) {
+        self.show_y_tick_labels = y_labels;
+        self.show_y_desc = y_labels;
+        self.show_x_desc = x_desc;
+        self.y_axis_w = y_axis_w;
     }
 
     pub(crate) fn set_series_colors(&mut self, f: impl Fn(usize, &Series) -> (RGBColor, Marker)) {
@@ -317,6 +488,35 @@ impl LineChart {
         }
     }
 
+    /// The panel of series `i` for small multiples: that series in its
+    /// colour over the others as thin grey context lines, titled with its
+    /// name (which is therefore left out of the legend).
+    pub(crate) fn small_multiple(&self, i: usize) -> LineChart {
+        let mut p = self.clone();
+        p.title = self.series[i].name.clone();
+        let r = self.resolved(i);
+        let mut own = self.series[i].clone();
+        own.color = Some(r.color);
+        own.marker = Some(r.marker);
+        own.in_legend = false;
+        p.series = self.series.iter().enumerate().filter(|(k, _)| *k != i).map(|(_, s)| s.as_context()).collect();
+        p.series.push(own);
+        p
+    }
+
+    pub(crate) fn y_label_text(&self) -> &str {
+        &self.y_label
+    }
+
+    pub(crate) fn inner_flags(&self) -> (bool, bool) {
+        (self.show_y_tick_labels, self.show_x_desc)
+    }
+
+    /// Whether any series is a small-multiples context line.
+    pub(crate) fn has_context(&self) -> bool {
+        self.series.iter().any(|s| s.context)
+    }
+
     fn resolved(&self, i: usize) -> Resolved {
         let s = &self.series[i];
         Resolved {
@@ -325,17 +525,23 @@ impl LineChart {
         }
     }
 
+    fn ref_dash(&self, i: usize) -> Dash {
+        self.ref_lines[i].dash.unwrap_or_else(|| Dash::nth(i))
+    }
+
     fn validate(&self) -> DResult {
         for s in &self.series {
-            if let Some((lo, hi)) = &s.band {
-                if lo.len() != s.points.len() || hi.len() != s.points.len() {
-                    return Err(DrawError::InvalidData(format!(
-                        "series '{}': band has {} lower and {} upper values for {} points",
-                        s.name,
-                        lo.len(),
-                        hi.len(),
-                        s.points.len()
-                    )));
+            for (what, v) in [("band", &s.band), ("y error", &s.y_err), ("x error", &s.x_err)] {
+                if let Some((lo, hi)) = v {
+                    if lo.len() != s.points.len() || hi.len() != s.points.len() {
+                        return Err(DrawError::InvalidData(format!(
+                            "series '{}': {what} has {} lower and {} upper values for {} points",
+                            s.name,
+                            lo.len(),
+                            hi.len(),
+                            s.points.len()
+                        )));
+                    }
                 }
             }
         }
@@ -348,58 +554,136 @@ impl LineChart {
             .series
             .iter()
             .enumerate()
+            .filter(|(_, s)| s.in_legend)
             .map(|(i, s)| {
                 let r = self.resolved(i);
                 LegendEntry {
                     label: s.name.clone(),
                     color: r.color,
-                    line: (s.style != SeriesStyle::Points).then_some(LineKind::Solid),
+                    line: (s.style != SeriesStyle::Points).then_some(s.dash),
                     width: s.width,
                     marker: if s.style == SeriesStyle::Line { Marker::None } else { r.marker },
+                    marker_r: s.radius(),
+                    outline: s.outlined(),
                     band: s.band.is_some(),
+                    err_bar: s.y_err.is_some(),
                     halo: false,
                 }
             })
             .collect();
-        v.extend(self.ref_lines.iter().filter_map(|r| {
-            r.label.as_ref().map(|l| LegendEntry {
-                label: l.clone(),
-                color: r.color,
-                line: Some(LineKind::Dashed),
-                width: 2,
-                marker: Marker::None,
-                band: false,
-                halo: false,
-            })
+        v.extend(self.ref_lines.iter().enumerate().filter_map(|(i, r)| {
+            r.label.as_ref().map(|l| LegendEntry::line(l.clone(), r.color, self.ref_dash(i), r.width))
         }));
         v
     }
 
-    /// Data range of the x values (and vertical reference lines).
+    /// Data range of the x values (error bars and vertical reference lines too).
     pub(crate) fn x_data_range(&self) -> Option<(f64, f64)> {
-        let xs = self.series.iter().flat_map(|s| s.points.iter().map(|p| p.0));
+        let xs = self.series.iter().flat_map(|s| {
+            let err = s.x_err.iter().flat_map(|(lo, hi)| lo.iter().chain(hi.iter()).copied());
+            s.points.iter().map(|p| p.0).chain(err)
+        });
         let refs = self.ref_lines.iter().filter(|r| r.orientation == Orientation::Vertical).map(|r| r.value);
         finite_range(xs.chain(refs), self.log_x)
     }
 
-    /// Data range of the y values (bands and horizontal reference lines too).
+    /// Data range of the y values (bands, error bars and horizontal reference lines too).
     pub(crate) fn y_data_range(&self) -> Option<(f64, f64)> {
         let ys = self.series.iter().flat_map(|s| {
             let band = s.band.iter().flat_map(|(lo, hi)| lo.iter().chain(hi.iter()).copied());
-            s.points.iter().map(|p| p.1).chain(band)
+            let err = s.y_err.iter().flat_map(|(lo, hi)| lo.iter().chain(hi.iter()).copied());
+            s.points.iter().map(|p| p.1).chain(band).chain(err)
         });
         let refs = self.ref_lines.iter().filter(|r| r.orientation == Orientation::Horizontal).map(|r| r.value);
         finite_range(ys.chain(refs), self.log_y)
     }
 
+    /// The axis ranges as drawn (fixed ranges padded, data ranges padded).
     pub(crate) fn ranges(&self) -> ((f64, f64), (f64, f64)) {
-        let x = fixed_or(self.x_range, self.log_x, || padded(self.x_data_range(), self.log_x, 0.03));
-        let y = fixed_or(self.y_range, self.log_y, || padded(self.y_data_range(), self.log_y, 0.06));
+        let pad = |r: (f64, f64), log: bool, exact: bool| {
+            if exact || !self.pad_fixed {
+                r
+            } else {
+                padded(Some(r), log, 0.025)
+            }
+        };
+        let fx = fixed_or(self.x_range, self.log_x, || (f64::NAN, f64::NAN));
+        let x = if fx.0.is_nan() {
+            padded(self.x_data_range(), self.log_x, 0.03)
+        } else {
+            pad(fx, self.log_x, self.exact_x)
+        };
+        let fy = fixed_or(self.y_range, self.log_y, || (f64::NAN, f64::NAN));
+        let y = if fy.0.is_nan() {
+            padded(self.y_data_range(), self.log_y, 0.06)
+        } else {
+            pad(fy, self.log_y, self.exact_y)
+        };
         (x, y)
     }
 
     pub(crate) fn y_log(&self) -> bool {
         self.log_y
+    }
+
+    pub(crate) fn x_log(&self) -> bool {
+        self.log_x
+    }
+
+    /// Plot frame and ticks inside an area of `dim` pixels.
+    pub(crate) fn frame_for(&self, dim: (u32, u32)) -> (Frame, Ticks, Ticks) {
+        let ((x0, x1), (y0, y1)) = self.ranges();
+        let (w, h) = (dim.0 as i32, dim.1 as i32);
+        let has_xd = self.show_x_desc && !self.x_label.is_empty();
+        let has_yd = self.show_y_desc && !self.y_label.is_empty();
+        let top = 10;
+        let bottom = (h - 4 - x_axis_height(has_xd)).max(top + 20);
+        let ts = tick_style();
+        let label_h = f64::from(text_size("0", &ts).1);
+        let yt = fitting_ticks(y0, y1, self.log_y, &self.y_rule, f64::from(bottom - top), |_| label_h);
+        let ytw = if self.show_y_tick_labels { y_ticks_width(&yt) } else { TICK_LEN + 4 };
+        let ytw = self.y_axis_w.map_or(ytw, |w| w.max(ytw));
+        let left = 6 + y_desc_width(has_yd) + ytw;
+        let right = (w - 28).max(left + 20);
+        let xt = fitting_ticks(x0, x1, self.log_x, &self.x_rule, f64::from(right - left), |s| {
+            f64::from(text_size(s, &ts).0)
+        });
+        let frame = Frame {
+            left,
+            top,
+            right,
+            bottom,
+            x: AxisMap::new(x0, x1, self.log_x),
+            y: AxisMap::new(y0, y1, self.log_y),
+        };
+        (frame, xt, yt)
+    }
+
+    /// Width of the y axis (tick labels and description) this chart needs
+    /// in an area of `dim` pixels; panel grids align panels with it.
+    pub(crate) fn y_axis_width(&self, dim: (u32, u32)) -> i32 {
+        let (f, _, _) = self.frame_for(dim);
+        f.left
+    }
+
+    /// Pixels (plot-local) that a legend should not cover: markers, lines, labels.
+    fn occupied(&self, f: &Frame) -> Vec<(i32, i32)> {
+        let mut occ = Vec::new();
+        for s in &self.series {
+            for piece in clip_polyline(&s.points, &f.x, &f.y) {
+                let pix: Vec<(i32, i32)> = piece.iter().map(|p| self.local(f, p.0, p.1)).collect();
+                densify(&pix, &mut occ);
+            }
+            for p in s.points.iter().filter(|p| visible(p.0, p.1, &f.x, &f.y)) {
+                occ.push(self.local(f, p.0, p.1));
+            }
+        }
+        occ
+    }
+
+    fn local(&self, f: &Frame, x: f64, y: f64) -> (i32, i32) {
+        let p = f.px(x, y);
+        (p.0 - f.left, p.1 - f.top)
     }
 
     /// Draw as a figure or a panel: `panel` uses the smaller panel title.
@@ -409,137 +693,196 @@ impl LineChart {
         let mut body = split_title(area, &self.title, &title_style)?;
         let entries = self.legend_entries();
         let legend_on = !entries.is_empty() && self.legend != LegendPosition::Hidden;
-        if legend_on && self.legend == LegendPosition::Below {
+        let mut position = self.legend;
+        if legend_on && position == LegendPosition::Best {
+            // Outside on the right when every inside corner covers data.
+            let (f, _, _) = self.frame_for(body.dim_in_pixel());
+            let size = legend_box_size(&body, &entries)?;
+            let occ = self.occupied(&f);
+            let (_, cost) = best_corner_cost(position, (f.width() as u32, f.height() as u32), size, &occ);
+            if cost > 0 {
+                position = LegendPosition::OutsideRight;
+            }
+        }
+        if legend_on && position == LegendPosition::Below {
             let h = legend_rows(&body, &entries, false)?;
             let (_, bh) = body.dim_in_pixel();
             let (top, bottom) = body.split_vertically(bh as i32 - h - 6);
             legend_rows(&bottom, &entries, true)?;
             body = top;
-        } else if legend_on && self.legend == LegendPosition::OutsideRight {
+        } else if legend_on && position == LegendPosition::OutsideRight {
             let (w, h) = legend_box_size(&body, &entries)?;
             let (bw, bh) = body.dim_in_pixel();
-            let (left, right) = body.split_horizontally(bw as i32 - w - 24);
+            let (left, right) = body.split_horizontally(bw as i32 - w - 16);
             let y = ((bh as i32 - h) / 2).max(0);
-            draw_legend_box(&right, &entries, (8, y))?;
+            draw_legend_box(&right, &entries, (0, y))?;
             body = left;
         }
-        let ((x0, x1), (y0, y1)) = self.ranges();
-        let inside_legend = legend_on && !matches!(self.legend, LegendPosition::Below | LegendPosition::OutsideRight);
-        match (self.log_x, self.log_y) {
-            (false, false) => self.draw_in(&body, x0..x1, y0..y1, inside_legend),
-            (true, false) => self.draw_in(&body, (x0..x1).log_scale(), y0..y1, inside_legend),
-            (false, true) => self.draw_in(&body, x0..x1, (y0..y1).log_scale(), inside_legend),
-            (true, true) => self.draw_in(&body, (x0..x1).log_scale(), (y0..y1).log_scale(), inside_legend),
-        }
+        let inside_legend = legend_on && !matches!(position, LegendPosition::Below | LegendPosition::OutsideRight);
+        self.draw_body(&body, inside_legend, position)
     }
 
-    fn draw_in<DB, XR, YR>(&self, area: &DrawingArea<DB, Shift>, xr: XR, yr: YR, legend: bool) -> DResult
-    where
-        DB: DrawingBackend,
-        XR: AsRangedCoord<Value = f64>,
-        YR: AsRangedCoord<Value = f64>,
-        XR::CoordDescType: ValueFormatter<f64>,
-        YR::CoordDescType: ValueFormatter<f64>,
-    {
-        let ((x0, x1), (y0, y1)) = self.ranges();
-        let xm = AxisMap::new(x0, x1, self.log_x);
-        let ym = AxisMap::new(y0, y1, self.log_y);
-        let xd = tick_decimals(x0, x1, self.x_ticks);
-        let yd = tick_decimals(y0, y1, self.y_ticks);
-        let (log_x, log_y) = (self.log_x, self.log_y);
-        let fx = move |v: &f64| {
-            if log_x {
-                fmt_log_tick(*v, x0, x1)
-            } else {
-                fmt_tick(*v, xd)
-            }
+    fn draw_body<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+        legend: bool,
+        position: LegendPosition,
+    ) -> DResult {
+        let (f, xt, yt) = self.frame_for(area.dim_in_pixel());
+        let style = AxesStyle {
+            x_desc: if self.show_x_desc { &self.x_label } else { "" },
+            y_desc: if self.show_y_desc { &self.y_label } else { "" },
+            grid: true,
+            y_labels: self.show_y_tick_labels,
         };
-        let fy = move |v: &f64| {
-            if log_y {
-                fmt_log_tick(*v, y0, y1)
-            } else {
-                fmt_tick(*v, yd)
-            }
-        };
-        let y_area = y_label_area_width(area, &fy, (y0, y1, self.log_y), !self.y_label.is_empty())?;
-        let x_area = x_label_area_height(!self.x_label.is_empty());
-
-        let mut chart = ChartBuilder::on(area)
-            .margin_top(8)
-            .margin_right(28)
-            .margin_left(6)
-            .margin_bottom(4)
-            .x_label_area_size(x_area)
-            .y_label_area_size(y_area)
-            .build_cartesian_2d(xr, yr)?;
-        configure_axes(&mut chart, &self.x_label, &self.y_label, self.x_ticks, self.y_ticks, &fx, &fy)?;
-
+        draw_axes(area, &f, &xt, &yt, style)?;
+        let px = |x: f64, y: f64| f.pxf(x, y);
         // Bands first, under everything.
         for (i, s) in self.series.iter().enumerate() {
             let Some((lo, hi)) = &s.band else { continue };
             let r = self.resolved(i);
             for poly in band_polygons(&s.points, lo, hi) {
-                let clipped = clip_polygon(&poly, &xm, &ym);
+                let clipped = clip_polygon(&poly, &f.x, &f.y);
                 if clipped.len() >= 3 {
-                    chart.draw_series(std::iter::once(Polygon::new(clipped, r.color.mix(0.2).filled())))?;
+                    let pix: Vec<(i32, i32)> = clipped.iter().map(|p| f.px(p.0, p.1)).collect();
+                    area.draw(&Polygon::new(pix, r.color.mix(0.2).filled()))?;
                 }
             }
         }
         // Reference lines.
-        for rl in &self.ref_lines {
+        let ((x0, x1), (y0, y1)) = self.ranges();
+        for (i, rl) in self.ref_lines.iter().enumerate() {
             let pts = match rl.orientation {
                 Orientation::Horizontal => vec![(x0, rl.value), (x1, rl.value)],
                 Orientation::Vertical => vec![(rl.value, y0), (rl.value, y1)],
             };
-            for piece in clip_polyline(&pts, &xm, &ym) {
-                chart.draw_series(DashedLineSeries::new(piece, 12, 8, rl.color.stroke_width(2)))?;
+            for piece in clip_polyline(&pts, &f.x, &f.y) {
+                let pix: Vec<(f64, f64)> = piece.iter().map(|p| px(p.0, p.1)).collect();
+                draw_dashed(area, &pix, self.ref_dash(i), rl.color, rl.width)?;
             }
         }
-        // Lines.
+        // Lines (context lines first, they are at the front of the list).
         for (i, s) in self.series.iter().enumerate() {
             if s.style == SeriesStyle::Points {
                 continue;
             }
             let r = self.resolved(i);
-            for piece in clip_polyline(&s.points, &xm, &ym) {
-                chart.draw_series(LineSeries::new(piece, r.color.stroke_width(s.width)))?;
-            }
-        }
-        // Markers and labels in pixel space on the plotting area.
-        let plot = chart.plotting_area().strip_coord_spec();
-        let base = plot.get_base_pixel();
-        let dim = plot.dim_in_pixel();
-        let local = |x: f64, y: f64| {
-            let p = chart.backend_coord(&(x, y));
-            (p.0 - base.0, p.1 - base.1)
-        };
-        let mut occupied: Vec<(i32, i32)> = Vec::new();
-        for (i, s) in self.series.iter().enumerate() {
-            let r = self.resolved(i);
-            let pix: Vec<(i32, i32)> =
-                s.points.iter().filter(|p| visible(p.0, p.1, &xm, &ym)).map(|p| local(p.0, p.1)).collect();
-            densify(&pix, &mut occupied);
-            if s.style != SeriesStyle::Line {
-                let outline = (s.style == SeriesStyle::Points).then_some(BLACK);
-                let radius = if s.style == SeriesStyle::Points { 8 } else { 6 };
-                for &p in &pix {
-                    draw_marker(&plot, p, r.marker, radius, r.color, outline)?;
+            for piece in clip_polyline(&s.points, &f.x, &f.y) {
+                let pix: Vec<(f64, f64)> = piece.iter().map(|p| px(p.0, p.1)).collect();
+                if s.dash == Dash::Solid {
+                    let ipix: Vec<(i32, i32)> = pix.iter().map(|p| (p.0.round() as i32, p.1.round() as i32)).collect();
+                    area.draw(&PathElement::new(ipix, r.color.mix(s.opacity).stroke_width(s.width)))?;
+                } else {
+                    draw_dashed(area, &pix, s.dash, r.color, s.width)?;
                 }
             }
         }
+        // Error bars.
+        for (i, s) in self.series.iter().enumerate() {
+            let r = self.resolved(i);
+            let style = r.color.mix(s.opacity).stroke_width(2);
+            let cap = 5;
+            if let Some((lo, hi)) = &s.y_err {
+                for ((p, &l), &h) in s.points.iter().zip(lo).zip(hi) {
+                    for piece in clip_polyline(&[(p.0, l), (p.0, h)], &f.x, &f.y) {
+                        let a = f.px(piece[0].0, piece[0].1);
+                        let b = f.px(piece[piece.len() - 1].0, piece[piece.len() - 1].1);
+                        area.draw(&PathElement::new(vec![a, b], style))?;
+                        for (end, v) in [(a, l), (b, h)] {
+                            if visible(p.0, v, &f.x, &f.y) {
+                                area.draw(&PathElement::new(vec![(end.0 - cap, end.1), (end.0 + cap, end.1)], style))?;
+                            }
+                        }
+                    }
+                }
+            }
+            if let Some((lo, hi)) = &s.x_err {
+                for ((p, &l), &h) in s.points.iter().zip(lo).zip(hi) {
+                    for piece in clip_polyline(&[(l, p.1), (h, p.1)], &f.x, &f.y) {
+                        let a = f.px(piece[0].0, piece[0].1);
+                        let b = f.px(piece[piece.len() - 1].0, piece[piece.len() - 1].1);
+                        area.draw(&PathElement::new(vec![a, b], style))?;
+                        for (end, v) in [(a, l), (b, h)] {
+                            if visible(v, p.1, &f.x, &f.y) {
+                                area.draw(&PathElement::new(vec![(end.0, end.1 - cap), (end.0, end.1 + cap)], style))?;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        // Markers.
+        let mut marker_boxes: Vec<Bx> = Vec::new();
+        for (i, s) in self.series.iter().enumerate() {
+            let r = self.resolved(i);
+            let radius = s.radius();
+            for p in s.points.iter().filter(|p| visible(p.0, p.1, &f.x, &f.y)) {
+                let c = f.px(p.0, p.1);
+                if s.style != SeriesStyle::Line {
+                    draw_marker_alpha(area, c, r.marker, radius, r.color, s.outlined(), s.opacity)?;
+                    marker_boxes.push(Bx::around((f64::from(c.0), f64::from(c.1)), f64::from(radius) + 2.0));
+                }
+            }
+        }
+        draw_frame_lines(area, &f, false)?;
+        // Point labels, placed clear of every marker and of each other.
         let label_style = annotation_style();
+        let mut reqs = Vec::new();
+        let mut texts = Vec::new();
         for s in &self.series {
             for (p, label) in s.points.iter().zip(&s.labels) {
-                if visible(p.0, p.1, &xm, &ym) {
-                    draw_point_label(&plot, label, local(p.0, p.1), dim, &label_style)?;
+                if !label.is_empty() && visible(p.0, p.1, &f.x, &f.y) {
+                    let c = f.pxf(p.0, p.1);
+                    let radius = if s.style == SeriesStyle::Line { 3.0 } else { f64::from(s.radius()) };
+                    reqs.push(LabelReq { at: c, radius, size: label_box_size(label, &label_style) });
+                    texts.push((label.clone(), f.px(p.0, p.1)));
+                }
+            }
+        }
+        let mut occupied = self.occupied(&f);
+        if !reqs.is_empty() {
+            // Work in the area's pixels; the plot box bounds the labels.
+            let soft: Vec<(f64, f64)> =
+                occupied.iter().map(|p| (f64::from(p.0 + f.left), f64::from(p.1 + f.top))).collect();
+            let shifted: Vec<LabelReq> = reqs
+                .iter()
+                .map(|r| LabelReq { at: (r.at.0 - f64::from(f.left), r.at.1 - f64::from(f.top)), ..*r })
+                .collect();
+            let mboxes: Vec<Bx> = marker_boxes
+                .iter()
+                .map(|b| Bx {
+                    l: b.l - f64::from(f.left),
+                    r: b.r - f64::from(f.left),
+                    t: b.t - f64::from(f.top),
+                    b: b.b - f64::from(f.top),
+                })
+                .collect();
+            let soft_local: Vec<(f64, f64)> =
+                soft.iter().map(|p| (p.0 - f64::from(f.left), p.1 - f64::from(f.top))).collect();
+            let placed = place_labels(&shifted, &mboxes, &soft_local, (f64::from(f.width()), f64::from(f.height())));
+            for (pl, (text, at)) in placed.iter().zip(&texts) {
+                let mut p = *pl;
+                p.bx = Bx {
+                    l: p.bx.l + f64::from(f.left),
+                    r: p.bx.r + f64::from(f.left),
+                    t: p.bx.t + f64::from(f.top),
+                    b: p.bx.b + f64::from(f.top),
+                };
+                draw_placed_label(area, text, &p, *at, &label_style)?;
+                for k in 0..=4 {
+                    for j in 0..=2 {
+                        let x = pl.bx.l + (pl.bx.r - pl.bx.l) * f64::from(k) / 4.0;
+                        let y = pl.bx.t + (pl.bx.b - pl.bx.t) * f64::from(j) / 2.0;
+                        occupied.push((x as i32, y as i32));
+                    }
                 }
             }
         }
         if legend {
             let entries = self.legend_entries();
-            let size = legend_box_size(&plot, &entries)?;
-            let at = best_corner(self.legend, dim, size, &occupied);
-            draw_legend_box(&plot, &entries, at)?;
+            let size = legend_box_size(area, &entries)?;
+            let (at, _) = best_corner_cost(position, (f.width() as u32, f.height() as u32), size, &occupied);
+            draw_legend_box(area, &entries, (at.0 + f.left, at.1 + f.top))?;
         }
         Ok(())
     }
@@ -566,62 +909,6 @@ fn band_polygons(points: &[(f64, f64)], lo: &[f64], hi: &[f64]) -> Vec<Vec<(f64,
     }
     flush(&mut run);
     out
-}
-
-/// Width of the y label area: widest tick label plus the rotated axis label.
-pub(crate) fn y_label_area_width<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    fmt: &dyn Fn(&f64) -> String,
-    (lo, hi, log): (f64, f64, bool),
-    has_label: bool,
-) -> DResult<u32> {
-    let mut w = 0;
-    for v in tick_samples(lo, hi, log) {
-        let (tw, _) = area.estimate_text_size(&fmt(&v), &tick_style())?;
-        w = w.max(tw);
-    }
-    let desc = if has_label { (AXIS_LABEL_PX * 1.5) as u32 } else { 0 };
-    Ok(w + desc + 22)
-}
-
-/// Height of the x label area: tick labels plus the axis label.
-pub(crate) fn x_label_area_height(has_label: bool) -> u32 {
-    let desc = if has_label { (AXIS_LABEL_PX * 1.5) as u32 } else { 0 };
-    (TICK_PX * 1.6) as u32 + desc + 14
-}
-
-/// Shared mesh styling: light grid, tick and axis label fonts, formatters.
-pub(crate) fn configure_axes<DB, X, Y>(
-    chart: &mut ChartContext<'_, DB, Cartesian2d<X, Y>>,
-    x_label: &str,
-    y_label: &str,
-    x_ticks: usize,
-    y_ticks: usize,
-    fx: &dyn Fn(&f64) -> String,
-    fy: &dyn Fn(&f64) -> String,
-) -> DResult
-where
-    DB: DrawingBackend,
-    X: Ranged<ValueType = f64> + ValueFormatter<f64>,
-    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
-{
-    let grid = ShapeStyle { color: BLACK.mix(0.12), filled: false, stroke_width: 1 };
-    chart
-        .configure_mesh()
-        .x_desc(x_label)
-        .y_desc(y_label)
-        .axis_desc_style(axis_label_style())
-        .label_style(tick_style())
-        .x_labels(x_ticks)
-        .y_labels(y_ticks)
-        .x_label_formatter(fx)
-        .y_label_formatter(fy)
-        .bold_line_style(grid)
-        .light_line_style(TRANSPARENT)
-        .axis_style(BLACK.stroke_width(2))
-        .set_all_tick_mark_size(6)
-        .draw()?;
-    Ok(())
 }
 
 impl Figure for LineChart {

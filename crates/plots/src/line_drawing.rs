@@ -1,14 +1,16 @@
 //! Plain 2-D line drawings (e.g. an oblique wire-frame view of terrain).
 
-use plotters::chart::ChartBuilder;
 use plotters::coord::Shift;
+use plotters::element::PathElement;
 use plotters::prelude::{DrawingArea, DrawingBackend};
-use plotters::series::LineSeries;
 use plotters::style::{Color, RGBColor};
 
-use crate::common::{clip_polyline, finite_range, fmt_tick, padded, split_title, tick_decimals, AxisMap, DResult};
-use crate::fonts::title_style;
-use crate::line_chart::{configure_axes, x_label_area_height, y_label_area_width};
+use crate::axis::{
+    draw_axes, draw_frame_lines, fitting_ticks, x_axis_height, y_desc_width, y_ticks_width, AxesStyle, Frame, TickRule,
+    Ticks,
+};
+use crate::common::{clip_polyline, finite_range, padded, split_title, title_height, AxisMap, DResult};
+use crate::fonts::{text_size, tick_style, title_style};
 use crate::output::{impl_save, DrawError, Figure, DEFAULT_SIZE};
 use crate::palette::BLACK;
 
@@ -33,6 +35,7 @@ pub struct LineDrawing {
     width: u32,
     axes: bool,
     equal_aspect: bool,
+    fit_canvas: bool,
     x_label: String,
     y_label: String,
     size: (u32, u32),
@@ -48,6 +51,7 @@ impl LineDrawing {
             width: 2,
             axes: false,
             equal_aspect: true,
+            fit_canvas: true,
             x_label: String::new(),
             y_label: String::new(),
             size: DEFAULT_SIZE,
@@ -90,6 +94,13 @@ impl LineDrawing {
         self
     }
 
+    /// With equal aspect, shrink the canvas so the drawing fills it
+    /// (default true); `false` keeps the size and centres the drawing.
+    pub fn fit_canvas(mut self, on: bool) -> Self {
+        self.fit_canvas = on;
+        self
+    }
+
     /// X axis description (shown with axes).
     pub fn x_label(mut self, label: impl Into<String>) -> Self {
         self.x_label = label.into();
@@ -108,61 +119,87 @@ impl LineDrawing {
         self
     }
 
-    fn draw_lines<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> DResult {
-        let body = split_title(area, &self.title, &title_style())?;
+    fn data_ranges(&self) -> ((f64, f64), (f64, f64)) {
         let xs = self.polylines.iter().flatten().map(|p| p.0);
         let ys = self.polylines.iter().flatten().map(|p| p.1);
         let frac = if self.axes { 0.03 } else { 0.01 };
-        let (x0, x1) = padded(finite_range(xs, false), false, frac);
-        let (y0, y1) = padded(finite_range(ys, false), false, frac);
-        let xd = tick_decimals(x0, x1, 10);
-        let yd = tick_decimals(y0, y1, 8);
-        let fx = move |v: &f64| fmt_tick(*v, xd);
-        let fy = move |v: &f64| fmt_tick(*v, yd);
-        let (y_area, x_area) = if self.axes {
-            (
-                y_label_area_width(&body, &fy, (y0, y1, false), !self.y_label.is_empty())?,
-                x_label_area_height(!self.x_label.is_empty()),
-            )
+        (padded(finite_range(xs, false), false, frac), padded(finite_range(ys, false), false, frac))
+    }
+
+    /// Frame and ticks on a canvas (below the title), and with `fit` the
+    /// canvas shrunk to the drawing's aspect.
+    fn layout(&self, canvas: (u32, u32), fit: bool) -> (Frame, Ticks, Ticks, (u32, u32)) {
+        let ((x0, x1), (y0, y1)) = self.data_ranges();
+        let title_h = title_height(&self.title, canvas.0, &title_style());
+        let (w, h) = (canvas.0 as i32, canvas.1 as i32 - title_h);
+        let ts = tick_style();
+        let label_h = f64::from(text_size("0", &ts).1);
+        let has_xd = self.axes && !self.x_label.is_empty();
+        let has_yd = self.axes && !self.y_label.is_empty();
+        let (mut top, mut bottom) = (10, h - 10 - if self.axes { x_axis_height(has_xd) } else { 0 });
+        let yt = if self.axes {
+            fitting_ticks(y0, y1, false, &TickRule::Auto(8), f64::from(bottom - top), |_| label_h)
         } else {
-            (0, 0)
+            Ticks::default()
         };
-        let (mut mt, mut mb, mut ml, mut mr) = (10i32, 10i32, 16i32, 24i32);
-        if self.equal_aspect {
-            let (w, h) = body.dim_in_pixel();
-            let pw = f64::from(w) - f64::from(y_area) - f64::from(ml + mr);
-            let ph = f64::from(h) - f64::from(x_area) - f64::from(mt + mb);
+        let mut left = 16 + if self.axes { y_desc_width(has_yd) + y_ticks_width(&yt) } else { 0 };
+        let mut right = w - 24;
+        let mut fitted = canvas;
+        if self.equal_aspect && right - left > 10 && bottom - top > 10 {
+            let (pw, ph) = (f64::from(right - left), f64::from(bottom - top));
             let want = (x1 - x0) / (y1 - y0);
-            if pw > 10.0 && ph > 10.0 {
-                if pw / ph > want {
-                    let extra = (pw - ph * want).max(0.0) as i32;
-                    ml += extra / 2;
-                    mr += extra - extra / 2;
+            if pw / ph > want {
+                let extra = (pw - ph * want).max(0.0) as i32;
+                if fit {
+                    fitted.0 = (w - extra).max(50) as u32;
+                    right -= extra;
                 } else {
-                    let extra = (ph - pw / want).max(0.0) as i32;
-                    mt += extra / 2;
-                    mb += extra - extra / 2;
+                    left += extra / 2;
+                    right -= extra - extra / 2;
+                }
+            } else {
+                let extra = (ph - pw / want).max(0.0) as i32;
+                if fit {
+                    fitted.1 = (canvas.1 as i32 - extra).max(50) as u32;
+                    bottom -= extra;
+                } else {
+                    top += extra / 2;
+                    bottom -= extra - extra / 2;
                 }
             }
         }
-        let mut chart = ChartBuilder::on(&body)
-            .margin_top(mt)
-            .margin_bottom(mb)
-            .margin_left(ml)
-            .margin_right(mr)
-            .x_label_area_size(x_area)
-            .y_label_area_size(y_area)
-            .build_cartesian_2d(x0..x1, y0..y1)?;
+        let xt = if self.axes {
+            fitting_ticks(x0, x1, false, &TickRule::Auto(10), f64::from(right - left), |s| {
+                f64::from(text_size(s, &ts).0)
+            })
+        } else {
+            Ticks::default()
+        };
+        let yt = if self.axes {
+            fitting_ticks(y0, y1, false, &TickRule::Auto(8), f64::from(bottom - top), |_| label_h)
+        } else {
+            yt
+        };
+        let frame = Frame { left, top, right, bottom, x: AxisMap::new(x0, x1, false), y: AxisMap::new(y0, y1, false) };
+        (frame, xt, yt, fitted)
+    }
+
+    fn draw_lines<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> DResult {
+        let (f, xt, yt, _) = self.layout(area.dim_in_pixel(), false);
+        let body = split_title(area, &self.title, &title_style())?;
         if self.axes {
-            configure_axes(&mut chart, &self.x_label, &self.y_label, 10, 8, &fx, &fy)?;
+            let style = AxesStyle { x_desc: &self.x_label, y_desc: &self.y_label, grid: false, y_labels: true };
+            draw_axes(&body, &f, &xt, &yt, style)?;
         }
-        let xm = AxisMap::new(x0, x1, false);
-        let ym = AxisMap::new(y0, y1, false);
         let style = self.color.stroke_width(self.width);
         for line in &self.polylines {
-            for piece in clip_polyline(line, &xm, &ym) {
-                chart.draw_series(LineSeries::new(piece, style))?;
+            for piece in clip_polyline(line, &f.x, &f.y) {
+                let pix: Vec<(i32, i32)> = piece.iter().map(|p| f.px(p.0, p.1)).collect();
+                body.draw(&PathElement::new(pix, style))?;
             }
+        }
+        if self.axes {
+            draw_frame_lines(&body, &f, false)?;
         }
         Ok(())
     }
@@ -170,7 +207,11 @@ impl LineDrawing {
 
 impl Figure for LineDrawing {
     fn size(&self) -> (u32, u32) {
-        self.size
+        if self.equal_aspect && self.fit_canvas {
+            self.layout(self.size, true).3
+        } else {
+            self.size
+        }
     }
     fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), DrawError> {
         self.draw_lines(area)

@@ -42,6 +42,10 @@ pub const NO_DATA: RGBColor = RGBColor(0xC8, 0xC8, 0xC8);
 /// Colour of reference lines, grid accents and similar neutral marks.
 pub const NEUTRAL: RGBColor = RGBColor(0x55, 0x55, 0x55);
 
+/// Colour of context lines in small multiples (the other series, behind
+/// the one a panel is about).
+pub const CONTEXT: RGBColor = RGBColor(0xB4, 0xB4, 0xB4);
+
 /// Four more colours for more than eight series, from Paul Tol's "muted"
 /// scheme, chosen to stay apart from the Okabe–Ito eight: indigo, wine,
 /// olive and a mid grey.
@@ -61,6 +65,21 @@ pub fn categorical(i: usize) -> RGBColor {
     } else {
         EXTRA[i - OKABE_ITO.len()]
     }
+}
+
+/// The `i`-th of `n` colours for ordered categories (e.g. successive INS
+/// sigmas): evenly spaced along viridis from dark purple to green, leaving
+/// out the pale yellow end that is weak on white paper.
+pub fn ordered(i: usize, n: usize) -> RGBColor {
+    let t = if n > 1 { i.min(n - 1) as f64 / (n - 1) as f64 } else { 0.0 };
+    ColorMap::Viridis.at(0.05 + 0.75 * t)
+}
+
+/// Colour and marker of a stable category id (an estimator's registry
+/// position): [`categorical`]`(id)` with [`crate::Marker::nth`]`(id)`; the
+/// pair repeats only after 84 ids.
+pub fn category_style(id: usize) -> (RGBColor, crate::Marker) {
+    (categorical(id), crate::Marker::nth(id))
 }
 
 /// viridis (matplotlib), 16 evenly spaced stops.

@@ -267,6 +267,18 @@ mod tests {
     }
 
     #[test]
+    fn superscripts_used_by_log_axes_exist() {
+        for c in [
+            '\u{2070}', '\u{00B9}', '\u{00B2}', '\u{00B3}', '\u{2074}', '\u{2079}', '\u{2212}', '\u{2013}', '\u{03C3}',
+            '\u{00B1}', '\u{00D7}',
+        ] {
+            assert_ne!(face(false).glyph_id(c).0, 0, "{c:?} missing from Noto Sans");
+        }
+        // No superscript minus: log axes write 1e−6 instead.
+        assert_eq!(face(false).glyph_id('\u{207B}').0, 0);
+    }
+
+    #[test]
     fn glyph_paths_exist_for_letters() {
         let id = face(false).glyph_id('o');
         let d = glyph_path(false, id).unwrap();
