@@ -47,6 +47,7 @@
 #![warn(missing_docs)]
 
 pub mod argmin_based;
+mod beams;
 mod core;
 pub mod criteria;
 pub mod exhaustive;
@@ -54,17 +55,19 @@ pub mod gradient;
 pub mod grid;
 pub mod registry;
 mod search;
+pub mod uncertainty;
 
 pub use crate::core::{
-    Chained, Criterion, Estimate, Estimator, EstimatorError, EstimatorParams, Evaluation, FrameInput, ParamError,
-    SearchInput, Status, Tracker, TrajectoryPoint,
+    BeamResidual, Chained, Consistency, Criterion, Degeneracy, Estimate, Estimator, EstimatorError, EstimatorParams,
+    Evaluation, FrameInput, FrameView, HeadingEstimate, HeadingFrame, ParamError, ResidualKind, SearchInput, Status,
+    Tracker, TrajectoryPoint,
 };
 pub use argmin_based::{
     GaussNewtonEstimator, GaussNewtonParams, LbfgsEstimator, LbfgsParams, LineSearchKind, NelderMeadEstimator,
     NelderMeadParams, ParticleSwarmEstimator, ParticleSwarmParams, SimulatedAnnealingEstimator,
     SimulatedAnnealingParams, OFF_MAP_COST,
 };
-pub use criteria::{CriterionKind, DropoutPolicy, HeightCriterion, RangeCriterion};
+pub use criteria::{CriterionKind, DropoutPolicy, Framed, HeightCriterion, RangeCriterion};
 pub use exhaustive::{Exhaustive, ExhaustiveParams};
 pub use gradient::{Newton, NewtonParams, QuadraticFit, ThesisNewton, ThesisNewtonParams};
 pub use grid::{

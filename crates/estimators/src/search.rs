@@ -3,6 +3,7 @@
 //! [`Estimate`], and the parameter checks behind each `check()`.
 
 use crate::core::{Criterion, Estimate, EstimatorError, ParamError, SearchInput, Status, TrajectoryPoint};
+use crate::uncertainty::{assess, Checks};
 
 /// One search in progress.
 pub(crate) struct Search<'a> {
@@ -56,7 +57,10 @@ impl<'a> Search<'a> {
     }
 
     /// The estimate; a non-finite `phi` at the end overrides `status` with
-    /// [`Status::LeftMap`].
+    /// [`Status::LeftMap`]. After the search, the estimate gets its checks
+    /// (`uncertainty`'s module docs: a Laplace covariance where `covariance`
+    /// is `None`, degeneracy, consistency), whose evaluations are counted in
+    /// `check_evaluations`, not `evaluations`.
     pub(crate) fn finish(
         self,
         position: [f64; 2],
@@ -65,16 +69,18 @@ impl<'a> Search<'a> {
         status: Status,
         covariance: Option<[[f64; 2]; 2]>,
     ) -> Estimate {
+        let criterion = self.criterion;
+        let mut e = self.finish_unchecked(position, phi, iterations, status);
+        e.covariance = covariance;
+        assess(criterion, &mut e, &Checks::DEFAULT, true);
+        e
+    }
+
+    /// The estimate without the checks (for estimators that make their own).
+    pub(crate) fn finish_unchecked(self, position: [f64; 2], phi: f64, iterations: u64, status: Status) -> Estimate {
         let status = if phi.is_finite() { status } else { Status::LeftMap };
-        Estimate {
-            position,
-            phi,
-            evaluations: self.criterion.evaluations() - self.evaluations_before,
-            iterations,
-            status,
-            trajectory: self.trajectory,
-            covariance,
-        }
+        let evaluations = self.criterion.evaluations() - self.evaluations_before;
+        Estimate::new(position, phi, evaluations, iterations, status, self.trajectory)
     }
 }
 

@@ -45,6 +45,16 @@ fn same_bits(a: &Estimate, b: &Estimate) -> bool {
                 && p.step_in.to_bits() == q.step_in.to_bits()
         })
         && a.covariance.map(|c| c.map(|r| r.map(f64::to_bits))) == b.covariance.map(|c| c.map(|r| r.map(f64::to_bits)))
+        && checks(a) == checks(b)
+}
+
+/// The checks after the search, as text (Debug prints every f64 so that it
+/// reads back to the same bits).
+fn checks(e: &Estimate) -> String {
+    format!(
+        "{:?}",
+        (e.check_evaluations, e.consistency, e.multimodality, e.suspect, e.degeneracy, e.map_position, e.heading)
+    )
 }
 
 /// One case of the suite, run on one registry entry; it fails by panicking.
@@ -101,9 +111,9 @@ cases! {
     fn finds_the_bowl_minimum_from_inside_its_basin(entry) {
         let bowl = Bowl::at(MIN);
         let e = run(&*build(entry), &bowl, 3);
-        // The reported Phi and evaluation count are the criterion's own.
+        // The reported Phi and evaluation counts are the criterion's own.
         assert_eq!(e.phi, bowl.phi(e.position), "phi");
-        assert_eq!(e.evaluations, bowl.evaluations.get(), "evaluations");
+        assert_eq!(e.evaluations + e.check_evaluations, bowl.evaluations.get(), "evaluations");
         assert_eq!(e.trajectory.first().map(|p| p.position), Some(START), "trajectory start");
         assert_eq!(e.trajectory.last().map(|p| p.position), Some(e.position), "trajectory end");
         if let Some(tol) = entry.bowl_tolerance_in {
@@ -250,7 +260,7 @@ cases! {
         let criterion = CriterionKind::Height.build(&map, &scan, &measured, pose.z_in, DropoutPolicy::MeanScaled);
         let input = SearchInput { criterion: &*criterion, start, sigma_in: SIGMA, seed: 9 };
         let e = build(entry).estimate(&input).unwrap();
-        assert_eq!(e.evaluations, criterion.evaluations());
+        assert_eq!(e.evaluations + e.check_evaluations, criterion.evaluations());
         let error = [e.position[0] - truth[0], e.position[1] - truth[1]];
         // SPEC 8's "locked in": within half a cell on each axis.
         assert!(error[0].abs() <= 3.0 && error[1].abs() <= 3.0, "error {error:?}");

@@ -4,6 +4,9 @@
 //! and `CriterionKind`, which builds them, live in the `criteria` module,
 //! which depends on this one (not the other way round).
 
+use super::{BeamResidual, FrameView};
+use terrain_sim::PreparedScan;
+
 /// One evaluation of a criterion.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Evaluation {
@@ -39,4 +42,28 @@ pub trait Criterion {
     /// Whether Phi is piecewise constant in `xy` (blocky map or quantized
     /// march): finite differences then see only jumps.
     fn is_piecewise_constant(&self) -> bool;
+
+    /// The frame this criterion was built from, if it exposes it (the
+    /// criteria the `criteria` module's `CriterionKind::build` makes do).
+    /// Default `None`. Asking evaluates nothing.
+    fn frame(&self) -> Option<FrameView<'_>> {
+        None
+    }
+
+    /// Fills `out` with one [`BeamResidual`] per *measured* beam of the
+    /// frame, in pattern order (measured dropouts left out, so the length
+    /// is fixed for a frame), raw: no dropout scaling. Returns `false` (and
+    /// leaves `out` empty, counting nothing) where the criterion cannot;
+    /// otherwise the call counts as one evaluation. Default `false`.
+    fn beam_residuals(&self, _xy: [f64; 2], out: &mut Vec<BeamResidual>) -> bool {
+        out.clear();
+        false
+    }
+
+    /// The same criterion (map, measured ranges, z, kind, dropout policy) on
+    /// other prepared beams, e.g. the scan rotated in heading; `None` where
+    /// the criterion cannot be rebuilt. Default `None`.
+    fn on_scan<'s>(&'s self, _scan: &'s PreparedScan) -> Option<Box<dyn Criterion + 's>> {
+        None
+    }
 }

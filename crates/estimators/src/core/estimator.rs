@@ -35,15 +35,8 @@ pub struct SearchInput<'a> {
 ///     fn name(&self) -> &'static str { "stay-put" }
 ///     fn estimate(&self, input: &SearchInput) -> Result<Estimate, EstimatorError> {
 ///         let phi = input.criterion.value(input.start).phi;
-///         Ok(Estimate {
-///             position: input.start,
-///             phi,
-///             evaluations: 1,
-///             iterations: 0,
-///             status: Status::Converged,
-///             trajectory: vec![TrajectoryPoint { position: input.start, phi, step_in: 0.0 }],
-///             covariance: None,
-///         })
+///         let trajectory = vec![TrajectoryPoint { position: input.start, phi, step_in: 0.0 }];
+///         Ok(Estimate::new(input.start, phi, 1, 0, Status::Converged, trajectory))
 ///     }
 /// }
 ///

@@ -7,12 +7,14 @@ mod criterion;
 mod error;
 mod estimate;
 mod estimator;
+mod frame;
 mod params;
 mod tracker;
 
 pub use criterion::{Criterion, Evaluation};
 pub use error::{EstimatorError, ParamError};
-pub use estimate::{Estimate, Status, TrajectoryPoint};
+pub use estimate::{Consistency, Degeneracy, Estimate, HeadingEstimate, Status, TrajectoryPoint};
 pub use estimator::{Estimator, SearchInput};
+pub use frame::{BeamResidual, FrameView, HeadingFrame, ResidualKind};
 pub use params::EstimatorParams;
 pub use tracker::{Chained, FrameInput, Tracker};

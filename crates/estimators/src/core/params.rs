@@ -55,7 +55,7 @@ use std::fmt::Debug;
 ///         let phi = input.criterion.value(input.start).phi;
 ///         let trajectory = vec![estimators::TrajectoryPoint { position: input.start, phi, step_in: 0.0 }];
 ///         let (position, iterations, status) = (input.start, self.iterations, Status::Converged);
-///         Ok(Estimate { position, phi, evaluations: 1, iterations, status, trajectory, covariance: None })
+///         Ok(Estimate::new(position, phi, 1, iterations, status, trajectory))
 ///     }
 /// }
 ///

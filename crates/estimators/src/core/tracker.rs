@@ -155,15 +155,14 @@ mod tests {
             }
             let position = [input.start[0] / 2.0, input.start[1] / 2.0];
             let phi = input.criterion.value(position).phi;
-            Ok(Estimate {
+            Ok(Estimate::new(
                 position,
                 phi,
-                evaluations: 2,
-                iterations: 1,
-                status: Status::Converged,
-                trajectory: vec![TrajectoryPoint { position, phi, step_in: 0.0 }],
-                covariance: None,
-            })
+                2,
+                1,
+                Status::Converged,
+                vec![TrajectoryPoint { position, phi, step_in: 0.0 }],
+            ))
         }
     }
 

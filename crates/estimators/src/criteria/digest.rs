@@ -387,7 +387,6 @@ fn push_estimate(d: &mut Digest, tag: &str, e: Result<crate::Estimate, crate::Es
         Ok(e) => {
             let mut w =
                 vec![e.position[0].to_bits(), e.position[1].to_bits(), e.phi.to_bits(), e.evaluations, e.iterations];
-            w.extend(e.covariance.iter().flatten().flatten().map(|v| v.to_bits()));
             for p in &e.trajectory {
                 w.extend([p.position[0].to_bits(), p.position[1].to_bits(), p.phi.to_bits(), p.step_in.to_bits()]);
             }
@@ -396,10 +395,14 @@ fn push_estimate(d: &mut Digest, tag: &str, e: Result<crate::Estimate, crate::Es
     }
 }
 
-/// Hashes at a9f8978, before the performance work.
+/// Hashes at a9f8978, before the performance work. ESTIMATES leaves out
+/// the covariance (the checks after every search fill it in since the
+/// uncertainty work; the search's own results are what is pinned): the same
+/// code gives 3729699428122768043 without it (11720101163835549834 with
+/// `newton`'s covariance, the only one then).
 const RANGES: u64 = 9780832651138055555;
 const CRITERIA: u64 = 15727987613268661803;
-const ESTIMATES: u64 = 11720101163835549834;
+const ESTIMATES: u64 = 3729699428122768043;
 
 #[test]
 fn ranges_are_bit_identical() {

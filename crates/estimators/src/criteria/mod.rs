@@ -10,12 +10,16 @@
 //! [`DropoutPolicy`]), so that a candidate does not
 //! look better merely because fewer beams reach the map from it.
 //!
-//! [`CriterionKind`] names the two and builds one for a frame.
+//! [`CriterionKind`] names the two and builds one for a frame, wrapped in a
+//! [`Framed`] that also exposes the frame (map, beams, measured ranges) to
+//! the estimators that need more than Phi.
 
+mod framed;
 mod height;
 mod kind;
 mod range;
 
+pub use framed::Framed;
 pub use height::HeightCriterion;
 pub use kind::{CriterionKind, DropoutPolicy};
 pub use range::RangeCriterion;
