@@ -263,8 +263,22 @@ pub(crate) fn thin_labels(t: &mut Ticks, pos: impl Fn(f64) -> f64, extent: &impl
     for k in 1..=n {
         let kept: Vec<usize> = (0..n).filter(|i| i % k == 0).collect();
         if kept.windows(2).all(|w| clear(&t.major[w[0]], &t.major[w[1]])) {
-            for (i, tk) in t.major.iter_mut().enumerate() {
-                if i % k != 0 {
+            // Labels off the stride come back where they touch neither
+            // labelled neighbour (e.g. 30 between 24 and 36 when the
+            // samples thin out).
+            let mut shown: Vec<bool> = (0..n).map(|i| i % k == 0).collect();
+            for i in 0..n {
+                if shown[i] {
+                    continue;
+                }
+                let prev = (0..i).rev().find(|&j| shown[j]);
+                let next = (i + 1..n).find(|&j| shown[j]);
+                let ok = prev.is_none_or(|j| clear(&t.major[j], &t.major[i]))
+                    && next.is_none_or(|j| clear(&t.major[i], &t.major[j]));
+                shown[i] = ok;
+            }
+            for (tk, show) in t.major.iter_mut().zip(shown) {
+                if !show {
                     tk.label.clear();
                 }
             }
@@ -472,6 +486,7 @@ mod tests {
         let shown = labels(&t);
         assert!(shown.len() >= 2 && shown.len() < offsets.len(), "{shown:?}");
         assert_eq!(shown[0], "0");
+        assert!(shown.contains(&"30") && shown.contains(&"36"), "sparse samples keep their labels: {shown:?}");
         // Wide enough: every label.
         let t = fitting_ticks(-0.5, 39.0, false, &TickRule::At(offsets.clone()), 3000.0, |s| 9.0 * s.len() as f64);
         assert_eq!(labels(&t).len(), offsets.len());

@@ -109,6 +109,12 @@ impl<'a> PngCanvas<'a> {
     pub(crate) fn new(path: &'a Path, size: (u32, u32)) -> Self {
         PngCanvas { inner: BitMapBackend::new(path, size) }
     }
+
+    /// Draw into an RGB buffer (tests).
+    #[cfg(test)]
+    pub(crate) fn with_buffer(buf: &'a mut [u8], size: (u32, u32)) -> Self {
+        PngCanvas { inner: BitMapBackend::with_buffer(buf, size) }
+    }
 }
 
 type BmErr = <BitMapBackend<'static> as DrawingBackend>::ErrorType;

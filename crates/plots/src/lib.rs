@@ -1,23 +1,38 @@
 //! Paper-ready figures for driftlock.
 //!
-//! Every figure renders legibly on a machine without system fonts (Noto
-//! Sans is embedded, see [`ensure_fonts`]), uses colour-blind-safe colours
-//! (Okabe–Ito for categories, viridis and a blue–white–red map for
-//! continuous values, see [`palette`]), and is written as PNG or SVG chosen
-//! by the file extension, atomically (temporary file + rename). Defaults
-//! suit pasting into a paper: 1200 × 800 px, 28 px titles, 22 px axis
-//! labels, 18 px tick labels, 3 px lines.
+//! Every figure renders identically on a machine without system fonts:
+//! all text is drawn by this crate from the embedded Noto Sans (see
+//! [`ensure_fonts`]) — rasterised with ab_glyph in PNGs, written as glyph
+//! outlines in SVGs (no `<text>`, no `font-family`), so an SVG needs no
+//! font at all. Colours are colour-blind safe (Okabe–Ito for categories,
+//! viridis and a blue–white–red map for continuous values, see
+//! [`palette`]); figures are written as PNG or SVG chosen by the file
+//! extension, atomically (temporary file + rename), and deterministically
+//! (same input, same bytes). Defaults suit pasting into a paper: 1200 × 800
+//! px, 28 px titles (later title lines, e.g. a run's subtitle, in regular
+//! weight), 22 px axis labels, 18 px tick labels, 3 px lines.
 //!
 //! Figure types (each has `save(path)` and `save_png_and_svg(base)`):
 //!
-//! - [`HeatMap`]: gridded values with a colour bar; NaN cells grey;
-//!   optional [`Overlay`] polylines (optimizer trajectories) and
-//!   [`LabelledPoint`]s.
+//! - [`HeatMap`]: gridded values with a colour bar; NaN cells grey; cells
+//!   at their true values with [`HeatMap::x_centers`] / `y_centers`
+//!   (non-uniform samples, ticks at the samples only); equal-aspect maps
+//!   shrink the canvas to fit; dense maps are one embedded PNG in SVG;
+//!   optional [`Overlay`] polylines and [`LabelledPoint`]s.
 //! - [`LineChart`]: named [`Series`] with legend, optional 95 % bands,
-//!   scatter style, per-point labels, [`RefLine`]s, log axes.
-//!   [`ScatterChart`] is the same type used with point-only series.
-//! - [`PanelGrid`]: several [`LineChart`]s as panels sharing one legend.
+//!   error bars ([`Series::y_errors`], [`Series::x_errors`]), scatter
+//!   style, per-point labels placed clear of every marker, [`RefLine`]s
+//!   with distinct [`Dash`] patterns, log axes (at least two labelled
+//!   ticks, no repeated decade), ticks at given values
+//!   ([`LineChart::x_ticks_at`]). [`ScatterChart`] is the same type.
+//! - [`PanelGrid`]: several [`LineChart`]s as panels sharing one legend and,
+//!   optionally, their x and y axes; [`PanelGrid::small_multiples`] splits a
+//!   chart with many series into one panel per series.
 //! - [`LineDrawing`]: plain polylines (wire-frame views), axes optional.
+//!
+//! A thing shown in several figures (an estimator) keeps its colour and
+//! marker when its series are given [`Series::category`] with a stable id
+//! (its registry position) instead of relying on list position.
 //!
 //! ```no_run
 //! use driftlock_plots::{palette, HeatMap, LineChart, Series, ColorMap, LegendPosition};
@@ -30,6 +45,7 @@
 //!     .y_range(0.0, 1.0)
 //!     .series(
 //!         Series::new("Nelder–Mead", xs.iter().map(|&x| (x, 1.0 / (1.0 + x))).collect())
+//!             .category(6)
 //!             .band(xs.iter().map(|&x| 0.9 / (1.0 + x)).collect(),
 //!                   xs.iter().map(|&x| (1.1 / (1.0 + x)).min(1.0)).collect()),
 //!     )

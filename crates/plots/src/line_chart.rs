@@ -308,6 +308,9 @@ pub struct LineChart {
     /// Set by a panel grid for inner panels.
     show_y_tick_labels: bool,
     show_x_desc: bool,
+    /// Keep room for the x description even when it is not drawn (so
+    /// panels of a row line up).
+    reserve_x_desc: bool,
     show_y_desc: bool,
     y_axis_w: Option<i32>,
 }
@@ -345,6 +348,7 @@ impl LineChart {
             exact_y: false,
             show_y_tick_labels: true,
             show_x_desc: true,
+            reserve_x_desc: false,
             show_y_desc: true,
             y_axis_w: None,
         }
@@ -472,10 +476,11 @@ impl LineChart {
         self.exact_x = true;
     }
 
-    pub(crate) fn set_inner(&mut self, y_labels: bool, x_desc: bool, y_axis_w: Option<i32>) {
+    pub(crate) fn set_inner(&mut self, y_labels: bool, x_desc: bool, reserve_x_desc: bool, y_axis_w: Option<i32>) {
         self.show_y_tick_labels = y_labels;
         self.show_y_desc = y_labels;
         self.show_x_desc = x_desc;
+        self.reserve_x_desc = reserve_x_desc;
         self.y_axis_w = y_axis_w;
     }
 
@@ -508,8 +513,8 @@ impl LineChart {
         &self.y_label
     }
 
-    pub(crate) fn inner_flags(&self) -> (bool, bool) {
-        (self.show_y_tick_labels, self.show_x_desc)
+    pub(crate) fn inner_flags(&self) -> (bool, bool, bool) {
+        (self.show_y_tick_labels, self.show_x_desc, self.reserve_x_desc)
     }
 
     /// Whether any series is a small-multiples context line.
@@ -634,7 +639,7 @@ impl LineChart {
     pub(crate) fn frame_for(&self, dim: (u32, u32)) -> (Frame, Ticks, Ticks) {
         let ((x0, x1), (y0, y1)) = self.ranges();
         let (w, h) = (dim.0 as i32, dim.1 as i32);
-        let has_xd = self.show_x_desc && !self.x_label.is_empty();
+        let has_xd = (self.show_x_desc || self.reserve_x_desc) && !self.x_label.is_empty();
         let has_yd = self.show_y_desc && !self.y_label.is_empty();
         let top = 10;
         let bottom = (h - 4 - x_axis_height(has_xd)).max(top + 20);
@@ -777,7 +782,14 @@ impl LineChart {
                 }
             }
         }
-        // Error bars.
+        // Error bars (labels keep clear of them as of markers).
+        let mut marker_boxes: Vec<Bx> = Vec::new();
+        let bar_box = |a: (i32, i32), b: (i32, i32)| Bx {
+            l: f64::from(a.0.min(b.0)) - 6.0,
+            t: f64::from(a.1.min(b.1)) - 6.0,
+            r: f64::from(a.0.max(b.0)) + 6.0,
+            b: f64::from(a.1.max(b.1)) + 6.0,
+        };
         for (i, s) in self.series.iter().enumerate() {
             let r = self.resolved(i);
             let style = r.color.mix(s.opacity).stroke_width(2);
@@ -788,6 +800,7 @@ impl LineChart {
                         let a = f.px(piece[0].0, piece[0].1);
                         let b = f.px(piece[piece.len() - 1].0, piece[piece.len() - 1].1);
                         area.draw(&PathElement::new(vec![a, b], style))?;
+                        marker_boxes.push(bar_box(a, b));
                         for (end, v) in [(a, l), (b, h)] {
                             if visible(p.0, v, &f.x, &f.y) {
                                 area.draw(&PathElement::new(vec![(end.0 - cap, end.1), (end.0 + cap, end.1)], style))?;
@@ -802,6 +815,7 @@ impl LineChart {
                         let a = f.px(piece[0].0, piece[0].1);
                         let b = f.px(piece[piece.len() - 1].0, piece[piece.len() - 1].1);
                         area.draw(&PathElement::new(vec![a, b], style))?;
+                        marker_boxes.push(bar_box(a, b));
                         for (end, v) in [(a, l), (b, h)] {
                             if visible(v, p.1, &f.x, &f.y) {
                                 area.draw(&PathElement::new(vec![(end.0, end.1 - cap), (end.0, end.1 + cap)], style))?;
@@ -812,7 +826,6 @@ impl LineChart {
             }
         }
         // Markers.
-        let mut marker_boxes: Vec<Bx> = Vec::new();
         for (i, s) in self.series.iter().enumerate() {
             let r = self.resolved(i);
             let radius = s.radius();

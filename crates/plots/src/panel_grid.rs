@@ -153,9 +153,7 @@ impl PanelGrid {
         let shared_y =
             if self.share_y { union(self.panels.iter().any(LineChart::y_log), &|p| p.ranges().1) } else { None };
         let cols = self.grid_cols();
-        let rows = self.rows();
         let n = self.panels.len();
-        let last_row_full = n.is_multiple_of(cols);
         let mut legend: Vec<LegendEntry> = Vec::new();
         let mut panels: Vec<LineChart> = self
             .panels
@@ -185,9 +183,11 @@ impl PanelGrid {
         for (k, p) in panels.iter_mut().enumerate() {
             let (r, c) = (k / cols, k % cols);
             let y_labels = !(self.share_y && c > 0);
-            let has_below = r + 1 < rows - 1 || (r + 1 == rows - 1 && last_row_full);
+            let has_below = k + cols < n;
             let x_desc = !(self.share_x && has_below);
-            p.set_inner(y_labels, x_desc, None);
+            // A row keeps room for the description if any of its panels draws it.
+            let row_draws = (r * cols..((r + 1) * cols).min(n)).any(|j| j + cols >= n);
+            p.set_inner(y_labels, x_desc, self.share_x && row_draws, None);
         }
         if self.share_x || self.share_y {
             // One left edge per column: the widest y axis of that column.
@@ -204,8 +204,8 @@ impl PanelGrid {
                     .max()
                     .unwrap_or(0);
                 for &k in &idx {
-                    let (y_labels, x_desc) = panels[k].inner_flags();
-                    panels[k].set_inner(y_labels, x_desc, Some(widest));
+                    let (y_labels, x_desc, reserve) = panels[k].inner_flags();
+                    panels[k].set_inner(y_labels, x_desc, reserve, Some(widest));
                 }
             }
         }

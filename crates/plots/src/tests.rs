@@ -281,3 +281,138 @@ fn fonts_register_once_and_text_is_measurable() {
         assert!(wb >= w);
     }
 }
+
+/// Columns of ink runs of `text` drawn by the PNG backend (bold title style).
+fn ink_runs(text: &str) -> Vec<(usize, usize)> {
+    use crate::backend::{ActiveGuard, Kind, PngCanvas};
+    use plotters::prelude::*;
+    let (w, h) = (400u32, 80u32);
+    let mut buf = vec![255u8; (w * h * 3) as usize];
+    {
+        let _g = ActiveGuard::new(Kind::Png);
+        let root = PngCanvas::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        let style = crate::fonts::title_style();
+        root.draw(&Text::new(text.to_string(), (10, 20), style)).unwrap();
+        root.present().unwrap();
+    }
+    let ink = |x: usize| (0..h as usize).any(|y| buf[(y * w as usize + x) * 3] < 160);
+    let mut runs = Vec::new();
+    let mut start = None;
+    for x in 0..w as usize {
+        match (ink(x), start) {
+            (true, None) => start = Some(x),
+            (false, Some(s)) => {
+                runs.push((s, x));
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    runs
+}
+
+#[test]
+fn bold_letters_are_evenly_spaced() {
+    // "poin t": plotters' own glyph drawing dropped each glyph's left side
+    // bearing, so the n-t gap was several pixels wider than the i-n gap.
+    let runs = ink_runs("point");
+    assert_eq!(runs.len(), 5, "{runs:?}");
+    let gap = |k: usize| runs[k + 1].0 as i64 - runs[k].1 as i64;
+    assert!(gap(3) <= gap(2) + 2, "n-t gap {} vs i-n gap {}: {runs:?}", gap(3), gap(2));
+    let runs = ink_runs("count");
+    let gap = |k: usize| runs[k + 1].0 as i64 - runs[k].1 as i64;
+    assert!(gap(3) <= gap(2) + 2, "n-t gap {} vs u-n gap {}: {runs:?}", gap(3), gap(2));
+}
+
+fn svg_text(fig: &impl Figure, name: &str) -> (String, usize) {
+    let dir = temp_dir(name);
+    let path = save(fig, dir.join(format!("{name}.svg"))).unwrap();
+    let text = fs::read_to_string(&path).unwrap();
+    let len = text.len();
+    cleanup(&dir);
+    (text, len)
+}
+
+#[test]
+fn svgs_need_no_font() {
+    // Text is drawn as glyph outlines: no <text>, no font-family, nothing to
+    // look up on the viewer's machine; every glyph used is defined inside.
+    let figs: Vec<(String, usize)> = vec![
+        svg_text(&sample_heatmap(), "font-heat"),
+        svg_text(&sample_line_chart(), "font-line"),
+        svg_text(&sample_scatter(), "font-scatter"),
+        svg_text(&sample_panels(), "font-panels"),
+        svg_text(&sample_drawing().axes(true).x_label("x"), "font-drawing"),
+    ];
+    for (svg, _) in &figs {
+        assert!(!svg.contains("<text"), "SVG has a <text> element");
+        assert!(
+            !svg.contains("font-family") && !svg.contains("@font-face") && !svg.contains("font:"),
+            "SVG names a font"
+        );
+        assert!(svg.contains("<use xlink:href=\"#g"), "no glyphs placed");
+        // Every referenced glyph is defined in the file.
+        for r in svg.split("xlink:href=\"#").skip(1) {
+            let id = &r[..r.find('"').unwrap()];
+            assert!(svg.contains(&format!("<path id=\"{id}\"")), "glyph {id} not defined");
+        }
+    }
+}
+
+#[test]
+fn dense_heatmap_svgs_stay_small() {
+    // 128 x 128 cells of noise (no two neighbours alike): as rectangles this
+    // was about 16 000 elements and over 1 MB; as an embedded PNG it is small.
+    let values: Vec<f64> = (0..128 * 128).map(|i| ((i as f64) * 12.9898).sin().fract().abs()).collect();
+    let map = HeatMap::new(128, 128, values).title("noise").equal_aspect(true).size(1200, 1000);
+    let (svg, len) = svg_text(&map, "dense");
+    assert!(len < 600_000, "128 x 128 heat map SVG is {len} bytes");
+    assert!(svg.contains("data:image/png;base64,"));
+    assert!(svg.matches("<rect").count() < 50);
+    // A small map keeps vector cells.
+    let small = HeatMap::new(3, 9, (0..27).map(f64::from).collect());
+    let (svg, _) = svg_text(&small, "small");
+    assert!(!svg.contains("data:image/png") || svg.matches("<rect").count() >= 3);
+}
+
+#[test]
+fn rendering_is_deterministic() {
+    let dir = temp_dir("determinism");
+    for (i, name) in ["a", "b"].iter().enumerate() {
+        let _ = i;
+        sample_heatmap().save_png_and_svg(dir.join(name)).unwrap();
+        sample_scatter().save_png_and_svg(dir.join(format!("s{name}"))).unwrap();
+    }
+    for ext in ["png", "svg"] {
+        assert_eq!(fs::read(dir.join(format!("a.{ext}"))).unwrap(), fs::read(dir.join(format!("b.{ext}"))).unwrap());
+        assert_eq!(fs::read(dir.join(format!("sa.{ext}"))).unwrap(), fs::read(dir.join(format!("sb.{ext}"))).unwrap());
+    }
+    cleanup(&dir);
+}
+
+#[test]
+fn new_builders_render() {
+    let dir = temp_dir("builders");
+    let offsets: Vec<f64> = (0..=24).chain([30, 36]).map(f64::from).collect();
+    let mut chart = LineChart::new("many").y_range(0.0, 1.0).x_ticks_at(&offsets);
+    for id in 0..9 {
+        let pts: Vec<(f64, f64)> = offsets.iter().map(|&o| (o, 1.0 / (1.0 + o / (3.0 + id as f64)))).collect();
+        let lo = pts.iter().map(|p| (p.1 - 0.1).max(0.0)).collect();
+        let hi = pts.iter().map(|p| (p.1 + 0.1).min(1.0)).collect();
+        chart = chart.series(Series::new(format!("e{id}"), pts).band(lo, hi).category(id));
+    }
+    chart = chart.ref_line(RefLine::vertical(6.0).label("sigma")).ref_line(RefLine::vertical(12.0).label("2 sigma"));
+    let grid = PanelGrid::small_multiples("small multiples", &chart, 3).context_label("other estimators");
+    grid.save_png_and_svg(dir.join("sm")).unwrap();
+    let (svg, _) = svg_text(&grid, "sm-text");
+    assert!(svg.contains("other estimators") && svg.contains("e8"));
+    let cb = LineChart::new("errors")
+        .log_x(true)
+        .series(Series::points("a", vec![(10.0, 0.5)]).y_errors(vec![0.4], vec![0.6]).x_errors(vec![8.0], vec![13.0]));
+    cb.save_png_and_svg(dir.join("err")).unwrap();
+    let bad = LineChart::new("bad").series(Series::points("a", vec![(1.0, 0.5)]).y_errors(vec![], vec![0.6]));
+    assert!(matches!(bad.save(dir.join("bad.png")), Err(PlotError::InvalidData { .. })));
+    let bad = HeatMap::new(1, 3, vec![1.0; 3]).x_centers(&[0.0, 2.0, 1.0]);
+    assert!(matches!(bad.save(dir.join("bad.png")), Err(PlotError::InvalidData { .. })));
+    cleanup(&dir);
+}
