@@ -12,6 +12,7 @@
 //! | [`grid`] | `thesis-grid` [`ThesisGrid`], `listing-grid` [`ListingGrid`], `grid` [`Grid`], `expanding-grid` [`ExpandingGrid`] |
 //! | [`gradient`] | `thesis-newton` [`ThesisNewton`] (Eqs. 3.19-3.20 as printed), `newton` [`Newton`] (corrected); [`gradient::fit_matrix`] |
 //! | [`exhaustive`] | `exhaustive` [`Exhaustive`]: every point of a window, the global-minimum bound |
+//! | [`branch_and_bound`] | `branch-and-bound` [`BranchAndBound`]: `exhaustive`'s optimum by best-first branch and bound (height criterion) |
 //! | [`argmin_based`] | `nelder-mead`, `lbfgs`, `gauss-newton`, `particle-swarm`, `simulated-annealing` on argmin |
 //! | [`registry`](mod@registry) | [`EstimatorConfig`]: the one list, one line per estimator, TOML/CLI name -> params ([`EstimatorParams`]) -> boxed [`Estimator`]; [`registry()`], [`RegistryEntry`], [`all_defaults`], [`describe`], [`names`] |
 //!
@@ -48,6 +49,7 @@
 
 pub mod argmin_based;
 mod beams;
+pub mod branch_and_bound;
 mod core;
 pub mod criteria;
 pub mod exhaustive;
@@ -67,6 +69,7 @@ pub use argmin_based::{
     NelderMeadParams, ParticleSwarmEstimator, ParticleSwarmParams, SimulatedAnnealingEstimator,
     SimulatedAnnealingParams, OFF_MAP_COST,
 };
+pub use branch_and_bound::{BranchAndBound, BranchAndBoundParams};
 pub use criteria::{CriterionKind, DropoutPolicy, Framed, HeightCriterion, RangeCriterion};
 pub use exhaustive::{Exhaustive, ExhaustiveParams};
 pub use gradient::{Newton, NewtonParams, QuadraticFit, ThesisNewton, ThesisNewtonParams};

@@ -36,6 +36,7 @@
 use crate::argmin_based::{
     GaussNewtonParams, LbfgsParams, NelderMeadParams, ParticleSwarmParams, SimulatedAnnealingParams,
 };
+use crate::branch_and_bound::BranchAndBoundParams;
 use crate::core::{Estimator, EstimatorError, EstimatorParams};
 use crate::exhaustive::ExhaustiveParams;
 use crate::gradient::{NewtonParams, ThesisNewtonParams};
@@ -61,6 +62,11 @@ pub struct RegistryEntry {
     /// suite's bowl minimum, inches; `None` for one not meant to find it
     /// ([`EstimatorParams::BOWL_TOLERANCE_IN`]).
     pub bowl_tolerance_in: Option<f64>,
+    /// Whether it is a sequential filter with its own tracker
+    /// ([`EstimatorParams::SEQUENTIAL`]).
+    pub sequential: bool,
+    /// Whether it estimates heading too ([`EstimatorParams::HEADING`]).
+    pub heading: bool,
     /// The default configuration.
     pub default: fn() -> EstimatorConfig,
     /// Reads the params from a table without `kind`.
@@ -134,6 +140,8 @@ macro_rules! estimators {
                     in_all: <$params as EstimatorParams>::IN_ALL,
                     stochastic: <$params as EstimatorParams>::STOCHASTIC,
                     bowl_tolerance_in: <$params as EstimatorParams>::BOWL_TOLERANCE_IN,
+                    sequential: <$params as EstimatorParams>::SEQUENTIAL,
+                    heading: <$params as EstimatorParams>::HEADING,
                     default: || EstimatorConfig::$variant(<$params>::default()),
                     from_table: |t| params_from_table::<$params>(t).map(EstimatorConfig::$variant),
                 },
@@ -186,6 +194,7 @@ estimators! {
     GaussNewton(GaussNewtonParams);
     ParticleSwarm(ParticleSwarmParams);
     SimulatedAnnealing(SimulatedAnnealingParams);
+    BranchAndBound(BranchAndBoundParams);
 }
 
 /// Every registered estimator, in registry order (including those not in
@@ -207,7 +216,9 @@ pub fn all_defaults() -> Vec<EstimatorConfig> {
 }
 
 /// `(name, "description; defaults: key=value, ...")` for every registered
-/// estimator; stochastic ones are marked `(stochastic)` and those not in
+/// estimator; stochastic ones are marked `(stochastic)`, sequential filters
+/// `(sequential filter)`, those that estimate heading `(x, y, heading)` and
+/// the others `(x, y: heading held at the INS value)`, and those not in
 /// [`all_defaults`] `(not in all)`.
 pub fn describe() -> Vec<(&'static str, String)> {
     REGISTRY
@@ -215,8 +226,10 @@ pub fn describe() -> Vec<(&'static str, String)> {
         .map(|e| {
             let defaults = e.defaults().iter().map(|(k, v)| format!("{k}={v}")).collect::<Vec<_>>().join(", ");
             let stochastic = if e.stochastic { " (stochastic)" } else { "" };
+            let sequential = if e.sequential { " (sequential filter)" } else { "" };
+            let heading = if e.heading { " (x, y, heading)" } else { " (x, y: heading held at the INS value)" };
             let not_in_all = if e.in_all { "" } else { " (not in all)" };
-            (e.name, format!("{}; defaults: {defaults}{stochastic}{not_in_all}", e.description))
+            (e.name, format!("{}; defaults: {defaults}{stochastic}{sequential}{heading}{not_in_all}", e.description))
         })
         .collect()
 }
@@ -333,10 +346,12 @@ mod tests {
     }
 
     #[test]
-    fn all_defaults_leaves_out_listing_grid_only() {
+    fn all_defaults_leaves_out_listing_grid_and_the_entries_not_in_all() {
         let all: Vec<_> = all_defaults().iter().map(EstimatorConfig::name).collect();
         assert!(!all.contains(&"listing-grid"));
-        assert_eq!(all.len(), names().len() - 1);
+        let left_out: Vec<_> = registry().iter().filter(|e| !e.in_all).map(|e| e.name).collect();
+        assert!(left_out.contains(&"listing-grid"));
+        assert_eq!(all.len(), names().len() - left_out.len());
         assert!(names().contains(&"listing-grid"));
         let d = describe();
         assert_eq!(d.len(), names().len());

@@ -239,6 +239,9 @@ cases! {
         }
         assert_eq!(text.contains("(not in all)"), !entry.in_all, "{text}");
         assert_eq!(text.contains("(stochastic)"), entry.stochastic, "{text}");
+        assert_eq!(text.contains("(sequential filter)"), entry.sequential, "{text}");
+        assert_eq!(text.contains("(x, y, heading)"), entry.heading, "{text}");
+        assert_eq!(text.contains("(x, y: heading held at the INS value)"), !entry.heading, "{text}");
         let all = estimators::all_defaults();
         assert_eq!(all.iter().any(|c| c.name() == entry.name), entry.in_all, "in all_defaults()");
     }

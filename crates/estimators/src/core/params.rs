@@ -91,6 +91,19 @@ pub trait EstimatorParams: Default + Clone + PartialEq + Debug + Serialize + Des
     /// moves). Default 1 in.
     const BOWL_TOLERANCE_IN: Option<f64> = Some(1.0);
 
+    /// Whether it is a sequential filter: it overrides
+    /// [`Estimator::tracker`](super::Estimator::tracker) with a tracker that
+    /// carries a belief across frames, so its tracker is not its searches
+    /// chained (its [`estimate`](super::Estimator::estimate) is the tracker's
+    /// first update). Default false.
+    const SEQUENTIAL: bool = false;
+
+    /// Whether it estimates heading as well as position (when the
+    /// criterion's frame carries a [`HeadingFrame`](super::HeadingFrame)
+    /// with `sigma_deg > 0`); the others work on `[x, y]` with the heading
+    /// held at the INS value. Default false.
+    const HEADING: bool = false;
+
     /// The estimator these parameters build.
     type Estimator: Estimator + 'static;
 

@@ -1,0 +1,160 @@
+use super::*;
+use crate::criteria::{CriterionKind, DropoutPolicy};
+use crate::exhaustive::ExhaustiveParams;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use terrain_sim::{Pose, RangeNoise, Ranging, ScanPattern, Scanner, Terrain, TerrainSpec};
+
+fn frame(
+    map: &Terrain,
+    ranging: Ranging,
+    noisy: bool,
+    seed: u64,
+) -> (Pose, terrain_sim::PreparedScan, Vec<Option<f64>>) {
+    let pose = Pose::reference();
+    let scan = Scanner::new(ScanPattern::thesis(), ranging).prepare(&pose);
+    let mut measured = scan.ranges(map, pose.position());
+    if noisy {
+        RangeNoise::default().apply(&mut measured, seed, 0);
+    }
+    (pose, scan, measured)
+}
+
+fn both<'a>(
+    criterion: &dyn Fn() -> Box<dyn Criterion + 'a>,
+    p: &BranchAndBoundParams,
+    start: [f64; 2],
+    sigma: f64,
+) -> (Estimate, Estimate) {
+    let e = ExhaustiveParams {
+        window_scale: p.window_scale,
+        resolution_in: p.resolution_in,
+        refine_in: p.refine_in,
+        max_points: p.max_points,
+    };
+    let (a, b) = (criterion(), criterion());
+    let ex = e.check().unwrap().estimate(&SearchInput { criterion: &*a, start, sigma_in: sigma, seed: 0 }).unwrap();
+    let bb = p.check().unwrap().estimate(&SearchInput { criterion: &*b, start, sigma_in: sigma, seed: 0 }).unwrap();
+    (ex, bb)
+}
+
+/// The thesis terrain with holes (NaN cells) in and around the footprint.
+fn holey(map: &Terrain) -> Terrain {
+    let mut alt = map.altitudes().to_vec();
+    for (k, a) in alt.iter_mut().enumerate() {
+        let (row, col) = (k / map.cols(), k % map.cols());
+        if (47..50).contains(&row) && (40..46).contains(&col) || (row + 3 * col) % 41 == 0 {
+            *a = f64::NAN;
+        }
+    }
+    Terrain::from_rows(map.rows(), map.cols(), map.cell_in(), map.x0_in(), map.y0_in(), alt)
+}
+
+/// A property test on seeded random cases (a fixed seed: the same cases on
+/// every run): terrain, ranging, noise, start, sigma, window, resolution and
+/// refinement at random; branch and bound returns exhaustive's point and
+/// Phi bit for bit with fewer evaluations.
+#[test]
+fn equals_exhaustive_on_random_small_windows() {
+    let terrains = ["thesis", "ripples:count=6", "fbm", "ridges", "plane", "flat"];
+    let mut maps: Vec<Terrain> = terrains.iter().map(|t| TerrainSpec::parse(t).unwrap().build().unwrap()).collect();
+    maps.push(holey(&maps[0]));
+    let terrains = [&terrains[..], &["thesis with holes"]].concat();
+    let mut rng = ChaCha8Rng::seed_from_u64(20240601);
+    let (mut ex_total, mut bb_total) = (0, 0);
+    for case in 0..64 {
+        let t = rng.random_range(0..maps.len());
+        let ranging = [Ranging::March, Ranging::Exact, Ranging::ExactBilinear][rng.random_range(0..3)];
+        let noisy = rng.random_bool(0.7);
+        let (pose, scan, measured) = frame(&maps[t], ranging, noisy, case);
+        let sigma = rng.random_range(1.0..4.0);
+        let resolution = rng.random_range(0.4..1.5);
+        let p = BranchAndBoundParams {
+            window_scale: rng.random_range(1.0..3.0),
+            resolution_in: resolution,
+            refine_in: resolution / rng.random_range(1..5) as f64,
+            max_points: if rng.random_bool(0.2) { 200 } else { 250_000 },
+        };
+        let start = [pose.x_in + rng.random_range(-8.0..8.0), pose.y_in + rng.random_range(-8.0..8.0)];
+        let build = || CriterionKind::Height.build(&maps[t], &scan, &measured, pose.z_in, DropoutPolicy::MeanScaled);
+        let (ex, bb) = both(&build, &p, start, sigma);
+        let what =
+            format!("case {case}: {} {ranging:?} noisy {noisy} {p:?} start {start:?} sigma {sigma}", terrains[t]);
+        assert_eq!(bb.position.map(f64::to_bits), ex.position.map(f64::to_bits), "{what}: {bb:?} vs {ex:?}");
+        assert_eq!(bb.phi.to_bits(), ex.phi.to_bits(), "{what}");
+        assert_eq!(bb.trajectory, ex.trajectory, "{what}");
+        assert!(bb.evaluations <= ex.evaluations, "{what}: {} > {}", bb.evaluations, ex.evaluations);
+        ex_total += ex.evaluations;
+        bb_total += bb.evaluations;
+    }
+    assert!(bb_total * 2 < ex_total, "{bb_total} of {ex_total}");
+}
+
+#[test]
+fn on_range_every_lattice_point_is_evaluated_as_exhaustive_does() {
+    let map = TerrainSpec::default().build().unwrap();
+    let (pose, scan, measured) = frame(&map, Ranging::Exact, true, 1);
+    let build = || CriterionKind::Range.build(&map, &scan, &measured, pose.z_in, DropoutPolicy::MeanScaled);
+    let p = BranchAndBoundParams { window_scale: 1.0, ..Default::default() };
+    let (ex, bb) = both(&build, &p, [pose.x_in + 2.0, pose.y_in - 1.0], 4.0);
+    assert_eq!((bb.position, bb.phi, bb.evaluations, bb.iterations), (ex.position, ex.phi, ex.evaluations, 0));
+}
+
+#[test]
+fn the_bound_is_below_phi_everywhere_in_a_rectangle() {
+    let map = TerrainSpec::default().build().unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    for ranging in [Ranging::March, Ranging::ExactBilinear] {
+        let (pose, scan, measured) = frame(&map, ranging, true, 3);
+        let c = CriterionKind::Height.build(&map, &scan, &measured, pose.z_in, DropoutPolicy::MeanScaled);
+        let view = c.frame().unwrap();
+        let bound =
+            HeightBound::new(&view, pose.x_in - 60.0, pose.x_in + 60.0, pose.y_in - 60.0, pose.y_in + 60.0).unwrap();
+        for _ in 0..200 {
+            let w = [0.0, 0.3, 2.0, 7.0, 25.0][rng.random_range(0..5)];
+            let x = pose.x_in + rng.random_range(-30.0..30.0);
+            let y = pose.y_in + rng.random_range(-30.0..30.0);
+            let lb = bound.lower(x, x + w, y, y + w);
+            let mut min = f64::INFINITY;
+            for i in 0..=6 {
+                for j in 0..=6 {
+                    min = min.min(c.value([x + w * i as f64 / 6.0, y + w * j as f64 / 6.0]).phi);
+                }
+            }
+            assert!(lb <= min, "{ranging:?} [{x}, +{w}] x [{y}, +{w}]: bound {lb} > {min}");
+            if w == 0.0 {
+                assert!(lb >= 0.999 * min - 1e-6, "a point's bound is its Phi: {lb} vs {min}");
+            }
+        }
+    }
+}
+
+#[test]
+fn at_the_default_window_it_evaluates_a_few_percent_of_the_points() {
+    let map = TerrainSpec::default().build().unwrap();
+    let mut fractions = Vec::new();
+    for (k, offset) in [[10.0, -8.0], [-20.0, 15.0], [3.0, 30.0], [0.0, 0.0]].into_iter().enumerate() {
+        let (pose, scan, measured) = frame(&map, Ranging::ExactBilinear, true, k as u64);
+        let build = || CriterionKind::Height.build(&map, &scan, &measured, pose.z_in, DropoutPolicy::MeanScaled);
+        let start = [pose.x_in + offset[0], pose.y_in + offset[1]];
+        let (ex, bb) = both(&build, &BranchAndBoundParams::default(), start, 12.0);
+        let time = |e: &dyn Estimator| {
+            (0..5)
+                .map(|_| {
+                    let c = build();
+                    let t = std::time::Instant::now();
+                    e.estimate(&SearchInput { criterion: &*c, start, sigma_in: 12.0, seed: 0 }).unwrap();
+                    t.elapsed()
+                })
+                .min()
+                .unwrap()
+        };
+        let exhaustive = ExhaustiveParams::default().check().unwrap();
+        let bnb = BranchAndBoundParams::default().check().unwrap();
+        eprintln!("wall: exhaustive {:?}, branch-and-bound {:?}", time(&exhaustive), time(&bnb));
+        assert_eq!(bb.position, ex.position);
+        fractions.push((bb.evaluations as f64 / ex.evaluations as f64, bb.iterations));
+    }
+    eprintln!("branch-and-bound / exhaustive evaluations, nodes: {fractions:?}");
+    assert!(fractions.iter().all(|f| f.0 <= 0.05), "{fractions:?}");
+}
