@@ -16,11 +16,14 @@
 
 pub mod cli;
 mod commands;
-pub mod exec;
+mod exec;
 pub mod kinds;
 mod seeds;
 pub mod sinks;
 pub mod spec;
 mod world;
 
+pub use kinds::KIND_NAMES;
+
+pub use exec::output::write_atomic;
 pub use seeds::mix_seed;

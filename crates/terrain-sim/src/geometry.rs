@@ -39,6 +39,9 @@ impl Pose {
         Pose::level(150.0, -303.125, -120.0)
     }
 
+    /// [`Pose::reference`] as `--pose` writes it.
+    pub const REFERENCE_TEXT: &'static str = "150,-303.125,-120";
+
     /// The same attitude at another horizontal position.
     pub fn with_xy(&self, x_in: f64, y_in: f64) -> Self {
         Pose { x_in, y_in, ..*self }
@@ -210,6 +213,11 @@ mod tests {
         assert!(az.y > level.y, "azimuth > 0 toward +y");
         assert!(el.z < level.z, "elevation > 0 tilts up");
         assert!(roll.y < level.y, "roll > 0 toward -y");
+    }
+
+    #[test]
+    fn the_reference_pose_text_is_the_reference_pose() {
+        assert_eq!(Pose::parse(Pose::REFERENCE_TEXT).unwrap(), Pose::reference());
     }
 
     #[test]

@@ -249,8 +249,7 @@ pub fn evaluate_mapping(
         .iter()
         .map(|c| {
             let k = c.scan.unwrap_or(scans) as usize;
-            let sel: Vec<&RunRow> =
-                runs.iter().filter(|r| r.0.scan == k && poses_ok(c.poses, &r.0.pose_set)).collect();
+            let sel: Vec<&RunRow> = runs.iter().filter(|r| r.0.scan == k && poses_ok(c.poses, &r.0.pose_set)).collect();
             let cell_index = c.cell.as_deref().and_then(|spec| {
                 let label = elevation_map::TrackedCell::parse(spec).map(|t| t.to_string()).unwrap_or_default();
                 cells.iter().position(|l| *l == label)

@@ -69,7 +69,7 @@ fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> 
 
 /// Writes `claims.json`.
 pub fn write(dir: &Path, results: &[ClaimResult]) -> Result<()> {
-    experiment_runner::exec::output::write_atomic(
+    experiment_runner::write_atomic(
         &dir.join("claims.json"),
         (serde_json::to_string_pretty(results)? + "\n").as_bytes(),
     )

@@ -1,9 +1,10 @@
 //! Options shared by the commands that simulate a scan: terrain, pose,
 //! pattern, ranging, noise and seed, and the [`World`] they build.
 
+use crate::spec::{Parsed, WorldSpec};
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use terrain_sim::{NoiseKind, Pose, RangeNoise, RangeVariance, Ranging, ScanPattern, Scanner, Terrain, TerrainSpec};
+use terrain_sim::{NoiseKind, Pose, RangeNoise, Ranging, Scanner, Terrain, TerrainSpec};
 
 /// The simulated world on the command line.
 #[derive(Debug, Clone, Args)]
@@ -13,7 +14,7 @@ pub struct WorldArgs {
     #[arg(long, default_value = "thesis")]
     pub terrain: String,
     /// True pose X,Y,Z or X,Y,Z,AZ,EL,ROLL in inches and degrees (z down).
-    #[arg(long, default_value = "150,-303.125,-120", allow_hyphen_values = true)]
+    #[arg(long, default_value = Pose::REFERENCE_TEXT, allow_hyphen_values = true)]
     pub pose: String,
     /// Scan pattern: thesis, erim or rect:ROWSxCOLS,EL0,EL1,AZ0,AZ1.
     #[arg(long, default_value = "thesis")]
@@ -66,22 +67,20 @@ impl WorldArgs {
     /// must have at least one beam on the map.
     pub fn build(&self) -> Result<World> {
         let pose = Pose::parse(&self.pose).map_err(anyhow::Error::msg).context("--pose")?;
-        let pattern = ScanPattern::parse(&self.pattern).map_err(anyhow::Error::msg)?;
-        let ranging = Ranging::parse(&self.ranging).map_err(anyhow::Error::msg)?;
-        let kind = NoiseKind::parse(&self.noise).map_err(anyhow::Error::msg)?;
-        let variance = RangeVariance::parse(&self.noise_constants).map_err(anyhow::Error::msg)?;
+        let spec = WorldSpec {
+            pattern: Parsed::new(&self.pattern).map_err(anyhow::Error::msg)?,
+            ranging: Ranging::parse(&self.ranging).map_err(anyhow::Error::msg)?,
+            noise: NoiseKind::parse(&self.noise).map_err(anyhow::Error::msg)?,
+            noise_constants: Parsed::new(&self.noise_constants).map_err(anyhow::Error::msg)?,
+            quantize: self.quantize,
+        };
         if !(self.max_range.is_finite() && self.max_range > 0.0) {
             bail!("--max-range {} must be a positive number of inches", self.max_range);
         }
         let terrain = build_terrain(&self.terrain, Some(self.seed))?;
-        let mut scanner = Scanner::new(pattern, ranging);
+        let mut scanner = spec.scanner();
         scanner.max_range_in = self.max_range;
-        let noise = RangeNoise {
-            kind,
-            variance,
-            quantize_in: self.quantize.then_some(terrain_sim::noise::ERIM_RANGE_RESOLUTION_IN),
-        };
-        let world = World { terrain, scanner, noise, pose, seed: self.seed };
+        let world = World { terrain, scanner, noise: spec.noise(), pose, seed: self.seed };
         world.check_pose_sees_the_map()?;
         Ok(world)
     }

@@ -23,6 +23,7 @@ macro_rules! kinds {
 
         /// A checked experiment of any kind.
         #[derive(Debug, Clone)]
+        #[allow(clippy::large_enum_variant)] // one per loaded file: size does not matter
         pub enum Experiment {
             $(
                 #[doc = concat!("`kind = \"", $name, "\"`.")]
@@ -138,7 +139,7 @@ fn merged_rows<K: ExperimentKind>(kind: &K, dirs: &[PathBuf]) -> Result<Vec<K::R
 }
 
 /// An experiment ready to run: checked, with its checks, its text and where it came from.
-pub struct Loaded {
+pub(crate) struct Loaded {
     /// The checked experiment (already shrunk with `--quick`).
     pub experiment: Experiment,
     /// The checks of the registered extensions whose keys the file uses.
@@ -179,7 +180,7 @@ impl Loaded {
 }
 
 /// An experiment's plan, built once and handed to the executor.
-pub struct Plan<'a> {
+pub(crate) struct Plan<'a> {
     loaded: &'a Loaded,
     runner: Box<dyn PlanRunner + 'a>,
 }
@@ -201,7 +202,7 @@ impl Plan<'_> {
 /// experiment's report, in order, with headings demoted, image links
 /// rewritten to point into the experiment's folder and SVG links dropped
 /// (the PNGs are what a reader of the suite report sees).
-pub fn write_suite_report(
+pub(crate) fn write_suite_report(
     suite_dir: &Path,
     title: &str,
     experiments: &[String],

@@ -11,10 +11,11 @@ mod sweep;
 mod trial;
 
 pub use row::TrialRow;
-pub use spec::{Directions, EstimatorChoice, LockInFile, LockInSpec, OffsetGrid, Offsets};
-pub use summary::SummaryRow;
-pub use sweep::TrialPoint;
-pub use trial::{locked_in, track, TrialFrames, TrialOutcome, TrialSetup};
+pub(crate) use spec::LockInFile;
+pub use spec::{Directions, EstimatorChoice, LockInSpec, OffsetGrid, Offsets};
+pub(crate) use sweep::TrialPoint;
+pub use trial::locked_in;
+pub(crate) use trial::{track, TrialFrames, TrialOutcome, TrialSetup};
 
 use super::checks::CheckSet;
 use crate::exec::{table, ExperimentKind};
@@ -26,7 +27,7 @@ use terrain_sim::{Pose, RangeNoise, Scanner, Terrain};
 
 /// A lock-in experiment with everything built and checked before any output:
 /// terrains, poses, stored maps, estimators and the trials.
-pub struct LockInPlan<'a> {
+pub(crate) struct LockInPlan<'a> {
     spec: &'a LockInSpec,
     checks: &'a [Box<dyn CheckSet>],
     terrains: Vec<Terrain>,
@@ -41,7 +42,7 @@ pub struct LockInPlan<'a> {
 
 impl<'a> LockInPlan<'a> {
     /// Builds the plan (terrains, sampled poses, stored maps, estimators, trials).
-    pub fn new(spec: &'a LockInSpec, checks: &'a [Box<dyn CheckSet>]) -> Result<Self> {
+    pub(crate) fn new(spec: &'a LockInSpec, checks: &'a [Box<dyn CheckSet>]) -> Result<Self> {
         let scanner = spec.world.scanner();
         let noise = spec.world.noise();
         let terrains: Vec<Terrain> = spec.terrains.iter().map(|t| Ok(t.value.build()?)).collect::<Result<_>>()?;
@@ -162,7 +163,7 @@ impl ExperimentKind for LockInPlan<'_> {
 }
 
 /// Redraws summary, plots and report of a lock-in directory from its `trials.csv`.
-pub fn redraw(spec: &LockInSpec, checks: &[Box<dyn CheckSet>], dir: &Path) -> Result<()> {
+pub(crate) fn redraw(spec: &LockInSpec, checks: &[Box<dyn CheckSet>], dir: &Path) -> Result<()> {
     let path = dir.join("trials.csv");
     if !path.is_file() {
         anyhow::bail!("{}: no trials.csv to plot", dir.display());
@@ -172,7 +173,12 @@ pub fn redraw(spec: &LockInSpec, checks: &[Box<dyn CheckSet>], dir: &Path) -> Re
 }
 
 /// Writes the merged rows of shards into `dir` and its outputs.
-pub fn write_merged(spec: &LockInSpec, checks: &[Box<dyn CheckSet>], dir: &Path, rows: &[TrialRow]) -> Result<()> {
+pub(crate) fn write_merged(
+    spec: &LockInSpec,
+    checks: &[Box<dyn CheckSet>],
+    dir: &Path,
+    rows: &[TrialRow],
+) -> Result<()> {
     table::write_all(&dir.join("trials.csv"), &table::struct_header::<TrialRow>(), rows)?;
     report::write_outputs(dir, spec, checks, rows)
 }

@@ -69,11 +69,6 @@ impl TrialFrames {
     pub fn frames(&self) -> &[Vec<Option<f64>>] {
         &self.frames
     }
-
-    /// The beams of the known attitude.
-    pub fn prepared(&self) -> &PreparedScan {
-        &self.prepared
-    }
 }
 
 /// What one estimator did in one trial.

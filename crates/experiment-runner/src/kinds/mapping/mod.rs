@@ -9,10 +9,12 @@ mod report;
 mod spec;
 mod walker;
 
-pub use files::{cell_column, runs_header, write_walker_files, CellError, RunFields, RunRow, WalkerSummary};
-pub use report::{mapping_report, walker_report};
-pub use spec::{CorrectionSpec, ExpectedSpec, MappingFile, MappingSpec};
-pub use walker::{mapping_runs, Correction, MappingRun, MappingSetup};
+pub use files::{cell_column, CellError, RunFields, RunRow};
+pub(crate) use files::{runs_header, write_walker_files};
+pub(crate) use report::mapping_report;
+pub(crate) use spec::MappingFile;
+pub use spec::{CorrectionSpec, ExpectedSpec, MappingSpec};
+pub(crate) use walker::{mapping_runs, MappingRun, MappingSetup};
 
 use super::checks::{CheckSet, Results};
 use crate::exec::output::write_atomic;
@@ -21,7 +23,7 @@ use anyhow::Result;
 use std::path::Path;
 
 /// A mapping experiment with its walker built and its runs listed.
-pub struct MappingPlan<'a> {
+pub(crate) struct MappingPlan<'a> {
     spec: &'a MappingSpec,
     checks: &'a [Box<dyn CheckSet>],
     setup: MappingSetup,
@@ -31,7 +33,7 @@ pub struct MappingPlan<'a> {
 
 impl<'a> MappingPlan<'a> {
     /// Builds the walker and the runs, checking everything before any output.
-    pub fn new(spec: &'a MappingSpec, checks: &'a [Box<dyn CheckSet>]) -> Result<Self> {
+    pub(crate) fn new(spec: &'a MappingSpec, checks: &'a [Box<dyn CheckSet>]) -> Result<Self> {
         let setup = MappingSetup::from_spec(spec)?;
         let runs = mapping_runs(spec, &setup)?;
         let cells = spec.tracked().iter().map(ToString::to_string).collect();
@@ -111,7 +113,7 @@ fn write_report(
 }
 
 /// Redraws the pictures and report of a mapping directory from its files.
-pub fn redraw(spec: &MappingSpec, checks: &[Box<dyn CheckSet>], dir: &Path) -> Result<()> {
+pub(crate) fn redraw(spec: &MappingSpec, checks: &[Box<dyn CheckSet>], dir: &Path) -> Result<()> {
     let truth = spec.terrain.value.build()?;
     let cells: Vec<String> = spec.tracked().iter().map(ToString::to_string).collect();
     let rows: Vec<RunRow> = table::read_rows(&dir.join("runs.csv"), &runs_header(&cells))?;
@@ -119,7 +121,12 @@ pub fn redraw(spec: &MappingSpec, checks: &[Box<dyn CheckSet>], dir: &Path) -> R
 }
 
 /// Writes the merged rows of shards into `dir` and its outputs.
-pub fn write_merged(spec: &MappingSpec, checks: &[Box<dyn CheckSet>], dir: &Path, rows: &[RunRow]) -> Result<()> {
+pub(crate) fn write_merged(
+    spec: &MappingSpec,
+    checks: &[Box<dyn CheckSet>],
+    dir: &Path,
+    rows: &[RunRow],
+) -> Result<()> {
     let plan = MappingPlan::new(spec, checks)?;
     table::write_all(&dir.join("runs.csv"), &plan.header(), rows)?;
     plan.finish(dir, rows)

@@ -203,7 +203,8 @@ impl MappingFile {
                 }
                 let mut cells = Vec::new();
                 for (k, v) in &e.final_error_in {
-                    let cell = TrackedCell::parse(k).map_err(anyhow::Error::msg).context("`expected.final_error_in`")?;
+                    let cell =
+                        TrackedCell::parse(k).map_err(anyhow::Error::msg).context("`expected.final_error_in`")?;
                     if !self.cells.iter().any(|c| c.value == cell) {
                         bail!(
                             "`expected.final_error_in`: cell `{k}` is not among the tracked `cells` ({})",
