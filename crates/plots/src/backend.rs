@@ -21,7 +21,7 @@ use plotters_backend::{
     BackendColor, BackendCoord, BackendStyle, BackendTextStyle, DrawingErrorKind, FontStyle as BFontStyle,
 };
 
-use crate::output::DrawError;
+use crate::error::DrawError;
 use crate::text;
 
 /// Which of this crate's backends is drawing on this thread, if any.

@@ -764,7 +764,7 @@ fn title_lines(title: &str, max_w: u32, style: &TextStyle<'static>) -> Vec<(Stri
 }
 
 fn line_height(style: &TextStyle) -> i32 {
-    (style.font.get_size() / crate::fonts::PLOTTERS_SIZE_PER_EM * 1.32).round() as i32
+    (style.font.get_size() / crate::text::PLOTTERS_SIZE_PER_EM * 1.32).round() as i32
 }
 
 /// Height of the title strip [`split_title`] takes for `title` over a
@@ -774,7 +774,7 @@ pub(crate) fn title_height(title: &str, w: u32, style: &TextStyle<'static>) -> i
         return 12;
     }
     let lines = title_lines(title, w.saturating_sub(24), style);
-    let em = style.font.get_size() / crate::fonts::PLOTTERS_SIZE_PER_EM;
+    let em = style.font.get_size() / crate::text::PLOTTERS_SIZE_PER_EM;
     lines.iter().map(|(_, st)| line_height(st)).sum::<i32>() + (em * 0.8).round() as i32
 }
 
@@ -791,7 +791,7 @@ pub(crate) fn split_title<DB: DrawingBackend>(
     let (w, _) = area.dim_in_pixel();
     let h = title_height(title, w, style);
     let (top, rest) = area.split_vertically(h);
-    let em = style.font.get_size() / crate::fonts::PLOTTERS_SIZE_PER_EM;
+    let em = style.font.get_size() / crate::text::PLOTTERS_SIZE_PER_EM;
     let mut y = (em * 0.5).round() as i32;
     for (line, st) in title_lines(title, w.saturating_sub(24), style) {
         let lh = line_height(&st);

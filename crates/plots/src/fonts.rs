@@ -50,13 +50,8 @@ pub fn ensure_fonts() {
     });
 }
 
-/// plotters' ab_glyph backend treats a font size as the font's full height
-/// (ascender − descender), which for Noto Sans is 1.362 em; multiplying by
-/// this makes the sizes above true em sizes (CSS `font-size`).
-pub(crate) const PLOTTERS_SIZE_PER_EM: f64 = (2189.0 + 600.0) / 2048.0;
-
 fn style(size_em_px: f64, font_style: FontStyle) -> TextStyle<'static> {
-    FontDesc::new(FontFamily::SansSerif, size_em_px * PLOTTERS_SIZE_PER_EM, font_style).color(&BLACK)
+    FontDesc::new(FontFamily::SansSerif, size_em_px * crate::text::PLOTTERS_SIZE_PER_EM, font_style).color(&BLACK)
 }
 
 /// Bold title style.

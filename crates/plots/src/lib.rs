@@ -69,6 +69,7 @@
 mod axis;
 mod backend;
 mod common;
+mod error;
 pub mod fonts;
 mod heatmap;
 mod labels;

@@ -1,16 +1,15 @@
 //! Writing figures to files: format from the extension, atomic replace.
 
-use std::fmt;
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use plotters::coord::Shift;
-use plotters::drawing::DrawingAreaErrorKind;
 use plotters::prelude::{DrawingArea, DrawingBackend, IntoDrawingArea};
 use plotters::style::colors::WHITE;
 
 use crate::backend::{ActiveGuard, Kind, PngCanvas, SvgCanvas};
+pub use crate::error::DrawError;
 use crate::fonts::ensure_fonts;
 
 /// Default figure size in pixels (PNG pixels; SVG user units).
@@ -51,33 +50,6 @@ pub enum PlotError {
         #[source]
         source: std::io::Error,
     },
-}
-
-/// An error while drawing onto a plotters drawing area (no path yet; it is
-/// attached when the figure is saved).
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum DrawError {
-    /// The figure's data is inconsistent.
-    InvalidData(String),
-    /// The backend failed (for example fonts unavailable or encoding).
-    Backend(String),
-}
-
-impl fmt::Display for DrawError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            DrawError::InvalidData(m) => write!(f, "invalid data: {m}"),
-            DrawError::Backend(m) => write!(f, "{m}"),
-        }
-    }
-}
-
-impl std::error::Error for DrawError {}
-
-impl<E: std::error::Error + Send + Sync> From<DrawingAreaErrorKind<E>> for DrawError {
-    fn from(e: DrawingAreaErrorKind<E>) -> Self {
-        DrawError::Backend(e.to_string())
-    }
 }
 
 impl DrawError {

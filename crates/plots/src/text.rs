@@ -6,13 +6,13 @@
 //! (`OutlinedGlyph::px_bounds().min.x`), so a glyph with a small bearing
 //! after one with a large bearing gets a visible gap: "poin t", "coun t"
 //! (worst in bold, whose bearings differ more). The backends of this crate
-//! (see [`crate::backend`]) therefore draw all text themselves from the
+//! (see the backend module) therefore draw all text themselves from the
 //! same layout: PNG text is rasterised here with ab_glyph at the true glyph
 //! positions, SVG text is written as glyph outlines (`<path>`s referenced
 //! by `<use>`), so SVGs need no font at all.
 //!
 //! Sizes are plotters font sizes: the font's full height (ascender −
-//! descender) in pixels, i.e. [`crate::fonts::PLOTTERS_SIZE_PER_EM`] × the
+//! descender) in pixels, i.e. [`PLOTTERS_SIZE_PER_EM`] × the
 //! em size; widths are the sum of advances plus kerning, exactly as
 //! plotters measures text, so layouts computed with either agree.
 
@@ -22,7 +22,10 @@ use ab_glyph::{point, Font, FontRef, GlyphId, OutlineCurve, PxScale, ScaleFont};
 use plotters_backend::text_anchor::{HPos, Pos, VPos};
 use plotters_backend::FontTransform;
 
-use crate::fonts::PLOTTERS_SIZE_PER_EM;
+/// plotters' ab_glyph backend treats a font size as the font's full height
+/// (ascender − descender), which for Noto Sans is 1.362 em; multiplying by
+/// this makes the sizes above true em sizes (CSS `font-size`).
+pub(crate) const PLOTTERS_SIZE_PER_EM: f64 = (2189.0 + 600.0) / 2048.0;
 
 static FONTS: OnceLock<[FontRef<'static>; 2]> = OnceLock::new();
 
