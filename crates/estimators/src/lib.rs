@@ -12,8 +12,10 @@
 //! | [`grid`] | `thesis-grid` [`ThesisGrid`], `listing-grid` [`ListingGrid`], `grid` [`Grid`], `expanding-grid` [`ExpandingGrid`] |
 //! | [`gradient`] | `thesis-newton` [`ThesisNewton`] (Eqs. 3.19-3.20 as printed), `newton` [`Newton`] (corrected); [`gradient::fit_matrix`] |
 //! | [`exhaustive`] | `exhaustive` [`Exhaustive`]: every point of a window, the global-minimum bound |
+//! | [`filters`] | `point-mass` [`PointMass`] and `particle` [`Particle`]: Bayes filters across frames (their own [`Tracker`]s) |
 //! | [`branch_and_bound`] | `branch-and-bound` [`BranchAndBound`]: `exhaustive`'s optimum by best-first branch and bound (height criterion) |
 //! | [`argmin_based`] | `nelder-mead`, `lbfgs`, `gauss-newton`, `particle-swarm`, `simulated-annealing` on argmin |
+//! | [`uncertainty`] | the Fisher information and Cramér-Rao bound of a frame, NEES, chi-square; the covariance and checks every estimate gets |
 //! | [`registry`](mod@registry) | [`EstimatorConfig`]: the one list, one line per estimator, TOML/CLI name -> params ([`EstimatorParams`]) -> boxed [`Estimator`]; [`registry()`], [`RegistryEntry`], [`all_defaults`], [`describe`], [`names`] |
 //!
 //! Core types: [`Criterion`], [`CriterionKind`], [`DropoutPolicy`],
@@ -53,6 +55,7 @@ pub mod branch_and_bound;
 mod core;
 pub mod criteria;
 pub mod exhaustive;
+pub mod filters;
 pub mod gradient;
 pub mod grid;
 pub mod registry;
@@ -72,6 +75,7 @@ pub use argmin_based::{
 pub use branch_and_bound::{BranchAndBound, BranchAndBoundParams};
 pub use criteria::{CriterionKind, DropoutPolicy, Framed, HeightCriterion, RangeCriterion};
 pub use exhaustive::{Exhaustive, ExhaustiveParams};
+pub use filters::{Particle, ParticleParams, PointMass, PointMassParams};
 pub use gradient::{Newton, NewtonParams, QuadraticFit, ThesisNewton, ThesisNewtonParams};
 pub use grid::{
     ExpandingGrid, ExpandingGridParams, Grid, GridParams, ListingGrid, ListingGridParams, ThesisGrid, ThesisGridParams,

@@ -39,6 +39,7 @@ use crate::argmin_based::{
 use crate::branch_and_bound::BranchAndBoundParams;
 use crate::core::{Estimator, EstimatorError, EstimatorParams};
 use crate::exhaustive::ExhaustiveParams;
+use crate::filters::{ParticleParams, PointMassParams};
 use crate::gradient::{NewtonParams, ThesisNewtonParams};
 use crate::grid::{ExpandingGridParams, GridParams, ListingGridParams, ThesisGridParams};
 use serde::{Deserialize, Serialize};
@@ -195,6 +196,8 @@ estimators! {
     ParticleSwarm(ParticleSwarmParams);
     SimulatedAnnealing(SimulatedAnnealingParams);
     BranchAndBound(BranchAndBoundParams);
+    PointMass(PointMassParams);
+    Particle(ParticleParams);
 }
 
 /// Every registered estimator, in registry order (including those not in

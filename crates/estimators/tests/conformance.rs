@@ -152,8 +152,12 @@ cases! {
     }
 
     /// Its default tracker over three frames, with motion, equals its
-    /// searches chained by hand, bit for bit.
+    /// searches chained by hand, bit for bit; a sequential filter's first
+    /// update equals its `estimate()`, and its belief carries over.
     fn the_tracker_equals_the_searches_chained_by_hand(entry) {
+        if entry.sequential {
+            return sequential_filter_tracks(entry);
+        }
         let estimator = build(entry);
         let frames = [(MIN, [0.0, 0.0]), ([4.1, -1.7], [0.75, 0.4]), ([5.2, -1.2], [1.1, -0.5])];
         let mut tracker = estimator.tracker(START, SIGMA);
@@ -268,6 +272,45 @@ cases! {
         // SPEC 8's "locked in": within half a cell on each axis.
         assert!(error[0].abs() <= 3.0 && error[1].abs() <= 3.0, "error {error:?}");
     }
+}
+
+/// A sequential filter's tracker: its first update is its `estimate()` bit
+/// for bit; it repeats itself bit for bit; over frames whose minimum moves
+/// with the motion it follows the minimum, and its covariance shrinks as the
+/// frames' information adds up.
+fn sequential_filter_tracks(entry: &RegistryEntry) {
+    let estimator = build(entry);
+    let first = run(&*estimator, &Bowl::at(MIN), 21);
+    let motions = [[0.0, 0.0], [0.75, 0.4], [1.1, -0.5]];
+    let track = || {
+        let mut tracker = estimator.tracker(START, SIGMA);
+        let mut min = MIN;
+        let mut out = Vec::new();
+        for (k, motion_in) in motions.into_iter().enumerate() {
+            min = [min[0] + motion_in[0], min[1] + motion_in[1]];
+            let bowl = Bowl::at(min);
+            let e = tracker.update(&FrameInput { criterion: &bowl, motion_in, seed: 21 + k as u64 }).unwrap();
+            assert_eq!(e.evaluations + e.check_evaluations, bowl.evaluations.get(), "frame {k} evaluations");
+            assert_eq!(e.phi, bowl.phi(e.position), "frame {k} phi");
+            assert_eq!(tracker.position(), e.position, "frame {k} position");
+            out.push((e, min));
+        }
+        out
+    };
+    let (a, b) = (track(), track());
+    assert!(same_bits(&a[0].0, &first), "first update {:?}\nvs estimate {first:?}", a[0].0);
+    for (k, ((x, min), (y, _))) in a.iter().zip(&b).enumerate() {
+        assert!(same_bits(x, y), "frame {k} repeats");
+        let tol = entry.bowl_tolerance_in.unwrap_or(1.0);
+        assert!(distance(x.position, *min) <= tol, "frame {k}: {:?} vs {min:?}", x.position);
+    }
+    let trace = |e: &Estimate| e.covariance.map(|c| c[0][0] + c[1][1]).expect("a filter has a covariance");
+    assert!(
+        trace(&a[2].0) < 0.6 * trace(&a[0].0),
+        "{} after three frames, {} after one",
+        trace(&a[2].0),
+        trace(&a[0].0)
+    );
 }
 
 /// Registering is enough: every case of the suite runs on exactly the

@@ -202,7 +202,7 @@ mod tests {
     fn a_chained_tracker_equals_estimates_by_hand_bit_for_bit() {
         use crate::registry::registry;
         let frames = [([3.3, -2.1], [0.0, 0.0]), ([4.1, -1.7], [0.75, 0.4]), ([5.2, -1.2], [1.1, 0.5])];
-        for entry in registry() {
+        for entry in registry().iter().filter(|e| !e.sequential) {
             let estimator = (entry.default)().build().unwrap();
             let (start, sigma) = ([9.0, -6.5], 12.0);
             let mut tracker = estimator.tracker(start, sigma);

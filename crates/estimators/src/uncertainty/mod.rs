@@ -74,7 +74,7 @@
 mod checks;
 mod chi_square;
 
-pub(crate) use checks::{assess, Checks};
+pub(crate) use checks::{assess, frame_terms, Checks, FrameTerms};
 pub use chi_square::{chi_square_cdf, chi_square_quantile};
 
 use crate::core::Degeneracy;

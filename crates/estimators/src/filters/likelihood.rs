@@ -1,0 +1,167 @@
+//! The frame likelihood both filters use.
+
+use crate::core::{BeamResidual, Criterion, ParamError};
+use crate::search::{non_negative, positive};
+use crate::uncertainty::{frame_terms, Checks, FrameTerms, NoiseModel};
+use terrain_sim::RangeVariance;
+
+/// The likelihood of a frame at a position: the density of each measured
+/// range under a Gaussian-uniform mixture,
+///
+/// ```text
+/// p(R_i) = (1 - eps) N(r_i / g_i; 0, var_i / g_i^2) + eps / W
+/// ```
+///
+/// with `r_i` the beam's residual, `g_i` its gain (1 for the range
+/// residual; for the height residual `|d_z + grad h . d_xy|` at the tip,
+/// taken once per frame at the prior mean, so that `r_i / g_i` is the
+/// residual in range units: the data are ranges, and the density of the
+/// derived height residual would carry a position-dependent `-ln g_i` that
+/// biases the fix, while a gain taken at each hypothesis jumps where the
+/// tip crosses a patch edge and makes the likelihood rough), `var_i` the noise model's variance of the
+/// residual (`g_i^2 (sigma0^2 + sigma1^2 R_i^2 + q) + m + model_variance`,
+/// see `uncertainty`: `q` for march quantization, `m` for blocky tips
+/// against the bilinear map), `eps` the outlier fraction and `W` the width
+/// of the uniform outlier density. A measured beam that has no prediction at the
+/// position (off the map, a hole, past the maximum range) counts as an
+/// outlier, `max(eps, 0.001) / W`; a beam the scanner dropped carries no
+/// information and is left out. The log-likelihood is the sum over beams.
+///
+/// A criterion without beam residuals (a synthetic one) is taken as
+/// Gaussian in Phi, `ln L = -Phi / (2 v)` with `v` the noise model's
+/// variance at zero range (no data, infinite Phi, is impossible).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Likelihood {
+    pub(crate) noise: NoiseModel,
+    pub(crate) outlier_fraction: f64,
+    pub(crate) outlier_range_in: f64,
+}
+
+/// The likelihood parameters every filter has, checked.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn likelihood_params(
+    name: &'static str,
+    sigma0_sq: f64,
+    sigma1_sq: f64,
+    model_variance_in2: f64,
+    outlier_fraction: f64,
+    outlier_range_in: f64,
+) -> Result<Likelihood, ParamError> {
+    positive(name, "sigma0_sq", sigma0_sq)?;
+    non_negative(name, "sigma1_sq", sigma1_sq)?;
+    non_negative(name, "model_variance_in2", model_variance_in2)?;
+    if !(0.0..1.0).contains(&outlier_fraction) {
+        return Err(ParamError::new(name, "outlier_fraction", format!("must be in [0, 1), got {outlier_fraction}")));
+    }
+    positive(name, "outlier_range_in", outlier_range_in)?;
+    Ok(Likelihood {
+        noise: NoiseModel { range: RangeVariance { sigma0_sq, sigma1_sq }, model_variance_in2 },
+        outlier_fraction,
+        outlier_range_in,
+    })
+}
+
+/// `ln(e^a + e^b)`.
+#[inline]
+pub(crate) fn log_add(a: f64, b: f64) -> f64 {
+    let (hi, lo) = if a >= b { (a, b) } else { (b, a) };
+    if hi == f64::NEG_INFINITY {
+        hi
+    } else {
+        hi + (lo - hi).exp().ln_1p()
+    }
+}
+
+/// The likelihood bound to one frame: its variance terms and buffers.
+pub(crate) struct FrameLikelihood<'c> {
+    model: Likelihood,
+    criterion: &'c dyn Criterion,
+    terms: FrameTerms,
+    buffer: Vec<BeamResidual>,
+    /// Each beam's gain at the reference position (empty without beam residuals).
+    gains: Vec<f64>,
+    /// `ln(1 - eps) - ln(2 pi) / 2`, `ln(eps / W)`, the missing-beam term.
+    log_inlier: f64,
+    log_outlier: f64,
+    log_missing: f64,
+}
+
+impl<'c> FrameLikelihood<'c> {
+    /// The likelihood of `criterion`'s frame, with its variance terms taken
+    /// with the vehicle at `xy`.
+    /// The gains are taken there too (one evaluation), so that the variance
+    /// of a beam does not change with the hypothesis: the height residual's
+    /// gain jumps where its tip crosses a patch edge of the bilinear map,
+    /// which would make the likelihood rough.
+    pub(crate) fn new(model: &Likelihood, criterion: &'c dyn Criterion, xy: [f64; 2]) -> Self {
+        let terms = criterion.frame().map_or_else(FrameTerms::default, |v| frame_terms(&v, xy));
+        let eps = model.outlier_fraction;
+        let mut buffer = Vec::new();
+        let gains = if criterion.beam_residuals(xy, &mut buffer) {
+            buffer.iter().map(|b| b.gain).collect()
+        } else {
+            Vec::new()
+        };
+        FrameLikelihood {
+            model: *model,
+            criterion,
+            terms,
+            buffer,
+            gains,
+            log_inlier: (1.0 - eps).ln() - 0.5 * std::f64::consts::TAU.ln(),
+            log_outlier: if eps > 0.0 { (eps / model.outlier_range_in).ln() } else { f64::NEG_INFINITY },
+            log_missing: (eps.max(1e-3) / model.outlier_range_in).ln(),
+        }
+    }
+
+    /// The log-density of one residual of variance `v`.
+    #[inline]
+    fn log_density(&self, r: f64, v: f64) -> f64 {
+        log_add(self.log_inlier - 0.5 * v.ln() - 0.5 * r * r / v, self.log_outlier)
+    }
+
+    /// The log-likelihood at `xy` (one criterion evaluation).
+    pub(crate) fn log_likelihood(&mut self, xy: [f64; 2]) -> f64 {
+        let mut buffer = std::mem::take(&mut self.buffer);
+        let total = if self.criterion.beam_residuals(xy, &mut buffer) {
+            buffer
+                .iter()
+                .zip(self.gains.iter().chain(std::iter::repeat(&1.0)))
+                .map(|(b, &g)| match b.residual {
+                    Some(r) => {
+                        // In range units: the data are ranges, so the density is
+                        // the measured range's (the Jacobian of r = gain R cancels
+                        // a position-dependent ln gain that would bias the fix).
+                        let g = g.max(1e-3);
+                        let b = BeamResidual { gain: g, ..*b };
+                        self.log_density(r / g, self.terms.variance(&self.model.noise, &b) / (g * g))
+                    }
+                    None => self.log_missing,
+                })
+                .sum()
+        } else {
+            // A synthetic criterion: Gaussian in Phi.
+            let v = self.model.noise.range.variance(0.0) + self.model.noise.model_variance_in2;
+            -0.5 * self.criterion.value(xy).phi / v
+        };
+        self.buffer = buffer;
+        total
+    }
+}
+
+/// The checks of a filter's estimate: its noise model, p and threshold.
+pub(crate) fn checks(model: &Likelihood, suspect_probability: f64, degenerate_std_in: f64) -> Checks {
+    Checks { noise: model.noise, suspect_probability, degenerate_std_in }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn log_add_is_the_log_of_a_sum() {
+        assert!((log_add(1f64.ln(), 3f64.ln()) - 4f64.ln()).abs() < 1e-15);
+        assert_eq!(log_add(f64::NEG_INFINITY, 0.0), 0.0);
+        assert_eq!(log_add(f64::NEG_INFINITY, f64::NEG_INFINITY), f64::NEG_INFINITY);
+    }
+}

@@ -1,0 +1,439 @@
+//! `particle`: a particle filter over the horizontal position.
+
+use super::likelihood::{checks, likelihood_params, FrameLikelihood, Likelihood};
+use super::point_mass::check_common;
+use super::{effective_size, gaussian_log_density, normalise, standard_normal, Moments};
+use crate::core::{
+    Estimate, Estimator, EstimatorError, EstimatorParams, FrameInput, ParamError, SearchInput, Status, Tracker,
+};
+use crate::search::{in_range, positive, Search};
+use crate::uncertainty::assess;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+/// Parameters of [`Particle`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ParticleParams {
+    /// Particles (default 500).
+    pub particles: usize,
+    /// Resample when the effective sample size falls below this fraction
+    /// of the particles; also the effective size each progressive-correction
+    /// stage keeps (default 0.5).
+    pub ess_threshold: f64,
+    /// Roughening constant K: after the end-of-frame resampling each particle
+    /// moves by `N(0, (K E_j N^(-1/2))^2)` along axis j, `E_j` the particles'
+    /// extent along it (Gordon et al. 1993; default 0.2).
+    pub roughening: f64,
+    /// Most progressive-correction stages per frame (default 12).
+    pub max_stages: u32,
+    /// Scale of the Metropolis moves between stages, times `2.38 / sqrt(2)`
+    /// of the particles' spread (default 1).
+    pub move_scale: f64,
+    /// Range noise `sigma0^2`, square inches (default 0.02, the listing's).
+    pub sigma0_sq: f64,
+    /// Range noise `sigma1^2` (default 0.0001, the listing's).
+    pub sigma1_sq: f64,
+    /// Variance added to every beam's residual, square inches (default 0).
+    pub model_variance_in2: f64,
+    /// Outlier fraction of the mixture likelihood (default 0.05; 0 for a
+    /// Gaussian likelihood).
+    pub outlier_fraction: f64,
+    /// Width of the uniform outlier density, inches (default 384).
+    pub outlier_range_in: f64,
+    /// INS drift between frames: the standard deviation per axis of the
+    /// random walk added per frame, inches (default 0: stationary).
+    pub process_noise_in: f64,
+    /// The estimate is suspect when more weight than this lies outside the
+    /// cluster around the densest bin (default 0.05).
+    pub multimodal_mass: f64,
+    /// False-alarm probability of the residual consistency test (default 0.001).
+    pub suspect_probability: f64,
+    /// Degenerate when the Fisher information bounds the weak axis worse
+    /// than this, inches (default 3).
+    pub degenerate_std_in: f64,
+}
+
+impl Default for ParticleParams {
+    fn default() -> Self {
+        ParticleParams {
+            particles: 500,
+            ess_threshold: 0.5,
+            roughening: 0.2,
+            max_stages: 12,
+            move_scale: 1.0,
+            sigma0_sq: 0.02,
+            sigma1_sq: 0.0001,
+            model_variance_in2: 0.0,
+            outlier_fraction: 0.05,
+            outlier_range_in: 384.0,
+            process_noise_in: 0.0,
+            multimodal_mass: 0.05,
+            suspect_probability: 1e-3,
+            degenerate_std_in: 3.0,
+        }
+    }
+}
+
+impl EstimatorParams for ParticleParams {
+    const NAME: &'static str = "particle";
+    const DESCRIPTION: &'static str =
+        "particle filter over (x, y): particles from N(start, sigma^2) seeded from the search seed (ChaCha8), the point-mass filter's likelihood applied in progressive-correction stages with systematic resampling and Metropolis moves, resampling below ess_threshold and roughening between frames; estimate = weighted mean, covariance = weighted covariance";
+    const STOCHASTIC: bool = true;
+    const IN_ALL: bool = false;
+    const SEQUENTIAL: bool = true;
+    const BOWL_TOLERANCE_IN: Option<f64> = Some(0.1);
+    type Estimator = Particle;
+
+    fn check(&self) -> Result<Particle, ParamError> {
+        in_range(Self::NAME, "particles", self.particles, 10, 1_000_000)?;
+        if !(self.ess_threshold > 0.0 && self.ess_threshold < 1.0) {
+            return Err(ParamError::new(
+                Self::NAME,
+                "ess_threshold",
+                format!("must be in (0, 1), got {}", self.ess_threshold),
+            ));
+        }
+        positive(Self::NAME, "roughening", self.roughening)?;
+        in_range(Self::NAME, "max_stages", self.max_stages, 1, 1000)?;
+        positive(Self::NAME, "move_scale", self.move_scale)?;
+        let likelihood = likelihood_params(
+            Self::NAME,
+            self.sigma0_sq,
+            self.sigma1_sq,
+            self.model_variance_in2,
+            self.outlier_fraction,
+            self.outlier_range_in,
+        )?;
+        check_common(
+            Self::NAME,
+            self.process_noise_in,
+            self.multimodal_mass,
+            self.suspect_probability,
+            self.degenerate_std_in,
+        )?;
+        Ok(Particle { params: self.clone(), likelihood })
+    }
+}
+
+/// A particle filter with progressive correction.
+///
+/// The particles start from the prior `N(start, sigma^2 I)`, drawn with a
+/// `ChaCha8Rng` seeded from the first frame's seed (for `estimate()`, the
+/// search seed). Each frame (one [`Tracker::update`]), with a `ChaCha8Rng`
+/// seeded from the frame's seed:
+///
+/// 1. *Predict* (between frames): every particle moves by `motion_in` plus
+///    `N(0, process_noise_in^2 I)`.
+/// 2. *Correct* in stages (progressive correction, Oudjane and Musso): the
+///    likelihood `L` (the point-mass filter's mixture) is applied as
+///    `L^beta_1 L^beta_2 ...`, `sum beta = 1`, each `beta` the largest that
+///    keeps the effective sample size `1 / sum w^2` at `ess_threshold`
+///    times the particles (bisection; all that remains at stage
+///    `max_stages`, [`Status::IterationLimit`]). Between stages the
+///    particles are resampled (systematic) and each makes one Metropolis
+///    move that leaves `prior * L^(beta_1 + ... + beta_k)` invariant: a
+///    Gaussian step of covariance `(2.38 move_scale)^2 / 2` times the
+///    particles' covariance, accepted with the ratio of that density (the
+///    prior is the first frame's Gaussian, later a Gaussian fit of the
+///    predicted particles). A peaked likelihood is thus approached gradually
+///    instead of collapsing the weights onto one particle, and the moves
+///    keep the particles diverse without biasing them. Cost: one
+///    evaluation per particle for the first stage and per move.
+/// 3. The estimate is taken from the weighted particles; then, if the
+///    effective size is below `ess_threshold`, they are resampled
+///    (systematic) and roughened for the next frame: each moves by `N(0,
+///    (K E_j / sqrt(N))^2)` along x and y, `K = roughening`, `E_j` the
+///    extent of the particles along the axis (Gordon et al. 1993).
+///
+/// The estimate: `position` the weighted mean, `covariance` the weighted
+/// covariance, `map_position` the weighted mean of the densest bin of a
+/// histogram with bins of two kernel bandwidths (Silverman) along each
+/// axis, `multimodality` the weight outside the bins connected to it
+/// through bins of at least 1e-3 of its weight, `suspect` when that exceeds
+/// `multimodal_mass` or the residuals at the mean fail the consistency
+/// test, `degeneracy` from the Fisher information at the mean.
+/// `iterations` counts the stages.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Particle {
+    params: ParticleParams,
+    likelihood: Likelihood,
+}
+
+impl Particle {
+    /// The validated parameters.
+    pub fn params(&self) -> &ParticleParams {
+        &self.params
+    }
+}
+
+/// The lower Cholesky factor of a 2 x 2 covariance, `None` unless positive definite.
+fn cholesky(c: [[f64; 2]; 2]) -> Option<[[f64; 2]; 2]> {
+    let l00 = c[0][0].sqrt();
+    if l00.is_nan() || l00 <= 0.0 {
+        return None;
+    }
+    let l10 = c[1][0] / l00;
+    let l11 = (c[1][1] - l10 * l10).sqrt();
+    if l11.is_nan() || l11 <= 0.0 {
+        return None;
+    }
+    Some([[l00, 0.0], [l10, l11]])
+}
+
+/// Systematic resampling: `n` indices drawn with one uniform offset.
+fn systematic_resample(w: &[f64], rng: &mut ChaCha8Rng) -> Vec<usize> {
+    let n = w.len();
+    let u0: f64 = rng.random::<f64>() / n as f64;
+    let mut out = Vec::with_capacity(n);
+    let (mut k, mut cumulative) = (0, w[0]);
+    for i in 0..n {
+        let u = u0 + i as f64 / n as f64;
+        while u > cumulative && k + 1 < n {
+            k += 1;
+            cumulative += w[k];
+        }
+        out.push(k);
+    }
+    out
+}
+
+/// Gordon's roughening: each particle moves by `N(0, (K E_j N^(-1/2))^2)`.
+fn roughen(points: &mut [[f64; 2]], k: f64, rng: &mut ChaCha8Rng) {
+    let n = points.len() as f64;
+    let mut sd = [0.0; 2];
+    for (axis, s) in sd.iter_mut().enumerate() {
+        let (lo, hi) =
+            points.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| (lo.min(p[axis]), hi.max(p[axis])));
+        *s = k * (hi - lo) / n.sqrt();
+    }
+    for p in points.iter_mut() {
+        p[0] += sd[0] * standard_normal(rng);
+        p[1] += sd[1] * standard_normal(rng);
+    }
+}
+
+/// The weighted mean of the densest histogram bin and the weight outside
+/// the bins connected (8-neighbour) to it through bins of at least 1e-3 of
+/// its weight; bins of two Silverman bandwidths.
+fn mode_and_multimodality(points: &[[f64; 2]], w: &[f64], m: &Moments) -> ([f64; 2], f64) {
+    let n_eff = effective_size(w).max(1.0);
+    let factor = n_eff.powf(-1.0 / 6.0);
+    let bin = [0, 1].map(|a| (2.0 * factor * m.cov[a][a].sqrt()).max(1e-9));
+    let lo = [0, 1].map(|a| points.iter().fold(f64::INFINITY, |l, p| l.min(p[a])));
+    let dims = [0, 1].map(|a| {
+        let hi = points.iter().fold(f64::NEG_INFINITY, |h, p| h.max(p[a]));
+        (((hi - lo[a]) / bin[a]).floor() as usize + 1).min(4096)
+    });
+    let index = |p: &[f64; 2]| {
+        let i = (((p[0] - lo[0]) / bin[0]) as usize).min(dims[0] - 1);
+        let j = (((p[1] - lo[1]) / bin[1]) as usize).min(dims[1] - 1);
+        j * dims[0] + i
+    };
+    let mut mass = vec![0.0; dims[0] * dims[1]];
+    for (p, &w) in points.iter().zip(w) {
+        mass[index(p)] += w;
+    }
+    let top = mass.iter().enumerate().fold(0, |b, (k, v)| if *v > mass[b] { k } else { b });
+    let mut seen = vec![false; mass.len()];
+    let mut stack = vec![top];
+    seen[top] = true;
+    let mut inside = 0.0;
+    while let Some(k) = stack.pop() {
+        inside += mass[k];
+        let (i, j) = ((k % dims[0]) as i64, (k / dims[0]) as i64);
+        for dj in -1..=1 {
+            for di in -1..=1 {
+                let (a, b) = (i + di, j + dj);
+                if a < 0 || b < 0 || a >= dims[0] as i64 || b >= dims[1] as i64 {
+                    continue;
+                }
+                let q = b as usize * dims[0] + a as usize;
+                if !seen[q] && mass[q] >= 1e-3 * mass[top] {
+                    seen[q] = true;
+                    stack.push(q);
+                }
+            }
+        }
+    }
+    let (mut mode, mut wsum) = ([0.0; 2], 0.0);
+    for (p, &w) in points.iter().zip(w) {
+        if index(p) == top {
+            mode[0] += w * p[0];
+            mode[1] += w * p[1];
+            wsum += w;
+        }
+    }
+    ([mode[0] / wsum, mode[1] / wsum], (1.0 - inside).max(0.0))
+}
+
+/// The particle filter's state across frames.
+pub struct ParticleTracker<'e> {
+    filter: &'e Particle,
+    start: [f64; 2],
+    sigma_in: f64,
+    /// The particles and their normalised weights, once the first frame has drawn them.
+    cloud: Option<(Vec<[f64; 2]>, Vec<f64>)>,
+    position: [f64; 2],
+}
+
+impl ParticleTracker<'_> {
+    fn step(&mut self, frame: &FrameInput<'_>) -> Result<Estimate, EstimatorError> {
+        let p = &self.filter.params;
+        let n = p.particles;
+        let mut rng = ChaCha8Rng::seed_from_u64(frame.seed);
+        let (mut points, mut w) = match self.cloud.clone() {
+            None => {
+                let start = [self.start[0] + frame.motion_in[0], self.start[1] + frame.motion_in[1]];
+                let s = self.sigma_in;
+                let points = (0..n)
+                    .map(|_| [start[0] + s * standard_normal(&mut rng), start[1] + s * standard_normal(&mut rng)])
+                    .collect();
+                (points, vec![1.0 / n as f64; n])
+            }
+            Some((mut points, w)) => {
+                let q = p.process_noise_in;
+                for x in points.iter_mut() {
+                    x[0] += frame.motion_in[0];
+                    x[1] += frame.motion_in[1];
+                    if q > 0.0 {
+                        x[0] += q * standard_normal(&mut rng);
+                        x[1] += q * standard_normal(&mut rng);
+                    }
+                }
+                (points, w)
+            }
+        };
+        let criterion = frame.criterion;
+        // The search starts at the prior mean: the start itself for the first frame.
+        let prior = match &self.cloud {
+            None => Moments {
+                mean: [self.start[0] + frame.motion_in[0], self.start[1] + frame.motion_in[1]],
+                cov: [[self.sigma_in.powi(2), 0.0], [0.0, self.sigma_in.powi(2)]],
+            },
+            Some(_) => Moments::of(points.iter().copied(), &w),
+        };
+        let input = SearchInput { criterion, start: prior.mean, sigma_in: self.sigma_in, seed: frame.seed };
+        let (mut search, _) = Search::start(&input, 0.0)?;
+        let mut likelihood = FrameLikelihood::new(&self.filter.likelihood, criterion, prior.mean);
+        let target = p.ess_threshold * n as f64;
+        // The prior density the moves keep: the prior itself for the first
+        // frame, a Gaussian fit of the predicted particles afterwards.
+        let prior_cov = [[prior.cov[0][0] + 1e-12, prior.cov[0][1]], [prior.cov[1][0], prior.cov[1][1] + 1e-12]];
+        let log_prior = |x: [f64; 2]| gaussian_log_density(x, prior.mean, prior_cov);
+        let (mut done, mut stages, mut status) = (0.0f64, 0u32, Status::Converged);
+        let mut log_w: Vec<f64> = w.iter().map(|w| w.ln()).collect();
+        let mut log_lik: Vec<f64> = points.iter().map(|x| likelihood.log_likelihood(*x)).collect();
+        let mut trial = Vec::with_capacity(n);
+        loop {
+            stages += 1;
+            let reweigh = |beta: f64, out: &mut Vec<f64>| {
+                let l: Vec<f64> = log_w.iter().zip(&log_lik).map(|(a, b)| a + beta * b).collect();
+                normalise(&l, out)
+            };
+            let remaining = 1.0 - done;
+            let mut beta = remaining;
+            if reweigh(beta, &mut trial) == f64::NEG_INFINITY {
+                return Err(EstimatorError::NoData { x: prior.mean[0], y: prior.mean[1] });
+            }
+            if effective_size(&trial) < target {
+                if stages == p.max_stages {
+                    status = Status::IterationLimit;
+                } else {
+                    let (mut lo, mut hi) = (0.0, remaining);
+                    for _ in 0..50 {
+                        let mid = 0.5 * (lo + hi);
+                        reweigh(mid, &mut trial);
+                        if effective_size(&trial) >= target {
+                            lo = mid;
+                        } else {
+                            hi = mid;
+                        }
+                    }
+                    beta = lo.max(remaining * 1e-12);
+                    reweigh(beta, &mut trial);
+                }
+            }
+            std::mem::swap(&mut w, &mut trial);
+            done = if beta == remaining { 1.0 } else { done + beta };
+            if done >= 1.0 || status == Status::IterationLimit {
+                break;
+            }
+            // Resample, then one Metropolis move per particle that keeps
+            // prior * L^done: a Gaussian random walk scaled to the cloud.
+            let picked = systematic_resample(&w, &mut rng);
+            points = picked.iter().map(|&k| points[k]).collect();
+            log_lik = picked.iter().map(|&k| log_lik[k]).collect();
+            let m = Moments::of(points.iter().copied(), &vec![1.0 / n as f64; n]);
+            let l = cholesky(m.cov).map(|l| l.map(|r| r.map(|v| v * p.move_scale * 2.38 / 2f64.sqrt())));
+            if let Some(l) = l {
+                for (x, ll) in points.iter_mut().zip(log_lik.iter_mut()) {
+                    let (z0, z1) = (standard_normal(&mut rng), standard_normal(&mut rng));
+                    let y = [x[0] + l[0][0] * z0, x[1] + l[1][0] * z0 + l[1][1] * z1];
+                    let ly = likelihood.log_likelihood(y);
+                    let log_ratio = log_prior(y) + done * ly - log_prior(*x) - done * *ll;
+                    let u: f64 = rng.random::<f64>();
+                    if u.ln() < log_ratio {
+                        *x = y;
+                        *ll = ly;
+                    }
+                }
+            }
+            w = vec![1.0 / n as f64; n];
+            log_w = w.iter().map(|w| w.ln()).collect();
+            let m = Moments::of(points.iter().copied(), &w);
+            search.record(m.mean, search.phi(m.mean), m.cov[0][0].max(m.cov[1][1]).sqrt());
+        }
+        let m = Moments::of(points.iter().copied(), &w);
+        let (mode, multimodality) = mode_and_multimodality(&points, &w, &m);
+        let phi = search.phi(m.mean);
+        search.record(m.mean, phi, m.cov[0][0].max(m.cov[1][1]).sqrt());
+        let mut e = search.finish_unchecked(m.mean, phi, u64::from(stages), status);
+        e.covariance = Some(m.cov);
+        e.map_position = Some(mode);
+        e.multimodality = Some(multimodality);
+        e.suspect = multimodality > p.multimodal_mass;
+        let checks = checks(&self.filter.likelihood, p.suspect_probability, p.degenerate_std_in);
+        assess(criterion, &mut e, &checks, false);
+        if effective_size(&w) < target {
+            points = systematic_resample(&w, &mut rng).into_iter().map(|k| points[k]).collect();
+            roughen(&mut points, p.roughening, &mut rng);
+            w = vec![1.0 / n as f64; n];
+        }
+        self.cloud = Some((points, w));
+        self.position = m.mean;
+        Ok(e)
+    }
+}
+
+impl Tracker for ParticleTracker<'_> {
+    fn update(&mut self, frame: &FrameInput<'_>) -> Result<Estimate, EstimatorError> {
+        self.step(frame)
+    }
+
+    fn position(&self) -> [f64; 2] {
+        self.position
+    }
+}
+
+impl Estimator for Particle {
+    fn name(&self) -> &'static str {
+        ParticleParams::NAME
+    }
+
+    fn estimate(&self, input: &SearchInput) -> Result<Estimate, EstimatorError> {
+        let mut tracker = self.tracker_at(input.start, input.sigma_in);
+        tracker.step(&FrameInput { criterion: input.criterion, motion_in: [0.0, 0.0], seed: input.seed })
+    }
+
+    fn tracker<'a>(&'a self, start: [f64; 2], sigma_in: f64) -> Box<dyn Tracker + 'a> {
+        Box::new(self.tracker_at(start, sigma_in))
+    }
+}
+
+impl Particle {
+    fn tracker_at(&self, start: [f64; 2], sigma_in: f64) -> ParticleTracker<'_> {
+        ParticleTracker { filter: self, start, sigma_in, cloud: None, position: start }
+    }
+}

@@ -1,0 +1,582 @@
+//! `point-mass`: a grid Bayes filter over the horizontal position whose
+//! grid follows the posterior mass and refines around it.
+
+use super::likelihood::{checks, likelihood_params, log_add, FrameLikelihood, Likelihood};
+use super::{gaussian_log_density, normalise, Moments};
+use crate::core::{
+    Estimate, Estimator, EstimatorError, EstimatorParams, FrameInput, ParamError, SearchInput, Status, Tracker,
+};
+use crate::search::{in_range, non_negative, positive, Search};
+use crate::uncertainty::assess;
+use serde::{Deserialize, Serialize};
+
+/// Parameters of [`PointMass`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PointMassParams {
+    /// The first grid spans the prior mean +- `window_scale` prior sigmas
+    /// on each axis (default 3).
+    pub window_scale: f64,
+    /// Nodes per axis of every grid (default 25).
+    pub cells: usize,
+    /// A refined grid spans its centre +- `grid_std_scale` standard
+    /// deviations of the (tempered) posterior along each principal axis
+    /// (default 4).
+    pub grid_std_scale: f64,
+    /// Most grids per frame (default 10).
+    pub max_levels: u32,
+    /// Smallest node spacing, inches (default 0.01).
+    pub min_spacing_in: f64,
+    /// Range noise `sigma0^2`, square inches (default 0.02, the listing's).
+    pub sigma0_sq: f64,
+    /// Range noise `sigma1^2` (default 0.0001, the listing's).
+    pub sigma1_sq: f64,
+    /// Variance added to every beam's residual, square inches (default 0).
+    pub model_variance_in2: f64,
+    /// Outlier fraction of the mixture likelihood (default 0.05; 0 for a
+    /// Gaussian likelihood).
+    pub outlier_fraction: f64,
+    /// Width of the uniform outlier density, inches (default 384, the
+    /// maximum range).
+    pub outlier_range_in: f64,
+    /// INS drift between frames: the standard deviation per axis of the
+    /// random walk added per frame, inches (default 0: stationary).
+    pub process_noise_in: f64,
+    /// The estimate is suspect when more posterior mass than this lies
+    /// outside the mode around the maximum (default 0.05).
+    pub multimodal_mass: f64,
+    /// False-alarm probability of the residual consistency test (default 0.001).
+    pub suspect_probability: f64,
+    /// Degenerate when the Fisher information bounds the weak axis worse
+    /// than this, inches (default 3).
+    pub degenerate_std_in: f64,
+}
+
+impl Default for PointMassParams {
+    fn default() -> Self {
+        PointMassParams {
+            window_scale: 3.0,
+            cells: 25,
+            grid_std_scale: 4.0,
+            max_levels: 10,
+            min_spacing_in: 0.01,
+            sigma0_sq: 0.02,
+            sigma1_sq: 0.0001,
+            model_variance_in2: 0.0,
+            outlier_fraction: 0.05,
+            outlier_range_in: 384.0,
+            process_noise_in: 0.0,
+            multimodal_mass: 0.05,
+            suspect_probability: 1e-3,
+            degenerate_std_in: 3.0,
+        }
+    }
+}
+
+/// Checks the fields the two filters share.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn check_common(
+    name: &'static str,
+    process_noise_in: f64,
+    multimodal_mass: f64,
+    suspect_probability: f64,
+    degenerate_std_in: f64,
+) -> Result<(), ParamError> {
+    non_negative(name, "process_noise_in", process_noise_in)?;
+    if !(multimodal_mass > 0.0 && multimodal_mass <= 1.0) {
+        return Err(ParamError::new(name, "multimodal_mass", format!("must be in (0, 1], got {multimodal_mass}")));
+    }
+    if !(suspect_probability > 0.0 && suspect_probability < 1.0) {
+        return Err(ParamError::new(
+            name,
+            "suspect_probability",
+            format!("must be in (0, 1), got {suspect_probability}"),
+        ));
+    }
+    positive(name, "degenerate_std_in", degenerate_std_in)
+}
+
+impl EstimatorParams for PointMassParams {
+    const NAME: &'static str = "point-mass";
+    const DESCRIPTION: &'static str =
+        "grid Bayes filter over (x, y): prior N(start, sigma^2) on a cells x cells grid over +-window_scale sigma, Gaussian-uniform mixture likelihood per beam, grids that follow the mass and refine (tempered) until they resolve the posterior; estimate = posterior mean, covariance = posterior covariance";
+    const IN_ALL: bool = false;
+    const SEQUENTIAL: bool = true;
+    const BOWL_TOLERANCE_IN: Option<f64> = Some(0.05);
+    type Estimator = PointMass;
+
+    fn check(&self) -> Result<PointMass, ParamError> {
+        positive(Self::NAME, "window_scale", self.window_scale)?;
+        in_range(Self::NAME, "cells", self.cells, 5, 401)?;
+        positive(Self::NAME, "grid_std_scale", self.grid_std_scale)?;
+        in_range(Self::NAME, "max_levels", self.max_levels, 1, 100)?;
+        positive(Self::NAME, "min_spacing_in", self.min_spacing_in)?;
+        let likelihood = likelihood_params(
+            Self::NAME,
+            self.sigma0_sq,
+            self.sigma1_sq,
+            self.model_variance_in2,
+            self.outlier_fraction,
+            self.outlier_range_in,
+        )?;
+        check_common(
+            Self::NAME,
+            self.process_noise_in,
+            self.multimodal_mass,
+            self.suspect_probability,
+            self.degenerate_std_in,
+        )?;
+        Ok(PointMass { params: self.clone(), likelihood })
+    }
+}
+
+/// Bergman's point-mass filter on an adaptive grid.
+///
+/// The belief is a probability mass on a grid of `cells x cells` nodes,
+/// `centre + (i - c) h_0 a_0 + (j - c) h_1 a_1` (`c = (cells - 1) / 2`)
+/// along orthonormal axes `a_0, a_1` with spacings `h_0, h_1`.
+///
+/// Each frame (one [`Tracker::update`]):
+///
+/// 1. *Predict*: the belief moves by the frame's `motion_in` and is convolved
+///    with `N(0, q^2 I)`, `q = process_noise_in` (a three-tap kernel of
+///    variance `q^2` along each axis while `q` is under half a spacing,
+///    otherwise a Gaussian kernel onto a grid widened to `grid_std_scale
+///    sqrt(var + q^2)`).
+/// 2. *Correct, on grids that follow the mass*: the first grid is the
+///    prior's (for the first frame, the prior mean +- `window_scale`
+///    sigmas). On a grid, the log prior and the frame's log-likelihood are
+///    evaluated at every node (one criterion evaluation per node). The
+///    posterior is resolved on the grid when its standard deviation along
+///    each principal axis is at least one node spacing and its effective
+///    number of nodes `1 / sum w^2` at least 10. If it is, it is the
+///    frame's posterior. Otherwise the likelihood is tempered, `prior *
+///    L^beta` with the largest `beta` in (0, 1) whose posterior is resolved
+///    (bisection): that broader posterior says where the mass is, and the
+///    next grid is centred on its mean, along its principal axes, spanning
+///    +- `grid_std_scale` of its standard deviations (at least
+///    `min_spacing_in` per spacing). The log-likelihood near a mode is
+///    smooth at the scale of the terrain, so a coarse grid sees where the
+///    mode is, and tempering widens the posterior (by `1 / sqrt(beta)`)
+///    until the grid resolves it. Each grid costs `cells^2` evaluations, and
+///    the grids shrink by about `(cells - 1) / (2 grid_std_scale)` per
+///    level, so the cost grows with the log of the window, not its square.
+///    After `max_levels` grids the last one's untempered posterior stands
+///    ([`Status::IterationLimit`]).
+/// 3. Between grids the prior is evaluated at the new nodes: the
+///    previous frame's posterior interpolated bilinearly in log mass inside
+///    its grid, mixed with a weight 1e-3 Gaussian of four times its
+///    covariance so that no position is impossible a priori.
+///
+/// The likelihood is the Gaussian-uniform mixture of the module docs
+/// (robust to outliers; a measured beam without prediction is an outlier).
+///
+/// The estimate: `position` the posterior mean, `map_position` the node of
+/// largest mass, `covariance` the posterior covariance,
+/// `multimodality` the mass outside the connected region around the
+/// maximum where the mass exceeds 1e-3 of it, `suspect` when that exceeds
+/// `multimodal_mass` or the residuals at the mean fail the consistency
+/// test, `degeneracy` from the Fisher information at the mean (see
+/// `uncertainty`). `iterations` is the number of grids; the trajectory runs
+/// from the prior mean through each refined grid's centre to the mean.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PointMass {
+    params: PointMassParams,
+    pub(super) likelihood: Likelihood,
+}
+
+impl PointMass {
+    /// The validated parameters.
+    pub fn params(&self) -> &PointMassParams {
+        &self.params
+    }
+}
+
+/// A grid of `n x n` nodes.
+#[derive(Debug, Clone, PartialEq)]
+struct Grid {
+    centre: [f64; 2],
+    axes: [[f64; 2]; 2],
+    spacing: [f64; 2],
+    n: usize,
+}
+
+impl Grid {
+    /// The grid around `m` spanning `scale` standard deviations along its
+    /// principal axes, each spacing at least `min_spacing`.
+    fn around(m: &Moments, scale: f64, n: usize, min_spacing: f64) -> Grid {
+        let (std, axes) = m.principal();
+        let half = (n - 1) as f64 / 2.0;
+        let spacing = std.map(|s| (scale * s / half).max(min_spacing));
+        Grid { centre: m.mean, axes, spacing, n }
+    }
+
+    #[inline]
+    fn half(&self) -> f64 {
+        (self.n - 1) as f64 / 2.0
+    }
+
+    /// The node `(i, j)`; node index `k = j n + i`.
+    #[inline]
+    fn node(&self, k: usize) -> [f64; 2] {
+        let (i, j) = ((k % self.n) as f64 - self.half(), (k / self.n) as f64 - self.half());
+        let (u, v) = (i * self.spacing[0], j * self.spacing[1]);
+        [
+            self.centre[0] + u * self.axes[0][0] + v * self.axes[1][0],
+            self.centre[1] + u * self.axes[0][1] + v * self.axes[1][1],
+        ]
+    }
+
+    fn nodes(&self) -> impl Iterator<Item = [f64; 2]> + Clone + '_ {
+        (0..self.n * self.n).map(|k| self.node(k))
+    }
+
+    /// Continuous node coordinates `(i, j)` of `p`.
+    #[inline]
+    fn coords(&self, p: [f64; 2]) -> (f64, f64) {
+        let d = [p[0] - self.centre[0], p[1] - self.centre[1]];
+        (
+            (d[0] * self.axes[0][0] + d[1] * self.axes[0][1]) / self.spacing[0] + self.half(),
+            (d[0] * self.axes[1][0] + d[1] * self.axes[1][1]) / self.spacing[1] + self.half(),
+        )
+    }
+
+    fn cell_area(&self) -> f64 {
+        self.spacing[0] * self.spacing[1]
+    }
+}
+
+/// The posterior of a frame on its grid.
+#[derive(Debug, Clone, PartialEq)]
+struct Posterior {
+    grid: Grid,
+    /// `ln` of each node's mass (normalised), floored at 60 below the largest.
+    log_mass: Vec<f64>,
+    moments: Moments,
+}
+
+/// Weight of the Gaussian that keeps every position possible a priori.
+const DEFENSIVE: f64 = 1e-3;
+/// How far below the largest a node's log mass is floored.
+const LOG_FLOOR: f64 = 60.0;
+
+impl Posterior {
+    /// From unnormalised log posterior values at the grid's nodes.
+    fn new(grid: Grid, log_post: &[f64], w: &mut Vec<f64>) -> Posterior {
+        let log_total = normalise(log_post, w);
+        let moments = Moments::of(grid.nodes(), w);
+        let floor = log_post.iter().copied().fold(f64::NEG_INFINITY, f64::max) - LOG_FLOOR - log_total;
+        let log_mass = log_post.iter().map(|&l| (l - log_total).max(floor)).collect();
+        Posterior { grid, log_mass, moments }
+    }
+
+    /// The prior density `ln p(x)` this posterior gives the next frame.
+    fn log_density(&self, p: [f64; 2]) -> f64 {
+        let g = &self.grid;
+        let (a, b) = g.coords(p);
+        let last = (g.n - 1) as f64;
+        let inside = if (0.0..=last).contains(&a) && (0.0..=last).contains(&b) {
+            let (i, j) = ((a.floor() as usize).min(g.n - 2), (b.floor() as usize).min(g.n - 2));
+            let (u, v) = (a - i as f64, b - j as f64);
+            let at = |i: usize, j: usize| self.log_mass[j * g.n + i];
+            let l = at(i, j) * (1.0 - u) * (1.0 - v)
+                + at(i + 1, j) * u * (1.0 - v)
+                + at(i, j + 1) * (1.0 - u) * v
+                + at(i + 1, j + 1) * u * v;
+            (1.0 - DEFENSIVE).ln() + l - g.cell_area().ln()
+        } else {
+            f64::NEG_INFINITY
+        };
+        let c = self.moments.cov;
+        let wide = [
+            [4.0 * c[0][0] + g.spacing[0].powi(2), 4.0 * c[0][1]],
+            [4.0 * c[1][0], 4.0 * c[1][1] + g.spacing[1].powi(2)],
+        ];
+        log_add(inside, DEFENSIVE.ln() + gaussian_log_density(p, self.moments.mean, wide))
+    }
+
+    /// The mass outside the connected (8-neighbour) region of nodes around
+    /// the largest whose mass exceeds 1e-3 of it.
+    fn multimodality(&self) -> f64 {
+        let n = self.grid.n;
+        let mass: Vec<f64> = self.log_mass.iter().map(|l| l.exp()).collect();
+        let (top, &max) = mass.iter().enumerate().fold((0, &0.0), |b, (k, m)| if *m > *b.1 { (k, m) } else { b });
+        let mut seen = vec![false; mass.len()];
+        let mut stack = vec![top];
+        seen[top] = true;
+        let mut inside = 0.0;
+        while let Some(k) = stack.pop() {
+            inside += mass[k];
+            let (i, j) = ((k % n) as i64, (k / n) as i64);
+            for dj in -1..=1 {
+                for di in -1..=1 {
+                    let (a, b) = (i + di, j + dj);
+                    if a < 0 || b < 0 || a >= n as i64 || b >= n as i64 {
+                        continue;
+                    }
+                    let q = b as usize * n + a as usize;
+                    if !seen[q] && mass[q] >= 1e-3 * max {
+                        seen[q] = true;
+                        stack.push(q);
+                    }
+                }
+            }
+        }
+        (1.0 - inside / mass.iter().sum::<f64>()).max(0.0)
+    }
+
+    /// The node of largest mass.
+    fn map_node(&self) -> [f64; 2] {
+        let top = self.log_mass.iter().enumerate().fold(0, |b, (k, l)| if *l > self.log_mass[b] { k } else { b });
+        self.grid.node(top)
+    }
+
+    /// Moves the posterior by `motion` and convolves it with `N(0, q^2 I)`.
+    fn predict(&mut self, motion: [f64; 2], q: f64, scale: f64, min_spacing: f64) {
+        let g = &mut self.grid;
+        g.centre = [g.centre[0] + motion[0], g.centre[1] + motion[1]];
+        self.moments.mean = [self.moments.mean[0] + motion[0], self.moments.mean[1] + motion[1]];
+        if q <= 0.0 {
+            return;
+        }
+        let n = g.n;
+        let max = self.log_mass.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let mass: Vec<f64> = self.log_mass.iter().map(|l| (l - max).exp()).collect();
+        let (grid, mass) = if q < 0.5 * g.spacing[0].min(g.spacing[1]) {
+            // Three taps [a, 1 - 2a, a] of variance q^2 along each axis.
+            let mut m = mass;
+            for axis in 0..2 {
+                let a = q * q / (2.0 * g.spacing[axis].powi(2));
+                let mut out = vec![0.0; n * n];
+                for k in 0..n * n {
+                    let (i, j) = (k % n, k / n);
+                    let idx = if axis == 0 { i } else { j };
+                    let step = if axis == 0 { 1 } else { n };
+                    out[k] += (1.0 - 2.0 * a) * m[k];
+                    if idx > 0 {
+                        out[k - step] += a * m[k];
+                    }
+                    if idx + 1 < n {
+                        out[k + step] += a * m[k];
+                    }
+                }
+                m = out;
+            }
+            (g.clone(), m)
+        } else {
+            // A Gaussian kernel onto a grid widened to the predicted spread.
+            let half = g.half();
+            let mut wider = g.clone();
+            let c = self.moments.cov;
+            for axis in 0..2 {
+                let a = g.axes[axis];
+                let var = a[0] * a[0] * c[0][0] + 2.0 * a[0] * a[1] * c[0][1] + a[1] * a[1] * c[1][1];
+                let hw = scale * (var + q * q).sqrt();
+                wider.spacing[axis] = (hw / half).max(g.spacing[axis]).max(min_spacing);
+            }
+            let kernel = |axis: usize| -> Vec<f64> {
+                let mut k = vec![0.0; n * n];
+                for i in 0..n {
+                    let u_new = (i as f64 - half) * wider.spacing[axis];
+                    for j in 0..n {
+                        let u_old = (j as f64 - half) * g.spacing[axis];
+                        k[i * n + j] = (-(u_new - u_old).powi(2) / (2.0 * q * q)).exp();
+                    }
+                }
+                k
+            };
+            let (k0, k1) = (kernel(0), kernel(1));
+            // new[jn][in] = sum_j sum_i k1[jn][j] k0[in][i] old[j][i]
+            let mut tmp = vec![0.0; n * n];
+            for j in 0..n {
+                for inew in 0..n {
+                    tmp[j * n + inew] = (0..n).map(|i| k0[inew * n + i] * mass[j * n + i]).sum();
+                }
+            }
+            let mut out = vec![0.0; n * n];
+            for jnew in 0..n {
+                for i in 0..n {
+                    out[jnew * n + i] = (0..n).map(|j| k1[jnew * n + j] * tmp[j * n + i]).sum();
+                }
+            }
+            (wider, out)
+        };
+        let log_post: Vec<f64> = mass.iter().map(|m| m.ln()).collect();
+        *self = Posterior::new(grid, &log_post, &mut Vec::new());
+    }
+}
+
+/// What the filter believes before a frame.
+#[derive(Debug, Clone, PartialEq)]
+enum Prior {
+    /// `N(mean, sigma^2 I)`: before the first frame.
+    Gaussian { mean: [f64; 2], sigma: f64 },
+    /// The last frame's posterior.
+    Grid(Posterior),
+}
+
+impl Prior {
+    fn log_density(&self, p: [f64; 2]) -> f64 {
+        match self {
+            Prior::Gaussian { mean, sigma } => {
+                gaussian_log_density(p, *mean, [[sigma * sigma, 0.0], [0.0, sigma * sigma]])
+            }
+            Prior::Grid(post) => post.log_density(p),
+        }
+    }
+
+    fn mean(&self) -> [f64; 2] {
+        match self {
+            Prior::Gaussian { mean, .. } => *mean,
+            Prior::Grid(post) => post.moments.mean,
+        }
+    }
+}
+
+/// Whether normalised weights `w` on `grid` resolve the posterior: its
+/// standard deviation along each principal axis, in node spacings, at least
+/// 1, and its effective number of nodes at least 10.
+fn resolved(grid: &Grid, w: &[f64]) -> bool {
+    if super::effective_size(w) < 10.0 {
+        return false;
+    }
+    let n = grid.n;
+    let idx = (0..n * n).map(|k| [(k % n) as f64, (k / n) as f64]);
+    let (std, _) = Moments::of(idx, w).principal();
+    std[1] >= 1.0
+}
+
+/// The point-mass filter's state across frames.
+pub struct PointMassTracker<'e> {
+    filter: &'e PointMass,
+    prior: Prior,
+    sigma_in: f64,
+    position: [f64; 2],
+    /// Whether a frame has been folded in (the drift applies between frames).
+    started: bool,
+}
+
+impl PointMassTracker<'_> {
+    fn correct(&mut self, frame: &FrameInput<'_>) -> Result<Estimate, EstimatorError> {
+        let p = &self.filter.params;
+        let criterion = frame.criterion;
+        let start = self.prior.mean();
+        let input = SearchInput { criterion, start, sigma_in: self.sigma_in, seed: frame.seed };
+        let (mut search, _) = Search::start(&input, 0.0)?;
+        let mut likelihood = FrameLikelihood::new(&self.filter.likelihood, criterion, start);
+        let mut grid = match &self.prior {
+            Prior::Gaussian { mean, sigma } => {
+                let m = Moments { mean: *mean, cov: [[sigma * sigma, 0.0], [0.0, sigma * sigma]] };
+                Grid::around(&m, p.window_scale, p.cells, p.min_spacing_in)
+            }
+            Prior::Grid(post) => post.grid.clone(),
+        };
+        let (mut w, mut levels, mut status) = (Vec::new(), 0, Status::Converged);
+        let (log_prior, log_lik) = loop {
+            levels += 1;
+            let log_prior: Vec<f64> = grid.nodes().map(|x| self.prior.log_density(x)).collect();
+            let log_lik: Vec<f64> = grid.nodes().map(|x| likelihood.log_likelihood(x)).collect();
+            let tempered = |beta: f64, w: &mut Vec<f64>| {
+                let l: Vec<f64> = log_prior.iter().zip(&log_lik).map(|(a, b)| a + beta * b).collect();
+                normalise(&l, w)
+            };
+            if tempered(1.0, &mut w) == f64::NEG_INFINITY {
+                return Err(EstimatorError::NoData { x: start[0], y: start[1] });
+            }
+            if resolved(&grid, &w) {
+                break (log_prior, log_lik);
+            }
+            if levels == p.max_levels {
+                status = Status::IterationLimit;
+                break (log_prior, log_lik);
+            }
+            // The largest beta (on a log scale) whose posterior is resolved.
+            let (mut lo, mut hi) = (-30.0f64, 0.0f64);
+            tempered(lo.exp(), &mut w);
+            if resolved(&grid, &w) {
+                for _ in 0..40 {
+                    let mid = 0.5 * (lo + hi);
+                    tempered(mid.exp(), &mut w);
+                    if resolved(&grid, &w) {
+                        lo = mid;
+                    } else {
+                        hi = mid;
+                    }
+                }
+                tempered(lo.exp(), &mut w);
+            }
+            let m = Moments::of(grid.nodes(), &w);
+            grid = Grid::around(&m, p.grid_std_scale, p.cells, p.min_spacing_in);
+            search.record(m.mean, search.phi(m.mean), grid.spacing[0].max(grid.spacing[1]));
+        };
+        let log_post: Vec<f64> = log_prior.iter().zip(&log_lik).map(|(a, b)| a + b).collect();
+        let posterior = Posterior::new(grid, &log_post, &mut w);
+        let mean = posterior.moments.mean;
+        let phi = search.phi(mean);
+        let step = posterior.grid.spacing[0].max(posterior.grid.spacing[1]);
+        search.record(mean, phi, step);
+        let mut e = search.finish_unchecked(mean, phi, u64::from(levels), status);
+        e.covariance = Some(posterior.moments.cov);
+        e.map_position = Some(posterior.map_node());
+        let multimodality = posterior.multimodality();
+        e.multimodality = Some(multimodality);
+        e.suspect = multimodality > p.multimodal_mass;
+        let checks = checks(&self.filter.likelihood, p.suspect_probability, p.degenerate_std_in);
+        assess(criterion, &mut e, &checks, false);
+        self.prior = Prior::Grid(posterior);
+        self.position = mean;
+        Ok(e)
+    }
+}
+
+impl Tracker for PointMassTracker<'_> {
+    fn update(&mut self, frame: &FrameInput<'_>) -> Result<Estimate, EstimatorError> {
+        let p = &self.filter.params;
+        let saved = self.prior.clone();
+        let q = if self.started { p.process_noise_in } else { 0.0 };
+        match &mut self.prior {
+            Prior::Gaussian { mean, sigma } => {
+                *mean = [mean[0] + frame.motion_in[0], mean[1] + frame.motion_in[1]];
+                *sigma = sigma.hypot(q);
+            }
+            Prior::Grid(post) => post.predict(frame.motion_in, q, p.grid_std_scale, p.min_spacing_in),
+        }
+        let result = self.correct(frame);
+        match result {
+            Ok(_) => self.started = true,
+            Err(_) => self.prior = saved,
+        }
+        result
+    }
+
+    fn position(&self) -> [f64; 2] {
+        self.position
+    }
+}
+
+impl Estimator for PointMass {
+    fn name(&self) -> &'static str {
+        PointMassParams::NAME
+    }
+
+    fn estimate(&self, input: &SearchInput) -> Result<Estimate, EstimatorError> {
+        let mut tracker = PointMassTracker {
+            filter: self,
+            prior: Prior::Gaussian { mean: input.start, sigma: input.sigma_in },
+            sigma_in: input.sigma_in,
+            position: input.start,
+            started: false,
+        };
+        tracker.correct(&FrameInput { criterion: input.criterion, motion_in: [0.0, 0.0], seed: input.seed })
+    }
+
+    fn tracker<'a>(&'a self, start: [f64; 2], sigma_in: f64) -> Box<dyn Tracker + 'a> {
+        Box::new(PointMassTracker {
+            filter: self,
+            prior: Prior::Gaussian { mean: start, sigma: sigma_in },
+            sigma_in,
+            position: start,
+            started: false,
+        })
+    }
+}

@@ -1,0 +1,350 @@
+use super::*;
+use crate::core::{BeamResidual, Criterion, Estimator, EstimatorParams, Evaluation, FrameInput, SearchInput};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::cell::Cell;
+
+/// A linear-Gaussian frame: beam `i` measures `y_i = a_i . p + g_i n_i`,
+/// residual `y_i - a_i . p` with gain `g_i` (variance `g_i^2 sigma0^2`).
+struct Linear {
+    rows: Vec<([f64; 2], f64, f64)>,
+    evaluations: Cell<u64>,
+}
+
+impl Linear {
+    fn residual(&self, row: &([f64; 2], f64, f64), p: [f64; 2]) -> f64 {
+        row.1 - (row.0[0] * p[0] + row.0[1] * p[1])
+    }
+}
+
+impl Criterion for Linear {
+    fn name(&self) -> &'static str {
+        "linear"
+    }
+    fn value(&self, p: [f64; 2]) -> Evaluation {
+        self.evaluations.set(self.evaluations.get() + 1);
+        Evaluation { phi: self.rows.iter().map(|r| self.residual(r, p).powi(2)).sum(), beams: self.rows.len() }
+    }
+    fn gradient(&self, _: [f64; 2]) -> Option<[f64; 2]> {
+        None
+    }
+    fn residuals(&self, p: [f64; 2]) -> Vec<f64> {
+        self.evaluations.set(self.evaluations.get() + 1);
+        self.rows.iter().map(|r| self.residual(r, p)).collect()
+    }
+    fn evaluations(&self) -> u64 {
+        self.evaluations.get()
+    }
+    fn is_piecewise_constant(&self) -> bool {
+        false
+    }
+    fn beam_residuals(&self, p: [f64; 2], out: &mut Vec<BeamResidual>) -> bool {
+        self.evaluations.set(self.evaluations.get() + 1);
+        out.clear();
+        out.extend(self.rows.iter().map(|r| BeamResidual {
+            residual: Some(self.residual(r, p)),
+            range_in: 0.0,
+            gain: r.2,
+        }));
+        true
+    }
+}
+
+/// The Kalman filter of the same model, in information form.
+struct Kalman {
+    mean: [f64; 2],
+    cov: [[f64; 2]; 2],
+}
+
+fn inverse(m: [[f64; 2]; 2]) -> [[f64; 2]; 2] {
+    let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+    [[m[1][1] / det, -m[0][1] / det], [-m[1][0] / det, m[0][0] / det]]
+}
+
+impl Kalman {
+    fn predict(&mut self, motion: [f64; 2], q: f64) {
+        self.mean = [self.mean[0] + motion[0], self.mean[1] + motion[1]];
+        self.cov[0][0] += q * q;
+        self.cov[1][1] += q * q;
+    }
+
+    fn update(&mut self, frame: &Linear, variance: f64) {
+        let mut info = inverse(self.cov);
+        let p0 = self.mean;
+        let mut vec = [info[0][0] * p0[0] + info[0][1] * p0[1], info[1][0] * p0[0] + info[1][1] * p0[1]];
+        for (a, y, g) in &frame.rows {
+            let v = g * g * variance;
+            for i in 0..2 {
+                for j in 0..2 {
+                    info[i][j] += a[i] * a[j] / v;
+                }
+                vec[i] += a[i] * y / v;
+            }
+        }
+        self.cov = inverse(info);
+        let c = self.cov;
+        self.mean = [c[0][0] * vec[0] + c[0][1] * vec[1], c[1][0] * vec[0] + c[1][1] * vec[1]];
+    }
+}
+
+/// Frames of the linear model along a path with the given motions.
+fn linear_frames(rng: &mut ChaCha8Rng, truth: [f64; 2], motions: &[[f64; 2]]) -> Vec<Linear> {
+    let mut p = truth;
+    motions
+        .iter()
+        .map(|m| {
+            p = [p[0] + m[0], p[1] + m[1]];
+            let rows = (0..5)
+                .map(|_| {
+                    let angle: f64 = rng.random_range(0.0..std::f64::consts::PI);
+                    let a = [angle.cos(), angle.sin()];
+                    let g: f64 = rng.random_range(0.5..2.0);
+                    let y = a[0] * p[0] + a[1] * p[1] + g * standard_normal(rng);
+                    (a, y, g)
+                })
+                .collect();
+            Linear { rows, evaluations: Cell::new(0) }
+        })
+        .collect()
+}
+
+fn run_filter(
+    estimator: &dyn Estimator,
+    frames: &[Linear],
+    motions: &[[f64; 2]],
+    start: [f64; 2],
+    sigma: f64,
+) -> Vec<crate::Estimate> {
+    let mut tracker = estimator.tracker(start, sigma);
+    frames
+        .iter()
+        .zip(motions)
+        .enumerate()
+        .map(|(k, (f, m))| tracker.update(&FrameInput { criterion: f, motion_in: *m, seed: 40 + k as u64 }).unwrap())
+        .collect()
+}
+
+fn gaussian_point_mass(q: f64) -> PointMass {
+    PointMassParams { sigma0_sq: 1.0, sigma1_sq: 0.0, outlier_fraction: 0.0, process_noise_in: q, ..Default::default() }
+        .check()
+        .unwrap()
+}
+
+#[test]
+fn the_point_mass_posterior_over_a_gaussian_likelihood_is_the_kalman_solution() {
+    for (case, q) in [0.0, 0.04, 0.6].into_iter().enumerate() {
+        let mut rng = ChaCha8Rng::seed_from_u64(case as u64);
+        let motions = [[0.0, 0.0], [1.5, -0.5], [0.8, 0.9], [-0.3, 1.2]];
+        let truth = [100.0, -50.0];
+        let frames = linear_frames(&mut rng, truth, &motions);
+        let (start, sigma) = ([103.0, -52.0], 4.0);
+        let estimates = run_filter(&gaussian_point_mass(q), &frames, &motions, start, sigma);
+        let mut kalman = Kalman { mean: start, cov: [[sigma * sigma, 0.0], [0.0, sigma * sigma]] };
+        for (k, (frame, e)) in frames.iter().zip(&estimates).enumerate() {
+            kalman.predict(motions[k], if k == 0 { 0.0 } else { q });
+            kalman.update(frame, 1.0);
+            let cov = e.covariance.unwrap();
+            for i in 0..2 {
+                let sd = kalman.cov[i][i].sqrt();
+                assert!(
+                    (e.position[i] - kalman.mean[i]).abs() < 0.02 * sd,
+                    "q {q} frame {k} axis {i}: mean {} vs {} (sd {sd})",
+                    e.position[i],
+                    kalman.mean[i]
+                );
+                assert!(
+                    (cov[i][i] / kalman.cov[i][i] - 1.0).abs() < 0.03,
+                    "q {q} frame {k}: cov {cov:?} vs {:?}",
+                    kalman.cov
+                );
+            }
+            let r = |c: [[f64; 2]; 2]| c[0][1] / (c[0][0] * c[1][1]).sqrt();
+            assert!((r(cov) - r(kalman.cov)).abs() < 0.02, "q {q} frame {k}: {cov:?} vs {:?}", kalman.cov);
+            assert!(!e.suspect && e.multimodality.unwrap() < 0.01, "{e:?}");
+        }
+    }
+}
+
+#[test]
+fn the_particle_posterior_over_a_gaussian_likelihood_is_near_the_kalman_solution() {
+    let q = 0.3;
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let motions = [[0.0, 0.0], [1.5, -0.5], [0.8, 0.9], [-0.3, 1.2]];
+    let frames = linear_frames(&mut rng, [100.0, -50.0], &motions);
+    let (start, sigma) = ([103.0, -52.0], 4.0);
+    let particle = ParticleParams {
+        particles: 2000,
+        sigma0_sq: 1.0,
+        sigma1_sq: 0.0,
+        outlier_fraction: 0.0,
+        process_noise_in: q,
+        ..Default::default()
+    }
+    .check()
+    .unwrap();
+    let estimates = run_filter(&particle, &frames, &motions, start, sigma);
+    let mut kalman = Kalman { mean: start, cov: [[sigma * sigma, 0.0], [0.0, sigma * sigma]] };
+    for (k, (frame, e)) in frames.iter().zip(&estimates).enumerate() {
+        kalman.predict(motions[k], if k == 0 { 0.0 } else { q });
+        kalman.update(frame, 1.0);
+        let cov = e.covariance.unwrap();
+        for i in 0..2 {
+            let sd = kalman.cov[i][i].sqrt();
+            assert!(
+                (e.position[i] - kalman.mean[i]).abs() < 0.15 * sd,
+                "frame {k} axis {i}: {:?} vs {:?}",
+                e.position,
+                kalman.mean
+            );
+            assert!((cov[i][i] / kalman.cov[i][i] - 1.0).abs() < 0.2, "frame {k}: cov {cov:?} vs {:?}", kalman.cov);
+        }
+    }
+}
+
+/// Two equal wells 12 in apart: `r = distance to the nearer`.
+struct TwoWells {
+    evaluations: Cell<u64>,
+}
+
+impl TwoWells {
+    fn r(&self, p: [f64; 2]) -> f64 {
+        let d = |c: [f64; 2]| (p[0] - c[0]).hypot(p[1] - c[1]);
+        d([-6.0, 0.0]).min(d([6.0, 0.0]))
+    }
+}
+
+impl Criterion for TwoWells {
+    fn name(&self) -> &'static str {
+        "two-wells"
+    }
+    fn value(&self, p: [f64; 2]) -> Evaluation {
+        self.evaluations.set(self.evaluations.get() + 1);
+        Evaluation { phi: self.r(p).powi(2), beams: 1 }
+    }
+    fn gradient(&self, _: [f64; 2]) -> Option<[f64; 2]> {
+        None
+    }
+    fn residuals(&self, p: [f64; 2]) -> Vec<f64> {
+        vec![self.r(p)]
+    }
+    fn evaluations(&self) -> u64 {
+        self.evaluations.get()
+    }
+    fn is_piecewise_constant(&self) -> bool {
+        false
+    }
+    fn beam_residuals(&self, p: [f64; 2], out: &mut Vec<BeamResidual>) -> bool {
+        self.evaluations.set(self.evaluations.get() + 1);
+        out.clear();
+        out.push(BeamResidual { residual: Some(self.r(p)), range_in: 0.0, gain: 1.0 });
+        true
+    }
+}
+
+#[test]
+fn a_bimodal_posterior_is_suspect_and_a_unimodal_one_is_not() {
+    let c = TwoWells { evaluations: Cell::new(0) };
+    let pm = PointMassParams { sigma0_sq: 1.0, outlier_fraction: 0.0, ..Default::default() }.check().unwrap();
+    let pf = ParticleParams { sigma0_sq: 1.0, outlier_fraction: 0.0, particles: 1000, ..Default::default() }
+        .check()
+        .unwrap();
+    for estimator in [&pm as &dyn Estimator, &pf] {
+        let e = estimator.estimate(&SearchInput { criterion: &c, start: [0.0, 0.5], sigma_in: 10.0, seed: 3 }).unwrap();
+        let m = e.multimodality.unwrap();
+        assert!(m > 0.3 && e.suspect, "{}: multimodality {m}", estimator.name());
+        // The mean lies between the wells, the maximum in one of them.
+        assert!(e.position[0].abs() < 2.0, "{:?}", e.position);
+        assert!((e.map_position.unwrap()[0].abs() - 6.0).abs() < 1.0, "{:?}", e.map_position);
+        // Near one well, the prior picks it.
+        let e = estimator.estimate(&SearchInput { criterion: &c, start: [5.0, 0.5], sigma_in: 2.0, seed: 3 }).unwrap();
+        assert!(e.multimodality.unwrap() < 0.05 && !e.suspect, "{}: {e:?}", estimator.name());
+        assert!((e.position[0] - 6.0).abs() < 0.5);
+    }
+}
+
+#[test]
+fn params_are_checked_by_name() {
+    let bad = |p: PointMassParams| p.check().unwrap_err().param;
+    assert_eq!(bad(PointMassParams { cells: 3, ..Default::default() }), "cells");
+    assert_eq!(bad(PointMassParams { outlier_fraction: 1.0, ..Default::default() }), "outlier_fraction");
+    assert_eq!(bad(PointMassParams { sigma0_sq: 0.0, ..Default::default() }), "sigma0_sq");
+    assert_eq!(bad(PointMassParams { process_noise_in: -1.0, ..Default::default() }), "process_noise_in");
+    let bad = |p: ParticleParams| p.check().unwrap_err().param;
+    assert_eq!(bad(ParticleParams { ess_threshold: 1.0, ..Default::default() }), "ess_threshold");
+    assert_eq!(bad(ParticleParams { particles: 2, ..Default::default() }), "particles");
+    assert_eq!(bad(ParticleParams { multimodal_mass: 0.0, ..Default::default() }), "multimodal_mass");
+}
+
+mod terrain {
+    use super::*;
+    use crate::criteria::{CriterionKind, DropoutPolicy};
+    use crate::uncertainty::{fisher_information, NoiseModel};
+    use terrain_sim::{Pose, RangeNoise, Ranging, ScanPattern, Scanner, TerrainSpec};
+
+    /// Eight noisy exact-bilinear frames at the reference pose, tracked from 10 in off.
+    fn track(estimator: &dyn Estimator, kind: CriterionKind) -> (Vec<crate::Estimate>, [[f64; 2]; 2]) {
+        let map = TerrainSpec::default().build().unwrap();
+        let pose = Pose::reference();
+        let scan = Scanner::new(ScanPattern::thesis(), Ranging::ExactBilinear).prepare(&pose);
+        let frames: Vec<_> = (0..8)
+            .map(|k| {
+                let mut m = scan.ranges(&map, pose.position());
+                RangeNoise::default().apply(&mut m, 17, k);
+                m
+            })
+            .collect();
+        let mut tracker = estimator.tracker([pose.x_in + 10.0, pose.y_in - 8.0], 12.0);
+        let estimates = frames
+            .iter()
+            .enumerate()
+            .map(|(k, m)| {
+                let c = kind.build(&map, &scan, m, pose.z_in, DropoutPolicy::MeanScaled);
+                tracker.update(&FrameInput { criterion: &*c, motion_in: [0.0, 0.0], seed: k as u64 }).unwrap()
+            })
+            .collect();
+        let j = fisher_information(&map, &scan, pose.position(), &NoiseModel::LISTING).times(8);
+        (estimates, j.crlb().unwrap())
+    }
+
+    /// On the range criterion the point-mass posterior is near the bound
+    /// after eight frames. On the (faster) height criterion both filters
+    /// lock in with a covariance no better than the bound but are held to it
+    /// only loosely: the measured tip moves along the beam with the range
+    /// noise (inches at long range) over the bilinear surface's kinks, so the
+    /// height residual is neither linear in the noise nor unbiased, and its
+    /// one-frame posteriors scatter more than they claim.
+    #[test]
+    fn both_filters_lock_in_on_the_thesis_terrain_with_a_covariance_near_the_bound() {
+        let pm = PointMassParams::default().check().unwrap();
+        let pf = ParticleParams::default().check().unwrap();
+        let cases = [
+            (&pm as &dyn Estimator, CriterionKind::Range, 4.0, (0.7, 1.5)),
+            (&pf, CriterionKind::Height, 3.0 / 0.2, (0.8, 5.0)),
+            (&pm, CriterionKind::Height, 3.0 / 0.2, (0.8, 5.0)),
+        ];
+        for (estimator, kind, error_sds, (lo, hi)) in cases {
+            let (estimates, crlb) = track(estimator, kind);
+            let last = estimates.last().unwrap();
+            let error = [last.position[0] - 150.0, last.position[1] + 303.125];
+            let cov = last.covariance.unwrap();
+            for i in 0..2 {
+                let sd = crlb[i][i].sqrt();
+                assert!(
+                    error[i].abs() < error_sds * sd,
+                    "{} {kind:?}: error {error:?}, bound sd {sd}",
+                    estimator.name()
+                );
+                let ratio = cov[i][i] / crlb[i][i];
+                assert!(
+                    (lo..hi).contains(&ratio),
+                    "{} {kind:?} axis {i}: cov {cov:?} vs bound {crlb:?}",
+                    estimator.name()
+                );
+            }
+            assert!(!last.suspect && !last.is_degenerate(), "{} {kind:?}: {last:?}", estimator.name());
+            assert!(last.multimodality.unwrap() < 0.01);
+            // Later frames need fewer evaluations than the first.
+            assert!(estimates[7].evaluations < estimates[0].evaluations, "{}", estimator.name());
+        }
+    }
+}
