@@ -14,7 +14,7 @@
 //! | [`exhaustive`] | `exhaustive` [`Exhaustive`]: every point of a window, the global-minimum bound |
 //! | [`filters`] | `point-mass` [`PointMass`] and `particle` [`Particle`]: Bayes filters across frames (their own [`Tracker`]s) |
 //! | [`branch_and_bound`] | `branch-and-bound` [`BranchAndBound`]: `exhaustive`'s optimum by best-first branch and bound (height criterion) |
-//! | [`argmin_based`] | `nelder-mead`, `lbfgs`, `gauss-newton`, `particle-swarm`, `simulated-annealing` on argmin |
+//! | [`argmin_based`] | `nelder-mead`, `lbfgs`, `gauss-newton`, `particle-swarm`, `simulated-annealing`, `gradient-descent` on argmin |
 //! | [`uncertainty`] | the Fisher information and Cramér-Rao bound of a frame, NEES, chi-square; the covariance and checks every estimate gets |
 //! | [`registry`](mod@registry) | [`EstimatorConfig`]: the one list, one line per estimator, TOML/CLI name -> params ([`EstimatorParams`]) -> boxed [`Estimator`]; [`registry()`], [`RegistryEntry`], [`all_defaults`], [`describe`], [`names`] |
 //!
@@ -68,9 +68,9 @@ pub use crate::core::{
     Tracker, TrajectoryPoint,
 };
 pub use argmin_based::{
-    GaussNewtonEstimator, GaussNewtonParams, LbfgsEstimator, LbfgsParams, LineSearchKind, NelderMeadEstimator,
-    NelderMeadParams, ParticleSwarmEstimator, ParticleSwarmParams, SimulatedAnnealingEstimator,
-    SimulatedAnnealingParams, OFF_MAP_COST,
+    GaussNewtonEstimator, GaussNewtonParams, GradientDescentEstimator, GradientDescentParams, LbfgsEstimator,
+    LbfgsParams, LineSearchKind, NelderMeadEstimator, NelderMeadParams, ParticleSwarmEstimator, ParticleSwarmParams,
+    SimulatedAnnealingEstimator, SimulatedAnnealingParams, OFF_MAP_COST,
 };
 pub use branch_and_bound::{BranchAndBound, BranchAndBoundParams};
 pub use criteria::{CriterionKind, DropoutPolicy, Framed, HeightCriterion, RangeCriterion};

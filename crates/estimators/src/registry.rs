@@ -34,7 +34,8 @@
 //! ```
 
 use crate::argmin_based::{
-    GaussNewtonParams, LbfgsParams, NelderMeadParams, ParticleSwarmParams, SimulatedAnnealingParams,
+    GaussNewtonParams, GradientDescentParams, LbfgsParams, NelderMeadParams, ParticleSwarmParams,
+    SimulatedAnnealingParams,
 };
 use crate::branch_and_bound::BranchAndBoundParams;
 use crate::core::{Estimator, EstimatorError, EstimatorParams};
@@ -198,6 +199,7 @@ estimators! {
     BranchAndBound(BranchAndBoundParams);
     PointMass(PointMassParams);
     Particle(ParticleParams);
+    GradientDescent(GradientDescentParams);
 }
 
 /// Every registered estimator, in registry order (including those not in

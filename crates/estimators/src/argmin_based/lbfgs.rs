@@ -106,11 +106,11 @@ impl LbfgsEstimator {
 
 /// The L-BFGS [`Problem`]'s extra (sigma units, relative cost): where the
 /// gradient comes from.
-struct Gradients {
+pub(crate) struct Gradients {
     /// The analytic gradient at the start, until the solver asks for it.
-    start_gradient: Cell<Option<[f64; 2]>>,
-    analytic: bool,
-    h_in: f64,
+    pub(crate) start_gradient: Cell<Option<[f64; 2]>>,
+    pub(crate) analytic: bool,
+    pub(crate) h_in: f64,
 }
 
 impl Extra for Gradients {}

@@ -6,6 +6,8 @@
 //! - [`LbfgsEstimator`] (`lbfgs`): analytic gradient where the criterion has
 //!   one (height), central differences otherwise (range)
 //! - [`GaussNewtonEstimator`] (`gauss-newton`): on the residual vector
+//! - [`GradientDescentEstimator`] (`gradient-descent`): steepest descent with
+//!   a line search, gradients as for `lbfgs`
 //! - [`ParticleSwarmEstimator`] (`particle-swarm`): seeded from the input seed
 //! - [`SimulatedAnnealingEstimator`] (`simulated-annealing`): seeded likewise
 //!
@@ -14,12 +16,14 @@
 //! estimate still reports the criterion's own (infinite) Phi there.
 
 mod gauss_newton;
+mod gradient_descent;
 mod lbfgs;
 mod nelder_mead;
 mod particle_swarm;
 mod simulated_annealing;
 
 pub use gauss_newton::{GaussNewtonEstimator, GaussNewtonParams};
+pub use gradient_descent::{GradientDescentEstimator, GradientDescentParams};
 pub use lbfgs::{LbfgsEstimator, LbfgsParams, LineSearchKind};
 pub use nelder_mead::{NelderMeadEstimator, NelderMeadParams};
 pub use particle_swarm::{ParticleSwarmEstimator, ParticleSwarmParams};
