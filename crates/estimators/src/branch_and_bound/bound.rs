@@ -115,6 +115,48 @@ impl Pyramid {
     }
 }
 
+/// The bilinear surface over a small rectangle of tips: its exact range, its
+/// value and gradient (grid units) at the centre, and the largest distance
+/// from its tangent plane there.
+#[derive(Debug, Clone, Copy, Default)]
+struct Local {
+    min: f64,
+    max: f64,
+    centre: f64,
+    gradient: [f64; 2],
+    remainder: f64,
+}
+
+/// The least of `A - 2 b.d + d^T M d` over `|d_0| <= w_0, |d_1| <= w_1`.
+fn box_quadratic_min(a: f64, b: [f64; 2], m: [[f64; 2]; 2], w: [f64; 2]) -> f64 {
+    let q = |d: [f64; 2]| {
+        a - 2.0 * (b[0] * d[0] + b[1] * d[1])
+            + m[0][0] * d[0] * d[0]
+            + 2.0 * m[0][1] * d[0] * d[1]
+            + m[1][1] * d[1] * d[1]
+    };
+    let det = m[0][0] * m[1][1] - m[0][1] * m[0][1];
+    if det > 1e-12 * (m[0][0] * m[1][1]).max(1e-300) {
+        let d = [(m[1][1] * b[0] - m[0][1] * b[1]) / det, (m[0][0] * b[1] - m[0][1] * b[0]) / det];
+        if d[0].abs() <= w[0] && d[1].abs() <= w[1] {
+            return q(d);
+        }
+    }
+    // Convex: otherwise the least value is on an edge; on each, a clamped 1-D minimum.
+    let mut best = f64::INFINITY;
+    for axis in 0..2 {
+        let other = 1 - axis;
+        for sign in [-1.0, 1.0] {
+            let mut d = [0.0; 2];
+            d[axis] = sign * w[axis];
+            let t = if m[other][other] > 0.0 { (b[other] - m[0][1] * d[axis]) / m[other][other] } else { 0.0 };
+            d[other] = t.clamp(-w[other], w[other]);
+            best = best.min(q(d));
+        }
+    }
+    best
+}
+
 /// The lower bound of the height criterion's Phi over rectangles of
 /// vehicle positions (see [`HeightBound::lower`]).
 pub(crate) struct HeightBound<'a> {
@@ -199,12 +241,28 @@ impl<'a> HeightBound<'a> {
         h00 * (1.0 - u) * (1.0 - v) + h10 * u * (1.0 - v) + h01 * (1.0 - u) * v + h11 * u * v
     }
 
+    /// The bilinear altitude and its gradient in grid units `(dh/dc,
+    /// dh/dr)` at grid coordinates `(c, r)` inside the map.
+    #[inline]
+    fn sample_with_gradient(&self, c: f64, r: f64) -> (f64, f64, f64) {
+        let (cols, rows) = (self.map.cols(), self.map.rows());
+        let alt = self.map.altitudes();
+        let (i0, i1, u, du) = terrain_sim::terrain::bilinear_axis(c - 0.5, cols);
+        let (j0, j1, v, dv) = terrain_sim::terrain::bilinear_axis(r - 0.5, rows);
+        let (row0, row1) = (j0 * cols, j1 * cols);
+        let (h00, h10, h01, h11) = (alt[row0 + i0], alt[row0 + i1], alt[row1 + i0], alt[row1 + i1]);
+        let h = h00 * (1.0 - u) * (1.0 - v) + h10 * u * (1.0 - v) + h01 * (1.0 - u) * v + h11 * u * v;
+        let gc = ((h10 - h00) * (1.0 - v) + (h11 - h01) * v) * du;
+        let gr = ((h01 - h00) * (1.0 - u) + (h11 - h10) * u) * dv;
+        (h, gc, gr)
+    }
+
     /// The exact range of the bilinear surface over grid rectangle
     /// `[c_lo, c_hi] x [r_lo, r_hi]` when it crosses at most [`MAX_LINES`]
     /// patch lines per axis: the surface is bilinear on each piece, so its
     /// extremes lie on the pieces' corners (at most 9 look-ups). `None` for a
     /// larger rectangle; NaN where a corner's cells include a hole.
-    fn exact_range(&self, c_lo: f64, c_hi: f64, r_lo: f64, r_hi: f64) -> Option<(f64, f64)> {
+    fn exact_range(&self, c_lo: f64, c_hi: f64, r_lo: f64, r_hi: f64) -> Option<Local> {
         let breaks = |lo: f64, hi: f64| {
             // Patch lines are at cell centres, k + 0.5.
             let first = (lo - 0.5).floor() + 1.0;
@@ -224,18 +282,23 @@ impl<'a> HeightBound<'a> {
         };
         let (cs, nc) = breaks(c_lo, c_hi)?;
         let (rs, nr) = breaks(r_lo, r_hi)?;
-        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        let (cm, rm) = (0.5 * (c_lo + c_hi), 0.5 * (r_lo + r_hi));
+        let (hc, gc, gr) = self.sample_with_gradient(cm, rm);
+        let (mut lo, mut hi, mut e) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
         for &c in &cs[..nc] {
             for &r in &rs[..nr] {
                 let h = self.sample(c, r);
                 if h.is_nan() {
-                    return Some((f64::NAN, f64::NAN));
+                    return Some(Local { min: f64::NAN, ..Local::default() });
                 }
                 lo = lo.min(h);
                 hi = hi.max(h);
+                // The surface minus its tangent plane at the centre is bilinear
+                // on each piece: its extremes are at these corners too.
+                e = e.max((h - hc - gc * (c - cm) - gr * (r - rm)).abs());
             }
         }
-        Some((lo, hi))
+        Some(Local { min: lo, max: hi, centre: hc, gradient: [gc, gr], remainder: e })
     }
 
     /// A lower bound of Phi at every vehicle position in `[x_lo, x_hi] x
@@ -252,6 +315,10 @@ impl<'a> HeightBound<'a> {
         let (c_lo0, c_hi0) = ((x_lo - self.x0_in) * self.inv_cell, (x_hi - self.x0_in) * self.inv_cell);
         let (r_lo0, r_hi0) = ((self.y0_in - y_hi) * self.inv_cell, (self.y0_in - y_lo) * self.inv_cell);
         let (mut sum, mut maybe) = (0.0, 0usize);
+        // The beams with a local linearisation: their interval bound, and the
+        // quadratic of their linearised residuals.
+        let (mut local_sum, mut qa, mut qb, mut qm) = (0.0, 0.0, [0.0; 2], [[0.0; 2]; 2]);
+        let (mut s0, mut s1) = (0.0, [0.0; 2]);
         for t in &self.tips {
             let (c_lo, c_hi, r_lo, r_hi) = (c_lo0 + t.dc, c_hi0 + t.dc, r_lo0 + t.dr, r_hi0 + t.dr);
             if c_hi < 0.0 || r_hi < 0.0 || c_lo >= cols || r_lo >= rows {
@@ -261,13 +328,38 @@ impl<'a> HeightBound<'a> {
             if !(c_lo >= 0.0 && r_lo >= 0.0 && c_hi < cols && r_hi < rows) {
                 continue;
             }
-            let (mn, mx) = match self.exact_range(c_lo, c_hi, r_lo, r_hi) {
-                Some((mn, mx)) => {
-                    if mn.is_nan() || mx.is_nan() {
+            let a = t.altitude_in;
+            let gap = |mn: f64, mx: f64| {
+                // Slack for the rounding of the criterion's own interpolation.
+                let slack = 1e-9 * (1.0 + a.abs() + mn.abs().max(mx.abs()));
+                let d = (a - mx).max(mn - a) - slack;
+                if d > 0.0 {
+                    d * d
+                } else {
+                    0.0
+                }
+            };
+            match self.exact_range(c_lo, c_hi, r_lo, r_hi) {
+                Some(l) => {
+                    if l.min.is_nan() {
                         // A hole: unused wherever the look-up meets it.
                         continue;
                     }
-                    (mn, mx)
+                    local_sum += gap(l.min, l.max);
+                    // r(d) = rho - g.d - eps(d), |eps| <= E (d: the offset from
+                    // the centre, grid units), so r^2 >= (rho - g.d)^2 - 2 E |rho - g.d|.
+                    let rho = a - l.centre;
+                    let g = l.gradient;
+                    let e = l.remainder + 1e-9 * (1.0 + a.abs() + l.centre.abs());
+                    qa += rho * rho;
+                    for i in 0..2 {
+                        qb[i] += rho * g[i];
+                        for j in 0..2 {
+                            qm[i][j] += g[i] * g[j];
+                        }
+                        s1[i] += 2.0 * e * g[i].abs();
+                    }
+                    s0 += 2.0 * e * rho.abs();
                 }
                 None => {
                     let (i0, i1) = cells_of(c_lo, c_hi, self.map.cols());
@@ -276,20 +368,18 @@ impl<'a> HeightBound<'a> {
                     if e.hole {
                         continue;
                     }
-                    (e.min, e.max)
+                    sum += gap(e.min, e.max);
                 }
-            };
-            let a = t.altitude_in;
-            // Slack for the rounding of the criterion's own interpolation.
-            let slack = 1e-9 * (1.0 + a.abs() + mn.abs().max(mx.abs()));
-            let d = (a - mx).max(mn - a) - slack;
-            if d > 0.0 {
-                sum += d * d;
             }
         }
         if maybe == 0 {
             return f64::INFINITY;
         }
-        self.beams_in_frame as f64 / maybe as f64 * sum * (1.0 - 1e-12)
+        if qa > 0.0 {
+            let w = [0.5 * (c_hi0 - c_lo0), 0.5 * (r_hi0 - r_lo0)];
+            let quadratic = box_quadratic_min(qa, qb, qm, w) * (1.0 - 1e-9) - s0 - s1[0] * w[0] - s1[1] * w[1];
+            local_sum = local_sum.max(quadratic);
+        }
+        self.beams_in_frame as f64 / maybe as f64 * (sum + local_sum) * (1.0 - 1e-12)
     }
 }

@@ -74,10 +74,16 @@ impl EstimatorParams for BranchAndBoundParams {
 ///   dropped. The bound is admissible (`bound::HeightBound`): each beam's
 ///   residual over a rectangle of positions is at least the distance of its
 ///   tip's altitude to the interval of the map under the rectangle the tip
-///   sweeps (the exact range of the bilinear surface for rectangles within a
-///   few cells, the min and max of the cells it can use, from sliding-window
-///   min/max pyramids of the map, otherwise), with the mean scale bounded by
-///   the beams that may be used.
+///   sweeps (the exact range of the bilinear surface where that rectangle
+///   crosses at most one patch line per axis, otherwise the min and max of
+///   the cells it can use, from sliding-window min/max pyramids of the map).
+///   For the small rectangles the beams' residuals are also bounded jointly:
+///   each is its tangent plane at the rectangle's centre, `rho_i - g_i . d`,
+///   within `E_i` (the largest distance of the surface from that plane, at
+///   the pieces' corners), so `sum r_i^2 >= min over the box of sum (rho_i -
+///   g_i . d)^2 - 2 sum E_i (|rho_i| + |g_i . d|)`, a 2-D quadratic minimised
+///   over the box in closed form. The larger of the two bounds counts; the
+///   mean scale is bounded by the beams that may be used.
 /// - The result is `exhaustive`'s: the least Phi, ties to the point nearest
 ///   the start, then the first in row order (the start first). Every point
 ///   whose Phi could equal the best has a bound no higher, so none is
