@@ -200,6 +200,8 @@ estimators! {
     PointMass(PointMassParams);
     Particle(ParticleParams);
     GradientDescent(GradientDescentParams);
+    NewtonStep(crate::gradient::NewtonStepParams);
+    NewtonIterated(crate::gradient::NewtonIteratedParams);
 }
 
 /// Every registered estimator, in registry order (including those not in

@@ -3,15 +3,19 @@
 //!
 //! - [`ThesisNewton`] (`thesis-newton`): Eqs. 3.19-3.20 as printed.
 //! - [`Newton`] (`newton`): the corrected Hessian and step, iterated.
+//! - [`NewtonStep`] (`newton-step`) and [`NewtonIterated`] (`newton-iterated`):
+//!   the corrected step alone and iterated, without `newton`'s safeguards.
 //!
 //! Both use [`QuadraticFit`], `k = B Phi` with `B = (A^T A)^-1 A^T`
 //! computed with nalgebra from Table 3's mask ([`MASK`]); [`PRINTED_B`]
 //! holds Eq. 3.24's rows as printed for the tests.
 
 mod newton;
+mod newton_step;
 mod thesis_newton;
 
 pub use newton::{Newton, NewtonParams};
+pub use newton_step::{corrected_step_in, NewtonIterated, NewtonIteratedParams, NewtonStep, NewtonStepParams};
 pub use thesis_newton::{ThesisNewton, ThesisNewtonParams};
 
 use nalgebra::{SMatrix, SVector};
