@@ -132,7 +132,7 @@ fn map_writes_every_file() {
         assert!(out.join(f).is_file(), "{f} missing");
     }
     let cells = std::fs::read_to_string(out.join("cells.csv")).unwrap();
-    assert!(cells.starts_with("scan,cell,row,col,filtered_altitude,variance,true_altitude,raw_altitude\n"));
+    assert!(cells.starts_with("scan,cell,row,col,filtered_altitude_in,variance_in2,true_altitude_in,raw_altitude_in\n"));
     assert_eq!(cells.lines().count(), 1 + 8 * 3);
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();

@@ -74,11 +74,13 @@ pub mod walker;
 pub use beams::FusionBeams;
 pub use cell::{kalman_update, Cell, UpdateOutcome};
 pub use error::{ElevationMapError, ElevationMapParamsError, WalkerError};
+pub use export::MapCsvRow;
 pub use grid::MapGeometry;
 pub use map::{BeamFusion, CellEstimate, ElevationMap, FrameReport, UnobservedCells};
 pub use params::{ElevationMapParams, ElevationMapValidParams};
 pub use stats::{ErrorAccumulator, ErrorStats};
 pub use variance::{GateMode, VarianceModel};
 pub use walker::{
-    run_walker, run_walker_with, try_run_walker_with, ScanContext, TrackedCell, WalkerConfig, WalkerResult,
+    run_walker, run_walker_with, try_run_walker_with, ScanContext, ScanCsvRow, TrackedCell, TrackedSample,
+    WalkerConfig, WalkerResult,
 };

@@ -25,5 +25,6 @@ mod world;
 
 pub use kinds::KIND_NAMES;
 
+pub use commands::scan::BeamCsvRow;
 pub use exec::output::write_atomic;
 pub use seeds::mix_seed;

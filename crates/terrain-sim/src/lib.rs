@@ -29,6 +29,7 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod csv_float;
 pub mod dem;
 pub mod generators;
 pub mod geometry;

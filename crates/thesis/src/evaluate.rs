@@ -5,7 +5,7 @@
 use crate::results::ClaimResult;
 use crate::schema::{ClaimConfig, ClaimRole, Metric, PoseSelect};
 use experiment_runner::kinds::lockin::TrialRow;
-use experiment_runner::kinds::mapping::{cell_column, RunRow};
+use experiment_runner::kinds::mapping::RunRow;
 use experiment_runner::mix_seed;
 use experiment_runner::sinks::stats::{mean_t, quantile, wilson};
 use rand::{Rng, SeedableRng};
@@ -242,14 +242,15 @@ pub fn evaluate_mapping(
 ) -> Vec<ClaimResult> {
     // The mean over cells sums them in the order of their column names, as
     // `runs.csv`'s columns were once read.
-    let mut by_name: Vec<(usize, String)> = cells.iter().enumerate().map(|(i, c)| (i, cell_column(c))).collect();
+    let mut by_name: Vec<(usize, String)> =
+        cells.iter().enumerate().map(|(i, c)| (i, format!("error_{}_in", c.replace(':', "_")))).collect();
     by_name.sort_by(|a, b| a.1.cmp(&b.1));
-    let cell_error = |r: &RunRow, i: usize| r.1.get(i).and_then(|c| c.0).unwrap_or(f64::NAN);
+    let cell_error = |r: &RunRow, i: usize| r.cells.get(i).copied().flatten().unwrap_or(f64::NAN);
     claims
         .iter()
         .map(|c| {
             let k = c.scan.unwrap_or(scans) as usize;
-            let sel: Vec<&RunRow> = runs.iter().filter(|r| r.0.scan == k && poses_ok(c.poses, &r.0.pose_set)).collect();
+            let sel: Vec<&RunRow> = runs.iter().filter(|r| r.scan == k && poses_ok(c.poses, &r.pose_set)).collect();
             let cell_index = c.cell.as_deref().and_then(|spec| {
                 let label = elevation_map::TrackedCell::parse(spec).map(|t| t.to_string()).unwrap_or_default();
                 cells.iter().position(|l| *l == label)
@@ -272,13 +273,13 @@ pub fn evaluate_mapping(
                                 v.iter().sum::<f64>() / v.len() as f64
                             }
                         }
-                        Metric::RawSd => r.0.raw_sd_in,
-                        Metric::MapBias => r.0.map_bias_in,
-                        Metric::MapRms => r.0.map_rms_in,
-                        Metric::PositionError => r.0.position_error_in,
+                        Metric::RawSd => r.raw_sd_in,
+                        Metric::MapBias => r.map_bias_in,
+                        Metric::MapRms => r.map_rms_in,
+                        Metric::PositionError => r.position_error_in,
                         _ => f64::NAN,
                     };
-                    (format!("{}/{}", r.0.pose_set, r.0.pose_index), v)
+                    (format!("{}/{}", r.pose_set, r.pose_index), v)
                 })
                 .filter(|(_, v)| v.is_finite())
                 .collect();

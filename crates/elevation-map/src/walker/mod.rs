@@ -23,11 +23,10 @@
 mod config;
 mod result;
 
+pub(crate) use result::write_rows;
+
 pub use config::{TrackedCell, WalkerConfig, THESIS_TRACKED_BEAMS};
-pub use result::{
-    ScanRecord, TrackedCellSummary, TrackedSample, WalkerResult, SCANS_CSV_HEADER, SUMMARY_CSV_HEADER,
-    TRACKED_CSV_HEADER,
-};
+pub use result::{ScanCsvRow, ScanRecord, TrackedCellSummary, TrackedSample, WalkerResult};
 
 use crate::beams::FusionBeams;
 use crate::error::WalkerError;

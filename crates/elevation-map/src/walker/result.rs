@@ -4,54 +4,14 @@ use super::config::WalkerConfig;
 use crate::error::ElevationMapError;
 use crate::map::{ElevationMap, FrameReport};
 use crate::stats::ErrorStats;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::io::Write;
+use terrain_sim::csv_float;
 use terrain_sim::Pose;
 
-/// Header of [`WalkerResult::write_tracked_csv`].
-pub const TRACKED_CSV_HEADER: [&str; 8] =
-    ["scan", "cell", "row", "col", "filtered_altitude", "variance", "true_altitude", "raw_altitude"];
-/// Header of [`WalkerResult::write_summary_csv`].
-pub const SUMMARY_CSV_HEADER: [&str; 14] = [
-    "cell",
-    "row",
-    "col",
-    "beam",
-    "elevation_deg",
-    "azimuth_deg",
-    "true_altitude",
-    "final_altitude",
-    "final_error",
-    "variance",
-    "count",
-    "raw_mean_error",
-    "raw_std",
-    "raw_samples",
-];
-/// Header of [`WalkerResult::write_scans_csv`].
-pub const SCANS_CSV_HEADER: [&str; 18] = [
-    "scan",
-    "true_x",
-    "true_y",
-    "believed_x",
-    "believed_y",
-    "dropouts",
-    "off_map",
-    "initialised",
-    "updated",
-    "rejected",
-    "inflated",
-    "raw_mean_error",
-    "raw_std",
-    "map_cells",
-    "map_mean_error",
-    "map_rms_error",
-    "map_max_abs_error",
-    "beams",
-];
-
-/// One tracked cell after one scan (a row of `tracked.csv`).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+/// One tracked cell after one scan: a row of `cells.csv` (the header is the
+/// field names; floats by `terrain_sim::csv_float`).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct TrackedSample {
     /// Scan number, 1-based.
     pub scan: usize,
@@ -62,14 +22,18 @@ pub struct TrackedSample {
     /// Column.
     pub col: usize,
     /// The map's estimate after this scan, `None` while unobserved.
+    #[serde(with = "csv_float::float::opt")]
     pub filtered_altitude_in: Option<f64>,
     /// Its variance, `None` while unobserved.
+    #[serde(with = "csv_float::float::opt")]
     pub variance_in2: Option<f64>,
-    /// The truth's altitude of the cell (`NaN` over a hole).
+    /// The truth's altitude of the cell (`NaN` over a hole, written empty).
+    #[serde(with = "csv_float::float")]
     pub true_altitude_in: f64,
     /// This scan's raw measured altitude: the beam's tip altitude for a
     /// tracked beam (wherever it landed), the mean of the measurements that
     /// landed in the cell for `ROW:COL`; `None` when there was none.
+    #[serde(with = "csv_float::float::opt")]
     pub raw_altitude_in: Option<f64>,
 }
 
@@ -141,95 +105,104 @@ pub struct WalkerResult {
     pub map: ElevationMap,
 }
 
-fn opt(v: Option<f64>) -> String {
-    v.map_or_else(String::new, num)
+/// One scan of a walker run: a row of `scans.csv` (the header is the field names).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct ScanCsvRow {
+    /// Scan number, 1-based.
+    pub scan: usize,
+    /// True x, inches.
+    #[serde(with = "csv_float::float")]
+    pub true_x_in: f64,
+    /// True y, inches.
+    #[serde(with = "csv_float::float")]
+    pub true_y_in: f64,
+    /// Believed x (the pose the frame was fused at), inches.
+    #[serde(with = "csv_float::float")]
+    pub believed_x_in: f64,
+    /// Believed y, inches.
+    #[serde(with = "csv_float::float")]
+    pub believed_y_in: f64,
+    /// Beams without a range.
+    pub dropouts: usize,
+    /// Beams whose tip fell off the map.
+    pub off_map: usize,
+    /// Cells observed for the first time.
+    pub initialised: usize,
+    /// Kalman updates.
+    pub updated: usize,
+    /// Measurements rejected by the gate.
+    pub rejected: usize,
+    /// Measurements whose variance was inflated.
+    pub inflated: usize,
+    /// Mean raw altitude error of this scan, inches.
+    #[serde(with = "csv_float::float")]
+    pub raw_mean_error_in: f64,
+    /// Raw altitude error standard deviation of this scan, inches.
+    #[serde(with = "csv_float::float")]
+    pub raw_std_in: f64,
+    /// Observed cells of the map after this scan.
+    pub map_cells: usize,
+    /// Mean error of the map, inches.
+    #[serde(with = "csv_float::float")]
+    pub map_mean_error_in: f64,
+    /// Rms error of the map, inches.
+    #[serde(with = "csv_float::float")]
+    pub map_rms_error_in: f64,
+    /// Largest absolute error of the map, inches.
+    #[serde(with = "csv_float::float")]
+    pub map_max_abs_error_in: f64,
+    /// Beams in the frame.
+    pub beams: usize,
 }
 
-fn num(v: f64) -> String {
-    if v.is_nan() {
-        String::new()
-    } else {
-        v.to_string()
+impl From<&ScanRecord> for ScanCsvRow {
+    fn from(s: &ScanRecord) -> Self {
+        let r = &s.report;
+        ScanCsvRow {
+            scan: s.scan,
+            true_x_in: s.true_pose.x_in,
+            true_y_in: s.true_pose.y_in,
+            believed_x_in: s.believed_pose.x_in,
+            believed_y_in: s.believed_pose.y_in,
+            dropouts: r.dropouts,
+            off_map: r.off_map,
+            initialised: r.initialised,
+            updated: r.updated,
+            rejected: r.rejected,
+            inflated: r.inflated,
+            raw_mean_error_in: s.raw.mean_in,
+            raw_std_in: s.raw.std_in,
+            map_cells: s.map_error.count,
+            map_mean_error_in: s.map_error.mean_in,
+            map_rms_error_in: s.map_error.rms_in,
+            map_max_abs_error_in: s.map_error.max_abs_in,
+            beams: r.beams,
+        }
     }
+}
+
+/// Writes `rows` as CSV with the header from their field names.
+pub(crate) fn write_rows<W: Write, R: Serialize>(
+    writer: W,
+    rows: impl IntoIterator<Item = R>,
+) -> Result<(), ElevationMapError> {
+    let mut w = csv::Writer::from_writer(writer);
+    for r in rows {
+        w.serialize(r)?;
+    }
+    w.flush().map_err(csv::Error::from)?;
+    Ok(())
 }
 
 impl WalkerResult {
-    /// Writes [`samples`](Self::samples) with the header
-    /// `scan,cell,row,col,filtered_altitude,variance,true_altitude,raw_altitude`
+    /// Writes [`samples`](Self::samples), one [`TrackedSample`] per row
     /// (inches, square inches; empty where there is no value).
     pub fn write_tracked_csv<W: Write>(&self, writer: W) -> Result<(), ElevationMapError> {
-        let mut w = csv::Writer::from_writer(writer);
-        w.write_record(TRACKED_CSV_HEADER)?;
-        for s in &self.samples {
-            w.write_record([
-                s.scan.to_string(),
-                s.cell.clone(),
-                s.row.to_string(),
-                s.col.to_string(),
-                opt(s.filtered_altitude_in),
-                opt(s.variance_in2),
-                num(s.true_altitude_in),
-                opt(s.raw_altitude_in),
-            ])?;
-        }
-        w.flush().map_err(csv::Error::from)?;
-        Ok(())
+        write_rows(writer, &self.samples)
     }
 
-    /// Writes [`tracked`](Self::tracked), one row per cell, header [`SUMMARY_CSV_HEADER`].
-    pub fn write_summary_csv<W: Write>(&self, writer: W) -> Result<(), ElevationMapError> {
-        let mut w = csv::Writer::from_writer(writer);
-        w.write_record(SUMMARY_CSV_HEADER)?;
-        for t in &self.tracked {
-            w.write_record([
-                t.cell.clone(),
-                t.row.to_string(),
-                t.col.to_string(),
-                t.beam.map_or_else(String::new, |b| b.to_string()),
-                opt(t.elevation_deg),
-                opt(t.azimuth_deg),
-                num(t.true_altitude_in),
-                opt(t.final_altitude_in),
-                opt(t.final_error_in),
-                opt(t.final_variance_in2),
-                t.count.to_string(),
-                num(t.raw.mean_in),
-                num(t.raw.std_in),
-                t.raw.count.to_string(),
-            ])?;
-        }
-        w.flush().map_err(csv::Error::from)?;
-        Ok(())
-    }
-
-    /// Writes [`scans`](Self::scans), one row per scan, header [`SCANS_CSV_HEADER`].
+    /// Writes [`scans`](Self::scans), one [`ScanCsvRow`] per scan.
     pub fn write_scans_csv<W: Write>(&self, writer: W) -> Result<(), ElevationMapError> {
-        let mut w = csv::Writer::from_writer(writer);
-        w.write_record(SCANS_CSV_HEADER)?;
-        for s in &self.scans {
-            let r = &s.report;
-            w.write_record([
-                s.scan.to_string(),
-                s.true_pose.x_in.to_string(),
-                s.true_pose.y_in.to_string(),
-                s.believed_pose.x_in.to_string(),
-                s.believed_pose.y_in.to_string(),
-                r.dropouts.to_string(),
-                r.off_map.to_string(),
-                r.initialised.to_string(),
-                r.updated.to_string(),
-                r.rejected.to_string(),
-                r.inflated.to_string(),
-                num(s.raw.mean_in),
-                num(s.raw.std_in),
-                s.map_error.count.to_string(),
-                num(s.map_error.mean_in),
-                num(s.map_error.rms_in),
-                num(s.map_error.max_abs_in),
-                r.beams.to_string(),
-            ])?;
-        }
-        w.flush().map_err(csv::Error::from)?;
-        Ok(())
+        write_rows(writer, self.scans.iter().map(ScanCsvRow::from))
     }
 }

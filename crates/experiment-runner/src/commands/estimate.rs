@@ -113,7 +113,7 @@ fn to_json(config: &EstimatorConfig, args: &EstimateArgs, o: &TrialOutcome) -> R
         "estimate": o.estimate,
         "error_in": o.error_in,
         "error_norm_in": o.error_norm_in,
-        "error_per_scan_in": o.error_per_scan_in,
+        "error_per_scan_in": o.per_scan.iter().map(|s| s.error_in[0].hypot(s.error_in[1])).collect::<Vec<_>>(),
         "locked_in": o.locked_in,
         "tolerance_in": args.tolerance,
         "evaluations": o.evaluations,

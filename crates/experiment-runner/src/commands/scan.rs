@@ -3,8 +3,9 @@
 use super::world_args::{World, WorldArgs};
 use anyhow::{bail, Result};
 use clap::Args;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::io::Write;
+use terrain_sim::csv_float as fmt;
 
 /// Arguments of `driftlock scan`.
 #[derive(Debug, Clone, Args)]
@@ -37,6 +38,54 @@ pub struct BeamRow {
     pub cell: Option<(usize, usize)>,
     /// Whether the beam returned a range.
     pub hit: bool,
+}
+
+/// One beam as `driftlock scan --format csv` writes it (the header is the field names).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct BeamCsvRow {
+    /// Beam number, from 1 in pattern order.
+    pub beam: usize,
+    /// Scanner elevation theta7, degrees.
+    #[serde(with = "fmt::float")]
+    pub elevation_deg: f64,
+    /// Scanner azimuth theta8, degrees.
+    #[serde(with = "fmt::float")]
+    pub azimuth_deg: f64,
+    /// Measured range, inches; empty for a dropout.
+    #[serde(with = "fmt::float::opt")]
+    pub range_in: Option<f64>,
+    /// Tip x, inches.
+    #[serde(with = "fmt::float::opt")]
+    pub x_in: Option<f64>,
+    /// Tip y, inches.
+    #[serde(with = "fmt::float::opt")]
+    pub y_in: Option<f64>,
+    /// Tip z (down), inches.
+    #[serde(with = "fmt::float::opt")]
+    pub z_in: Option<f64>,
+    /// Cell row under the tip.
+    pub row: Option<usize>,
+    /// Cell column under the tip.
+    pub col: Option<usize>,
+    /// Whether the beam returned a range.
+    pub hit: bool,
+}
+
+impl From<&BeamRow> for BeamCsvRow {
+    fn from(r: &BeamRow) -> Self {
+        BeamCsvRow {
+            beam: r.beam,
+            elevation_deg: r.elevation_deg,
+            azimuth_deg: r.azimuth_deg,
+            range_in: r.range_in,
+            x_in: r.tip_in.map(|t| t[0]),
+            y_in: r.tip_in.map(|t| t[1]),
+            z_in: r.tip_in.map(|t| t[2]),
+            row: r.cell.map(|c| c.0),
+            col: r.cell.map(|c| c.1),
+            hit: r.hit,
+        }
+    }
 }
 
 /// Ranges one frame and describes each beam.
@@ -89,32 +138,8 @@ pub fn run(args: ScanArgs) -> Result<()> {
         writeln!(out, "{}", serde_json::to_string_pretty(&doc)?)?;
     } else {
         let mut w = csv::Writer::from_writer(out);
-        w.write_record([
-            "beam",
-            "elevation_deg",
-            "azimuth_deg",
-            "range_in",
-            "x_in",
-            "y_in",
-            "z_in",
-            "row",
-            "col",
-            "hit",
-        ])?;
-        let opt = |v: Option<f64>| v.map(|v| v.to_string()).unwrap_or_default();
         for r in &rows {
-            w.write_record([
-                r.beam.to_string(),
-                r.elevation_deg.to_string(),
-                r.azimuth_deg.to_string(),
-                opt(r.range_in),
-                opt(r.tip_in.map(|t| t[0])),
-                opt(r.tip_in.map(|t| t[1])),
-                opt(r.tip_in.map(|t| t[2])),
-                r.cell.map(|c| c.0.to_string()).unwrap_or_default(),
-                r.cell.map(|c| c.1.to_string()).unwrap_or_default(),
-                r.hit.to_string(),
-            ])?;
+            w.serialize(BeamCsvRow::from(r))?;
         }
         w.flush()?;
     }

@@ -67,7 +67,8 @@ pub fn describe(t: &Terrain) -> String {
 }
 
 /// The grid as CSV: one terrain row per line (row 0 first, the map's +y
-/// edge), altitudes in inches, empty fields for holes.
+/// edge), altitudes in inches with a decimal point, empty fields for holes;
+/// no header.
 pub fn grid_csv(t: &Terrain) -> String {
     let mut out = String::with_capacity(t.rows() * t.cols() * 10);
     for k in 0..t.rows() {
@@ -75,8 +76,8 @@ pub fn grid_csv(t: &Terrain) -> String {
             if l > 0 {
                 out.push(',');
             }
-            if let Some(a) = t.cell_altitude(k, l) {
-                out += &format!("{a}");
+            if let Some(a) = t.cell_altitude(k, l).and_then(terrain_sim::csv_float::text) {
+                out += &a;
             }
         }
         out.push('\n');

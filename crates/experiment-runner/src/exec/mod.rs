@@ -4,7 +4,6 @@
 //! ([`ExperimentKind`]); [`execute`] owns the output directory, the
 //! manifest, resume, shards, the thread pool, progress and the sorted table.
 
-pub mod format;
 pub mod manifest;
 pub mod output;
 pub mod progress;
@@ -86,12 +85,30 @@ pub struct RunHead<'a> {
     pub seed: u64,
 }
 
+/// What one unit of work produced: rows of the table, and rows of the
+/// detail table (for kinds that have one).
+#[derive(Debug, Clone)]
+pub struct UnitRows<R, D> {
+    /// Rows of the main table; a unit is complete when all of them are written.
+    pub rows: Vec<R>,
+    /// Rows of the detail table (long format: one per scan, say).
+    pub details: Vec<D>,
+}
+
+/// The detail type of a kind without a detail table.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, serde::Deserialize)]
+#[allow(dead_code)] // every kind so far has a detail table
+pub struct NoDetail;
+
 /// An experiment kind as the executor runs it: numbered units of work, each
-/// of which becomes rows of one table, and what is written once every unit
-/// is done.
+/// of which becomes rows of one table (and optionally of a second, long
+/// detail table), and what is written once every unit is done.
 pub trait ExperimentKind: Sync {
     /// One row of the table.
     type Row: Serialize + DeserializeOwned + Clone + Send;
+
+    /// One row of the detail table ([`NoDetail`] for none).
+    type Detail: Serialize + DeserializeOwned + Clone + Send;
 
     /// The table's file name (`trials.csv`).
     fn table(&self) -> &'static str;
@@ -112,11 +129,55 @@ pub trait ExperimentKind: Sync {
     /// (`0..rows_per_unit()`): the table's sort order.
     fn row_key(&self, row: &Self::Row) -> (u64, usize);
 
-    /// Runs unit `index` (the same rows whatever thread or order runs it).
-    fn run_unit(&self, index: u64) -> Result<Vec<Self::Row>>;
+    /// The detail table's file name and header, if the kind has one.
+    fn detail(&self) -> Option<(&'static str, Vec<String>)> {
+        None
+    }
 
-    /// Writes what derives from the complete table (summaries, plots, report).
-    fn finish(&self, dir: &Path, rows: &[Self::Row]) -> Result<()>;
+    /// Which unit a detail row belongs to and its place within the unit (its sort order).
+    fn detail_key(&self, _detail: &Self::Detail) -> (u64, usize) {
+        (0, 0)
+    }
+
+    /// Runs unit `index` (the same rows whatever thread or order runs it).
+    fn run_unit(&self, index: u64) -> Result<UnitRows<Self::Row, Self::Detail>>;
+
+    /// Writes what derives from the complete tables (summaries, plots, report).
+    fn finish(&self, dir: &Path, rows: &[Self::Row], details: &[Self::Detail]) -> Result<()>;
+}
+
+/// The rows of both tables of a directory, complete units only, sorted.
+pub struct Tables<R, D> {
+    /// Main rows by unit.
+    pub rows: BTreeMap<u64, Vec<R>>,
+    /// Detail rows of the complete units, sorted by their key.
+    pub details: Vec<D>,
+}
+
+/// Reads both tables of `dir` and keeps the complete units.
+pub fn read_tables<K: ExperimentKind>(kind: &K, dir: &Path) -> Result<Tables<K::Row, K::Detail>> {
+    let rows = complete_units(kind, table::read_rows(&dir.join(kind.table()), &kind.header())?);
+    let details = match kind.detail() {
+        None => Vec::new(),
+        Some((file, header)) => details_of(kind, table::read_rows(&dir.join(file), &header)?, &rows),
+    };
+    Ok(Tables { rows, details })
+}
+
+/// The detail rows of the units in `complete`, once each, sorted by key.
+pub fn details_of<K: ExperimentKind, R>(
+    kind: &K,
+    details: Vec<K::Detail>,
+    complete: &BTreeMap<u64, R>,
+) -> Vec<K::Detail> {
+    let mut by_key: BTreeMap<(u64, usize), K::Detail> = BTreeMap::new();
+    for d in details {
+        let key = kind.detail_key(&d);
+        if complete.contains_key(&key.0) {
+            by_key.insert(key, d);
+        }
+    }
+    by_key.into_values().collect()
 }
 
 /// Runs `kind` into `dir`: every unit of this shard not already complete
@@ -130,29 +191,43 @@ pub fn execute<K: ExperimentKind>(kind: &K, head: &RunHead<'_>, dir: &Path, opts
     let table_path = dir.join(kind.table());
     let header = kind.header();
     let resumed = prepare_dir(dir, &hash, opts)?;
-    let done = if resumed { complete_units(kind, table::read_rows(&table_path, &header)?) } else { BTreeMap::new() };
+    let done = if resumed { read_tables(kind, dir)? } else { Tables { rows: BTreeMap::new(), details: Vec::new() } };
     let threads = opts.thread_count();
     let mut manifest = Manifest::begin(head, hash, opts, threads, mine.len() as u64);
     manifest.write(dir)?;
-    // Rewrite what is complete (dropping torn or partial units), then append.
-    table::write_all(&table_path, &header, &done.values().flatten().cloned().collect::<Vec<_>>())?;
-    let todo: Vec<u64> = mine.iter().copied().filter(|i| !done.contains_key(i)).collect();
+    // Rewrite what is complete (dropping torn or partial units), then append:
+    // a unit's details first, its rows last, so that rows mark it complete.
+    let detail = kind.detail().map(|(file, h)| (dir.join(file), h));
+    if let Some((path, h)) = &detail {
+        table::write_all(path, h, &done.details)?;
+    }
+    table::write_all(&table_path, &header, &done.rows.values().flatten().cloned().collect::<Vec<_>>())?;
+    let todo: Vec<u64> = mine.iter().copied().filter(|i| !done.rows.contains_key(i)).collect();
     let appender = Mutex::new(table::Appender::open(&table_path)?);
+    let detail_appender = detail.as_ref().map(|(p, _)| table::Appender::open(p)).transpose()?.map(Mutex::new);
     let progress = Progress::new(head.name, kind.unit_name(), mine.len() as u64, (mine.len() - todo.len()) as u64);
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().context("cannot start worker threads")?;
     pool.install(|| {
         todo.par_iter().try_for_each(|&i| -> Result<()> {
-            let rows = kind.run_unit(i)?;
-            appender.lock().unwrap_or_else(|e| e.into_inner()).append(&rows)?;
+            let unit = kind.run_unit(i)?;
+            if let Some(d) = &detail_appender {
+                d.lock().unwrap_or_else(|e| e.into_inner()).append(&unit.details)?;
+            }
+            appender.lock().unwrap_or_else(|e| e.into_inner()).append(&unit.rows)?;
             progress.inc();
             Ok(())
         })
     })?;
     progress.finish();
     drop(appender);
-    let rows = sorted_complete(kind, table::read_rows(&table_path, &header)?);
+    drop(detail_appender);
+    let tables = read_tables(kind, dir)?;
+    let rows: Vec<K::Row> = tables.rows.into_values().flatten().collect();
     table::write_all(&table_path, &header, &rows)?;
-    kind.finish(dir, &rows)?;
+    if let Some((path, h)) = &detail {
+        table::write_all(path, h, &tables.details)?;
+    }
+    kind.finish(dir, &rows, &tables.details)?;
     manifest.finished = manifest::now_rfc3339();
     manifest.write(dir)?;
     Ok(todo.len() as u64)
@@ -173,11 +248,6 @@ pub fn complete_units<K: ExperimentKind>(kind: &K, rows: Vec<K::Row>) -> BTreeMa
         .collect()
 }
 
-/// The rows of the complete units, sorted by unit and place.
-pub fn sorted_complete<K: ExperimentKind>(kind: &K, rows: Vec<K::Row>) -> Vec<K::Row> {
-    complete_units(kind, rows).into_values().flatten().collect()
-}
-
 /// The files a run writes directly in its directory (removed before a fresh run).
 const RESULT_FILES: &[&str] = &[
     "trials.csv",
@@ -190,6 +260,7 @@ const RESULT_FILES: &[&str] = &[
     "claims.json",
     "scans.csv",
     "map.csv",
+    "cell_errors.csv",
 ];
 
 /// Prepares `dir` for a run identified by `hash`: refuses a directory

@@ -3,7 +3,7 @@
 //! A kind is a module with a spec type (its keys of an experiment file,
 //! checked), a plan that implements [`crate::exec::ExperimentKind`] (its
 //! units of work, how a unit becomes rows, what it writes at the end), and
-//! `redraw` / `write_merged` for `driftlock plot` and `driftlock merge`.
+//! `redraw` for `driftlock plot`.
 //! Adding a kind is its module plus one line in `kinds!` below.
 
 pub mod checks;
@@ -89,14 +89,7 @@ macro_rules! kinds {
             /// Merges shard directories into `out`; returns the units merged.
             pub fn merge(&self, dirs: &[PathBuf], out: &Path) -> Result<u64> {
                 match &self.experiment {
-                    $( Experiment::$variant(s) => {
-                        let plan = $module::$plan::new(s, &self.checks)?;
-                        let rows = merged_rows(&plan, dirs)?;
-                        std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-                        let units = crate::exec::complete_units(&plan, rows.clone()).len() as u64;
-                        $module::write_merged(s, &self.checks, out, &rows)?;
-                        Ok(units)
-                    } )+
+                    $( Experiment::$variant(s) => merge(&$module::$plan::new(s, &self.checks)?, dirs, out), )+
                 }
             }
         }
@@ -120,22 +113,34 @@ impl<K: ExperimentKind> PlanRunner for K {
     }
 }
 
-/// The rows of every shard directory, each shard's complete units only; a
-/// unit in two shards is an error.
-fn merged_rows<K: ExperimentKind>(kind: &K, dirs: &[PathBuf]) -> Result<Vec<K::Row>> {
-    let mut all = std::collections::BTreeMap::new();
+/// Merges the tables of shard directories into `out` (each shard's
+/// complete units; a unit in two shards is an error) and writes the kind's
+/// outputs from them; returns the number of units.
+fn merge<K: ExperimentKind>(kind: &K, dirs: &[PathBuf], out: &Path) -> Result<u64> {
+    let mut rows = std::collections::BTreeMap::new();
+    let mut details = Vec::new();
     for d in dirs {
-        let rows = table::read_rows(&d.join(kind.table()), &kind.header())?;
-        for (t, r) in crate::exec::complete_units(kind, rows) {
-            if all.insert(t, r).is_some() {
+        let t = crate::exec::read_tables(kind, d)?;
+        for (unit, r) in t.rows {
+            if rows.insert(unit, r).is_some() {
                 anyhow::bail!(
-                    "trial {t} appears in more than one shard ({}); were the same shards given twice?",
+                    "trial {unit} appears in more than one shard ({}); were the same shards given twice?",
                     d.display()
                 );
             }
         }
+        details.extend(t.details);
     }
-    Ok(all.into_values().flatten().collect())
+    let details = crate::exec::details_of(kind, details, &rows);
+    let units = rows.len() as u64;
+    let rows: Vec<K::Row> = rows.into_values().flatten().collect();
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    table::write_all(&out.join(kind.table()), &kind.header(), &rows)?;
+    if let Some((file, header)) = kind.detail() {
+        table::write_all(&out.join(file), &header, &details)?;
+    }
+    kind.finish(out, &rows, &details)?;
+    Ok(units)
 }
 
 /// An experiment ready to run: checked, with its checks, its text and where it came from.

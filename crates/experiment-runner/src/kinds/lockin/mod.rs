@@ -10,15 +10,16 @@ mod summary;
 mod sweep;
 mod trial;
 
-pub use row::TrialRow;
+pub use row::{ScanRow, TrialRow};
 pub(crate) use spec::LockInFile;
 pub use spec::{Directions, EstimatorChoice, LockInSpec, OffsetGrid, Offsets};
+pub use summary::SummaryRow;
 pub(crate) use sweep::TrialPoint;
 pub use trial::locked_in;
 pub(crate) use trial::{track, TrialFrames, TrialOutcome, TrialSetup};
 
 use super::checks::CheckSet;
-use crate::exec::{table, ExperimentKind};
+use crate::exec::{table, ExperimentKind, UnitRows};
 use crate::world::stored_map;
 use anyhow::{Context, Result};
 use estimators::Estimator;
@@ -105,6 +106,7 @@ impl<'a> LockInPlan<'a> {
 
 impl ExperimentKind for LockInPlan<'_> {
     type Row = TrialRow;
+    type Detail = ScanRow;
 
     fn table(&self) -> &'static str {
         "trials.csv"
@@ -130,8 +132,16 @@ impl ExperimentKind for LockInPlan<'_> {
         (row.trial, row.estimator_index)
     }
 
+    fn detail(&self) -> Option<(&'static str, Vec<String>)> {
+        Some(("scans.csv", table::struct_header::<ScanRow>()))
+    }
+
+    fn detail_key(&self, d: &ScanRow) -> (u64, usize) {
+        (d.trial, d.estimator_index * (self.spec.scans as usize + 1) + d.scan as usize)
+    }
+
     /// One trial: frames measured once, then every estimator; one row each.
-    fn run_unit(&self, index: u64) -> Result<Vec<TrialRow>> {
+    fn run_unit(&self, index: u64) -> Result<UnitRows<TrialRow, ScanRow>> {
         let t = &self.trials[index as usize];
         let setup = self.setup(t);
         let frames = TrialFrames::measure(&setup);
@@ -145,7 +155,7 @@ impl ExperimentKind for LockInPlan<'_> {
             tolerance_in: self.spec.tolerance_in,
             truth: [setup.true_pose.x_in, setup.true_pose.y_in],
         };
-        Ok(self
+        let rows: Vec<TrialRow> = self
             .estimators
             .iter()
             .enumerate()
@@ -154,12 +164,24 @@ impl ExperimentKind for LockInPlan<'_> {
                 let outcome = track(&setup, &frames, est.as_ref()).ok();
                 TrialRow::new(t, &ctx, i, &self.spec.estimators[i].label, outcome.as_ref())
             })
-            .collect())
+            .collect();
+        let details = rows.iter().flat_map(|r| r.per_scan.iter().cloned()).collect();
+        Ok(UnitRows { rows, details })
     }
 
-    fn finish(&self, dir: &Path, rows: &[TrialRow]) -> Result<()> {
-        report::write_outputs(dir, self.spec, self.checks, rows)
+    fn finish(&self, dir: &Path, rows: &[TrialRow], details: &[ScanRow]) -> Result<()> {
+        let mut rows = rows.to_vec();
+        TrialRow::attach_scans(&mut rows, details);
+        report::write_outputs(dir, self.spec, self.checks, &rows)
     }
+}
+
+/// `trials.csv` and `scans.csv` of `dir`, each scan attached to its row.
+fn read_rows(dir: &Path) -> Result<Vec<TrialRow>> {
+    let mut rows: Vec<TrialRow> = table::read_rows(&dir.join("trials.csv"), &table::struct_header::<TrialRow>())?;
+    let scans: Vec<ScanRow> = table::read_rows(&dir.join("scans.csv"), &table::struct_header::<ScanRow>())?;
+    TrialRow::attach_scans(&mut rows, &scans);
+    Ok(rows)
 }
 
 /// Redraws summary, plots and report of a lock-in directory from its `trials.csv`.
@@ -168,17 +190,5 @@ pub(crate) fn redraw(spec: &LockInSpec, checks: &[Box<dyn CheckSet>], dir: &Path
     if !path.is_file() {
         anyhow::bail!("{}: no trials.csv to plot", dir.display());
     }
-    let rows: Vec<TrialRow> = table::read_rows(&path, &table::struct_header::<TrialRow>())?;
-    report::write_outputs(dir, spec, checks, &rows)
-}
-
-/// Writes the merged rows of shards into `dir` and its outputs.
-pub(crate) fn write_merged(
-    spec: &LockInSpec,
-    checks: &[Box<dyn CheckSet>],
-    dir: &Path,
-    rows: &[TrialRow],
-) -> Result<()> {
-    table::write_all(&dir.join("trials.csv"), &table::struct_header::<TrialRow>(), rows)?;
-    report::write_outputs(dir, spec, checks, rows)
+    report::write_outputs(dir, spec, checks, &read_rows(dir)?)
 }

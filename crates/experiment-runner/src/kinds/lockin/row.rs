@@ -1,9 +1,10 @@
-//! `trials.csv`: one [`TrialRow`] per trial and estimator.
+//! `trials.csv`: one [`TrialRow`] per trial and estimator; `scans.csv`: one
+//! [`ScanRow`] per trial, estimator and scan (long format).
 
 use super::sweep::TrialPoint;
-use super::trial::{locked_in, TrialOutcome};
-use crate::exec::format;
+use super::trial::{locked_in, ScanOutcome, TrialOutcome};
 use serde::{Deserialize, Serialize};
+use terrain_sim::csv_float as fmt;
 
 /// One row of `trials.csv`: a trial's axis values, the estimator, and what
 /// it found. The header is the field names, in order. `wall_ms` is the only
@@ -22,19 +23,19 @@ pub struct TrialRow {
     /// (the reference pose, by default or from `reference_trials`).
     pub pose_set: String,
     /// Assumed INS sigma, inches.
-    #[serde(serialize_with = "format::display")]
+    #[serde(with = "fmt::float")]
     pub sigma_in: f64,
     /// Offset magnitude, inches.
-    #[serde(serialize_with = "format::display")]
+    #[serde(with = "fmt::float")]
     pub offset_in: f64,
     /// Offset direction, degrees from +x toward +y.
-    #[serde(serialize_with = "format::display")]
+    #[serde(with = "fmt::float")]
     pub direction_deg: f64,
     /// Offset x component, inches.
-    #[serde(serialize_with = "format::display")]
+    #[serde(with = "fmt::float")]
     pub offset_dx_in: f64,
     /// Offset y component, inches.
-    #[serde(serialize_with = "format::display")]
+    #[serde(with = "fmt::float")]
     pub offset_dy_in: f64,
     /// Repetition within the axis point.
     pub rep: usize,
@@ -51,31 +52,31 @@ pub struct TrialRow {
     /// Frames per trial.
     pub scans: u32,
     /// True x, inches.
-    #[serde(serialize_with = "format::display")]
+    #[serde(with = "fmt::float")]
     pub true_x_in: f64,
     /// True y, inches.
-    #[serde(serialize_with = "format::display")]
+    #[serde(with = "fmt::float")]
     pub true_y_in: f64,
     /// INS x, inches.
-    #[serde(serialize_with = "format::display")]
+    #[serde(with = "fmt::float")]
     pub ins_x_in: f64,
     /// INS y, inches.
-    #[serde(serialize_with = "format::display")]
+    #[serde(with = "fmt::float")]
     pub ins_y_in: f64,
     /// Estimated x, inches.
-    #[serde(serialize_with = "format::display")]
+    #[serde(with = "fmt::float")]
     pub est_x_in: f64,
     /// Estimated y, inches.
-    #[serde(serialize_with = "format::display")]
+    #[serde(with = "fmt::float")]
     pub est_y_in: f64,
     /// Error x, inches.
-    #[serde(serialize_with = "format::display")]
+    #[serde(with = "fmt::float")]
     pub error_dx_in: f64,
     /// Error y, inches.
-    #[serde(serialize_with = "format::display")]
+    #[serde(with = "fmt::float")]
     pub error_dy_in: f64,
     /// Error norm, inches.
-    #[serde(serialize_with = "format::display")]
+    #[serde(with = "fmt::float")]
     pub error_norm_in: f64,
     /// Within the tolerance on each axis after the last scan.
     pub locked_in: bool,
@@ -86,17 +87,48 @@ pub struct TrialRow {
     /// Status of the last search (`error` when the estimator failed).
     pub status: String,
     /// Error norm after the first scan, inches.
-    #[serde(serialize_with = "format::display_opt")]
+    #[serde(with = "fmt::float::opt")]
     pub error_first_scan_in: Option<f64>,
     /// Locked in after the first scan.
     pub locked_in_first_scan: Option<bool>,
-    /// One character per scan: `1` locked in after it, `0` not.
-    pub locked_per_scan: String,
-    /// Error norms after each scan, `;`-separated, 4 decimals.
-    pub error_per_scan_in: String,
     /// Wall time of the searches, milliseconds.
-    #[serde(serialize_with = "format::fixed3")]
+    #[serde(with = "fmt::fixed3")]
     pub wall_ms: f64,
+    /// The estimate after each scan (from `scans.csv`; not a column).
+    #[serde(skip)]
+    pub per_scan: Vec<ScanRow>,
+}
+
+/// One row of `scans.csv`: a trial's estimate after one scan.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct ScanRow {
+    /// Trial index.
+    pub trial: u64,
+    /// Estimator index within the experiment.
+    pub estimator_index: usize,
+    /// Estimator label.
+    pub estimator: String,
+    /// Scan number, 1-based.
+    pub scan: u32,
+    /// Estimated x after this scan, inches.
+    #[serde(with = "fmt::float")]
+    pub est_x_in: f64,
+    /// Estimated y, inches.
+    #[serde(with = "fmt::float")]
+    pub est_y_in: f64,
+    /// Error x, inches.
+    #[serde(with = "fmt::float")]
+    pub error_dx_in: f64,
+    /// Error y, inches.
+    #[serde(with = "fmt::float")]
+    pub error_dy_in: f64,
+    /// Error norm, inches.
+    #[serde(with = "fmt::float")]
+    pub error_norm_in: f64,
+    /// Within the tolerance on each axis after this scan.
+    pub locked_in: bool,
+    /// Criterion evaluations of this scan's search.
+    pub evaluations: u64,
 }
 
 /// What the row needs to know besides the trial and the outcome.
@@ -131,18 +163,29 @@ impl TrialRow {
     ) -> TrialRow {
         let truth = ctx.truth;
         let ins = [truth[0] + t.offset[0], truth[1] + t.offset[1]];
-        let (estimate, evaluations, iterations, status, wall_s, per_scan) = match outcome {
-            Some(o) => (
-                o.estimate,
-                o.evaluations,
-                o.iterations,
-                o.status.name().to_string(),
-                o.wall_s,
-                o.error_per_scan_in.iter().copied().zip(o.locked_per_scan.iter().copied()).collect::<Vec<_>>(),
-            ),
-            None => (ins, 0, 0, "error".to_string(), 0.0, Vec::new()),
+        let (estimate, evaluations, iterations, status, wall_s, scans): (_, _, _, _, _, &[ScanOutcome]) = match outcome
+        {
+            Some(o) => (o.estimate, o.evaluations, o.iterations, o.status.name().to_string(), o.wall_s, &o.per_scan),
+            None => (ins, 0, 0, "error".to_string(), 0.0, &[]),
         };
-        let first = per_scan.first().copied();
+        let per_scan: Vec<ScanRow> = scans
+            .iter()
+            .enumerate()
+            .map(|(k, s)| ScanRow {
+                trial: t.index,
+                estimator_index: index,
+                estimator: label.to_string(),
+                scan: k as u32 + 1,
+                est_x_in: s.estimate[0],
+                est_y_in: s.estimate[1],
+                error_dx_in: s.error_in[0],
+                error_dy_in: s.error_in[1],
+                error_norm_in: s.error_in[0].hypot(s.error_in[1]),
+                locked_in: s.locked_in,
+                evaluations: s.evaluations,
+            })
+            .collect();
+        let first = per_scan.first().map(|s| (s.error_norm_in, s.locked_in));
         let err = [estimate[0] - truth[0], estimate[1] - truth[1]];
         TrialRow {
             trial: t.index,
@@ -177,19 +220,29 @@ impl TrialRow {
             status,
             error_first_scan_in: first.map(|f| f.0),
             locked_in_first_scan: first.map(|f| f.1),
-            locked_per_scan: per_scan.iter().map(|p| if p.1 { '1' } else { '0' }).collect(),
-            error_per_scan_in: per_scan.iter().map(|p| format!("{:.4}", p.0)).collect::<Vec<_>>().join(";"),
             wall_ms: wall_s * 1e3,
+            per_scan,
         }
     }
 
     /// Whether the estimate was locked in after scan `k` (1-based).
     pub fn locked_after(&self, k: usize) -> bool {
-        self.locked_per_scan.as_bytes().get(k.wrapping_sub(1)) == Some(&b'1')
+        self.per_scan.get(k.wrapping_sub(1)).is_some_and(|s| s.locked_in)
     }
 
     /// The error norm after scan `k` (1-based), NaN when there is none.
     pub fn error_after(&self, k: usize) -> f64 {
-        self.error_per_scan_in.split(';').nth(k.wrapping_sub(1)).and_then(|e| e.parse::<f64>().ok()).unwrap_or(f64::NAN)
+        self.per_scan.get(k.wrapping_sub(1)).map_or(f64::NAN, |s| s.error_norm_in)
+    }
+
+    /// Fills [`per_scan`](Self::per_scan) of `rows` from `scans` (both sorted, as the tables are).
+    pub fn attach_scans(rows: &mut [TrialRow], scans: &[ScanRow]) {
+        let mut by: std::collections::HashMap<(u64, usize), Vec<ScanRow>> = std::collections::HashMap::new();
+        for s in scans {
+            by.entry((s.trial, s.estimator_index)).or_default().push(s.clone());
+        }
+        for r in rows {
+            r.per_scan = by.remove(&(r.trial, r.estimator_index)).unwrap_or_default();
+        }
     }
 }

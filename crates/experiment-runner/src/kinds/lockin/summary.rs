@@ -2,13 +2,13 @@
 //! Wilson 95% interval, median and 90th-percentile error, median evaluations.
 
 use super::row::TrialRow;
-use crate::exec::format;
 use crate::sinks::stats::{quantile, wilson};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
+use terrain_sim::csv_float as fmt;
 
 /// One line of the summary.
-#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct SummaryRow {
     /// Estimator index (experiment order).
     pub estimator_index: usize,
@@ -17,38 +17,38 @@ pub struct SummaryRow {
     /// Terrain.
     pub terrain: String,
     /// Sigma, inches.
-    #[serde(serialize_with = "format::display")]
+    #[serde(with = "fmt::float")]
     pub sigma_in: f64,
     /// Offset magnitude, inches.
-    #[serde(serialize_with = "format::display")]
+    #[serde(with = "fmt::float")]
     pub offset_in: f64,
     /// Offset x component for `[dx, dy]` offsets.
-    #[serde(serialize_with = "format::display_opt")]
+    #[serde(with = "fmt::float::opt")]
     pub offset_dx_in: Option<f64>,
     /// Offset y component for `[dx, dy]` offsets.
-    #[serde(serialize_with = "format::display_opt")]
+    #[serde(with = "fmt::float::opt")]
     pub offset_dy_in: Option<f64>,
     /// Trials.
     pub trials: u64,
     /// Locked-in trials.
     pub locked_in: u64,
     /// Lock-in rate.
-    #[serde(serialize_with = "format::fixed6")]
+    #[serde(with = "fmt::fixed6")]
     pub lock_rate: f64,
     /// Lower end of the Wilson 95% interval of the rate.
-    #[serde(serialize_with = "format::fixed6")]
+    #[serde(with = "fmt::fixed6")]
     pub wilson_lo: f64,
     /// Upper end of the Wilson 95% interval.
-    #[serde(serialize_with = "format::fixed6")]
+    #[serde(with = "fmt::fixed6")]
     pub wilson_hi: f64,
     /// Median error norm, inches.
-    #[serde(serialize_with = "format::fixed6")]
+    #[serde(with = "fmt::fixed6")]
     pub median_error_in: f64,
     /// 90th-percentile error norm, inches.
-    #[serde(serialize_with = "format::fixed6")]
+    #[serde(with = "fmt::fixed6")]
     pub p90_error_in: f64,
     /// Median evaluations.
-    #[serde(serialize_with = "format::display")]
+    #[serde(with = "fmt::float")]
     pub median_evaluations: f64,
 }
 

@@ -86,10 +86,8 @@ pub struct TrialOutcome {
     pub error_norm_in: f64,
     /// Whether the error is within the tolerance on each axis ([`locked_in`]).
     pub locked_in: bool,
-    /// Error norm after each scan.
-    pub error_per_scan_in: Vec<f64>,
-    /// Whether the estimate was locked in after each scan.
-    pub locked_per_scan: Vec<bool>,
+    /// The estimate after each scan, with that scan's evaluations.
+    pub per_scan: Vec<ScanOutcome>,
     /// Criterion evaluations over all scans.
     pub evaluations: u64,
     /// Iterations over all scans.
@@ -100,6 +98,19 @@ pub struct TrialOutcome {
     pub trajectory: Vec<TrajectoryPoint>,
     /// Wall time of the searches, seconds.
     pub wall_s: f64,
+}
+
+/// The estimate after one scan of a trial.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct ScanOutcome {
+    /// The estimate `[x, y]`.
+    pub estimate: [f64; 2],
+    /// Estimate minus truth.
+    pub error_in: [f64; 2],
+    /// Whether the error is within the tolerance on each axis.
+    pub locked_in: bool,
+    /// Criterion evaluations of this scan's search.
+    pub evaluations: u64,
 }
 
 /// Runs one estimator over a trial's frames, as a tracker started at the
@@ -116,8 +127,7 @@ pub fn track(
     let (mut evaluations, mut iterations) = (0, 0);
     let mut status = Status::Converged;
     let mut trajectory = Vec::new();
-    let mut error_per_scan_in = Vec::with_capacity(frames.frames.len());
-    let mut locked_per_scan = Vec::with_capacity(frames.frames.len());
+    let mut per_scan = Vec::with_capacity(frames.frames.len());
     for (k, measured) in frames.frames.iter().enumerate() {
         let criterion =
             setup.criterion.build(setup.map, &frames.prepared, measured, setup.true_pose.z_in, setup.dropouts);
@@ -130,11 +140,16 @@ pub fn track(
         evaluations += est.evaluations;
         iterations += est.iterations;
         status = est.status;
+        let scan_evaluations = est.evaluations;
         trajectory.extend(est.trajectory);
         let p = tracker.position();
         let error = [p[0] - truth[0], p[1] - truth[1]];
-        error_per_scan_in.push(error[0].hypot(error[1]));
-        locked_per_scan.push(locked_in(error, setup.tolerance_in));
+        per_scan.push(ScanOutcome {
+            estimate: p,
+            error_in: error,
+            locked_in: locked_in(error, setup.tolerance_in),
+            evaluations: scan_evaluations,
+        });
     }
     let estimate = tracker.position();
     let error_in = [estimate[0] - truth[0], estimate[1] - truth[1]];
@@ -145,8 +160,7 @@ pub fn track(
         error_in,
         error_norm_in: error_in[0].hypot(error_in[1]),
         locked_in: locked_in(error_in, setup.tolerance_in),
-        error_per_scan_in,
-        locked_per_scan,
+        per_scan,
         evaluations,
         iterations,
         status,

@@ -1,20 +1,23 @@
 //! The files of a mapping directory: `runs.csv` ([`RunRow`]: every run,
-//! one row per scan), and the first run's walker files (`cells.csv`,
+//! one row per scan), `cell_errors.csv` ([`CellRow`]: every run, scan and
+//! tracked cell), and the first run's walker files (`cells.csv`,
 //! `scans.csv`, `map.csv`, `summary.json`).
 
 use super::walker::{MappingRun, MappingSetup};
-use crate::exec::format;
 use crate::exec::output::write_atomic;
 use anyhow::{anyhow, Context, Result};
 use elevation_map::{ErrorStats, WalkerResult};
 use serde::{Deserialize, Deserializer, Serialize};
 use std::path::Path;
+use terrain_sim::csv_float as fmt;
 
-/// The fixed columns of a row of `runs.csv`: one walker run after one scan.
-/// `true_x_in`, `true_y_in` are the run's starting true position;
-/// `raw_sd_in` and `raw_mean_in` are over all scans of the run.
+/// A row of `runs.csv`: one walker run after one scan. `true_x_in`,
+/// `true_y_in` are the run's starting true position; `raw_sd_in` and
+/// `raw_mean_in` are over all scans of the run.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct RunFields {
+pub struct RunRow {
+    /// Run index (the experiment's order).
+    pub run: u64,
     /// The run's noise seed.
     pub run_seed: u64,
     /// `reference` (the experiment's `pose`) or `sampled`.
@@ -24,67 +27,102 @@ pub struct RunFields {
     /// Repeat at the pose.
     pub repeat: usize,
     /// Starting true x, inches.
-    #[serde(serialize_with = "format::display")]
+    #[serde(with = "fmt::float")]
     pub true_x_in: f64,
     /// Starting true y, inches.
-    #[serde(serialize_with = "format::display")]
+    #[serde(with = "fmt::float")]
     pub true_y_in: f64,
     /// Scan number, 1-based.
     pub scan: usize,
     /// Believed minus true x after this scan, inches.
-    #[serde(serialize_with = "format::fixed6")]
+    #[serde(with = "fmt::fixed6")]
     pub believed_dx_in: f64,
     /// Believed minus true y, inches.
-    #[serde(serialize_with = "format::fixed6")]
+    #[serde(with = "fmt::fixed6")]
     pub believed_dy_in: f64,
     /// Norm of the believed position's error, inches.
-    #[serde(serialize_with = "format::fixed6")]
+    #[serde(with = "fmt::fixed6")]
     pub position_error_in: f64,
     /// Observed cells of the map.
     pub map_cells: usize,
     /// Mean error of the map over observed cells, inches.
-    #[serde(serialize_with = "format::fixed6")]
+    #[serde(with = "fmt::fixed6")]
     pub map_bias_in: f64,
     /// Rms error of the map, inches.
-    #[serde(serialize_with = "format::fixed6")]
+    #[serde(with = "fmt::fixed6")]
     pub map_rms_in: f64,
     /// Raw altitude scatter over all scans of the run, inches.
-    #[serde(serialize_with = "format::fixed6")]
+    #[serde(with = "fmt::fixed6")]
     pub raw_sd_in: f64,
     /// Raw altitude mean error over all scans of the run, inches.
-    #[serde(serialize_with = "format::fixed6")]
+    #[serde(with = "fmt::fixed6")]
     pub raw_mean_in: f64,
+    /// The tracked cells' filtered errors after this scan, in the order of
+    /// the experiment's `cells` (from `cell_errors.csv`; not a column).
+    #[serde(skip)]
+    pub cells: Vec<Option<f64>>,
 }
 
-/// A tracked cell's filtered error in a row of `runs.csv` (six decimals; empty while unobserved).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
-pub struct CellError(#[serde(serialize_with = "format::fixed6_opt")] pub Option<f64>);
-
-/// A row of `runs.csv`: the fixed columns, then one `error_<cell>_in`
-/// column per tracked cell, in the order of `cells`.
+/// A row of `cell_errors.csv`: a tracked cell's filtered error after one scan of one run.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct RunRow(pub RunFields, pub Vec<CellError>);
-
-/// The `runs.csv` column of a tracked cell's error (`beam61` -> `error_beam61_in`).
-pub fn cell_column(label: &str) -> String {
-    format!("error_{}_in", label.replace(':', "_"))
-}
-
-/// The header of `runs.csv` for tracked cells labelled `cells` (`beam61`, `3:4`).
-pub fn runs_header(cells: &[String]) -> Vec<String> {
-    let mut h = crate::exec::table::struct_header::<RunFields>();
-    h.extend(cells.iter().map(|c| cell_column(c)));
-    h
+pub struct CellRow {
+    /// Run index.
+    pub run: u64,
+    /// Scan number, 1-based.
+    pub scan: usize,
+    /// Index of the cell in the experiment's `cells`.
+    pub cell_index: usize,
+    /// The cell's label (`beam61`, `3:4`).
+    pub cell: String,
+    /// Filtered minus true altitude, inches; empty while unobserved.
+    #[serde(with = "fmt::fixed6::opt")]
+    pub error_in: Option<f64>,
 }
 
 impl RunRow {
-    /// A run's rows, one per scan.
-    pub fn of_run(run: &MappingRun, r: &WalkerResult) -> Vec<RunRow> {
-        r.scans
+    /// Fills [`cells`](Self::cells) of `rows` from `cells` rows, for `n` tracked cells.
+    pub fn attach_cells(rows: &mut [RunRow], cells: &[CellRow], n: usize) {
+        let mut by: std::collections::HashMap<(u64, usize), Vec<Option<f64>>> = std::collections::HashMap::new();
+        for c in cells {
+            let v = by.entry((c.run, c.scan)).or_insert_with(|| vec![None; n]);
+            if c.cell_index < n {
+                v[c.cell_index] = c.error_in;
+            }
+        }
+        for r in rows {
+            r.cells = by.remove(&(r.run, r.scan)).unwrap_or_else(|| vec![None; n]);
+        }
+    }
+
+    /// A run's rows, one per scan, with its cell rows.
+    pub fn of_run(index: u64, run: &MappingRun, r: &WalkerResult) -> (Vec<RunRow>, Vec<CellRow>) {
+        let mut cell_rows = Vec::new();
+        let rows = r
+            .scans
             .iter()
             .map(|s| {
                 let (dx, dy) = (s.believed_pose.x_in - s.true_pose.x_in, s.believed_pose.y_in - s.true_pose.y_in);
-                let fields = RunFields {
+                let cells: Vec<Option<f64>> = r
+                    .tracked
+                    .iter()
+                    .map(|t| {
+                        r.samples
+                            .iter()
+                            .find(|x| x.scan == s.scan && x.cell == t.cell)
+                            .and_then(|x| x.filtered_altitude_in.map(|f| f - x.true_altitude_in))
+                    })
+                    .collect();
+                for (i, (t, e)) in r.tracked.iter().zip(&cells).enumerate() {
+                    cell_rows.push(CellRow {
+                        run: index,
+                        scan: s.scan,
+                        cell_index: i,
+                        cell: t.cell.clone(),
+                        error_in: *e,
+                    });
+                }
+                RunRow {
+                    run: index,
                     run_seed: run.seed,
                     pose_set: run.pose_set.to_string(),
                     pose_index: run.pose_index,
@@ -100,22 +138,11 @@ impl RunRow {
                     map_rms_in: s.map_error.rms_in,
                     raw_sd_in: r.raw_scatter.std_in,
                     raw_mean_in: r.raw_scatter.mean_in,
-                };
-                let cells = r
-                    .tracked
-                    .iter()
-                    .map(|t| {
-                        CellError(
-                            r.samples
-                                .iter()
-                                .find(|x| x.scan == s.scan && x.cell == t.cell)
-                                .and_then(|x| x.filtered_altitude_in.map(|f| f - x.true_altitude_in)),
-                        )
-                    })
-                    .collect();
-                RunRow(fields, cells)
+                    cells,
+                }
             })
-            .collect()
+            .collect();
+        (rows, cell_rows)
     }
 }
 

@@ -9,8 +9,8 @@ mod report;
 mod spec;
 mod walker;
 
-pub use files::{cell_column, CellError, RunFields, RunRow};
-pub(crate) use files::{runs_header, write_walker_files};
+pub(crate) use files::write_walker_files;
+pub use files::{CellRow, RunRow};
 pub(crate) use report::mapping_report;
 pub(crate) use spec::MappingFile;
 pub use spec::{CorrectionSpec, ExpectedSpec, MappingSpec};
@@ -18,7 +18,7 @@ pub(crate) use walker::{mapping_runs, MappingRun, MappingSetup};
 
 use super::checks::{CheckSet, Results};
 use crate::exec::output::write_atomic;
-use crate::exec::{table, ExperimentKind};
+use crate::exec::{table, ExperimentKind, UnitRows};
 use anyhow::Result;
 use std::path::Path;
 
@@ -28,7 +28,6 @@ pub(crate) struct MappingPlan<'a> {
     checks: &'a [Box<dyn CheckSet>],
     setup: MappingSetup,
     runs: Vec<MappingRun>,
-    cells: Vec<String>,
 }
 
 impl<'a> MappingPlan<'a> {
@@ -36,20 +35,28 @@ impl<'a> MappingPlan<'a> {
     pub(crate) fn new(spec: &'a MappingSpec, checks: &'a [Box<dyn CheckSet>]) -> Result<Self> {
         let setup = MappingSetup::from_spec(spec)?;
         let runs = mapping_runs(spec, &setup)?;
-        let cells = spec.tracked().iter().map(ToString::to_string).collect();
-        Ok(MappingPlan { spec, checks, setup, runs, cells })
+        Ok(MappingPlan { spec, checks, setup, runs })
     }
 }
 
 impl ExperimentKind for MappingPlan<'_> {
     type Row = RunRow;
+    type Detail = CellRow;
 
     fn table(&self) -> &'static str {
         "runs.csv"
     }
 
     fn header(&self) -> Vec<String> {
-        runs_header(&self.cells)
+        table::struct_header::<RunRow>()
+    }
+
+    fn detail(&self) -> Option<(&'static str, Vec<String>)> {
+        Some(("cell_errors.csv", table::struct_header::<CellRow>()))
+    }
+
+    fn detail_key(&self, c: &CellRow) -> (u64, usize) {
+        (c.run, c.scan * (self.spec.cells.len() + 1) + c.cell_index)
     }
 
     fn unit_name(&self) -> &'static str {
@@ -65,18 +72,19 @@ impl ExperimentKind for MappingPlan<'_> {
     }
 
     fn row_key(&self, row: &RunRow) -> (u64, usize) {
-        let f = &row.0;
-        let set_start = if f.pose_set == "reference" { 0 } else { self.spec.repeats };
-        ((set_start + f.pose_index * self.spec.repeats + f.repeat) as u64, f.scan.saturating_sub(1))
+        (row.run, row.scan.saturating_sub(1))
     }
 
-    fn run_unit(&self, index: u64) -> Result<Vec<RunRow>> {
+    fn run_unit(&self, index: u64) -> Result<UnitRows<RunRow, CellRow>> {
         let run = &self.runs[index as usize];
-        Ok(RunRow::of_run(run, &self.setup.run_at(run.pose, run.seed)?))
+        let (rows, details) = RunRow::of_run(index, run, &self.setup.run_at(run.pose, run.seed)?);
+        Ok(UnitRows { rows, details })
     }
 
-    fn finish(&self, dir: &Path, rows: &[RunRow]) -> Result<()> {
-        write_outputs(dir, self.spec, self.checks, &self.setup, rows)
+    fn finish(&self, dir: &Path, rows: &[RunRow], details: &[CellRow]) -> Result<()> {
+        let mut rows = rows.to_vec();
+        RunRow::attach_cells(&mut rows, details, self.spec.cells.len());
+        write_outputs(dir, self.spec, self.checks, &self.setup, &rows)
     }
 }
 
@@ -100,7 +108,7 @@ fn write_report(
     truth: &terrain_sim::Terrain,
     rows: &[RunRow],
 ) -> Result<()> {
-    let several = rows.iter().any(|r| r.0.scan == 1 && !(r.0.pose_set == "reference" && r.0.repeat == 0));
+    let several = rows.iter().any(|r| r.run > 0);
     let mut checked = String::new();
     for check in checks {
         checked += &check.evaluate(dir, Results::Mapping { spec, runs: rows })?;
@@ -115,19 +123,8 @@ fn write_report(
 /// Redraws the pictures and report of a mapping directory from its files.
 pub(crate) fn redraw(spec: &MappingSpec, checks: &[Box<dyn CheckSet>], dir: &Path) -> Result<()> {
     let truth = spec.terrain.value.build()?;
-    let cells: Vec<String> = spec.tracked().iter().map(ToString::to_string).collect();
-    let rows: Vec<RunRow> = table::read_rows(&dir.join("runs.csv"), &runs_header(&cells))?;
+    let mut rows: Vec<RunRow> = table::read_rows(&dir.join("runs.csv"), &table::struct_header::<RunRow>())?;
+    let cells: Vec<CellRow> = table::read_rows(&dir.join("cell_errors.csv"), &table::struct_header::<CellRow>())?;
+    RunRow::attach_cells(&mut rows, &cells, spec.cells.len());
     write_report(dir, spec, checks, &truth, &rows)
-}
-
-/// Writes the merged rows of shards into `dir` and its outputs.
-pub(crate) fn write_merged(
-    spec: &MappingSpec,
-    checks: &[Box<dyn CheckSet>],
-    dir: &Path,
-    rows: &[RunRow],
-) -> Result<()> {
-    let plan = MappingPlan::new(spec, checks)?;
-    table::write_all(&dir.join("runs.csv"), &plan.header(), rows)?;
-    plan.finish(dir, rows)
 }

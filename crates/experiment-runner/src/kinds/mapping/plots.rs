@@ -4,49 +4,25 @@
 
 use anyhow::{Context, Result};
 use driftlock_plots::{palette, ColorMap, HeatMap, LegendPosition, LineChart, Marker, PanelGrid, RefLine, Series};
+use elevation_map::{MapCsvRow, TrackedSample};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use terrain_sim::Terrain;
 
-/// One row of `cells.csv`.
-struct CellSample {
-    scan: f64,
-    cell: String,
-    filtered: Option<f64>,
-    variance: Option<f64>,
-    truth: f64,
-    raw: Option<f64>,
-}
-
-fn read_cells(path: &Path) -> Result<Vec<CellSample>> {
+/// A walker file's rows, typed (`cells.csv`: [`TrackedSample`], `map.csv`: [`MapCsvRow`]).
+fn read<R: serde::de::DeserializeOwned>(path: &Path) -> Result<Vec<R>> {
     let mut r = csv::Reader::from_path(path).with_context(|| format!("cannot read {}", path.display()))?;
-    let opt = |s: &str| s.parse::<f64>().ok();
-    let mut out = Vec::new();
-    for rec in r.records() {
-        let rec = rec.with_context(|| format!("{}: bad row", path.display()))?;
-        out.push(CellSample {
-            scan: opt(&rec[0]).unwrap_or(f64::NAN),
-            cell: rec[1].to_string(),
-            filtered: opt(&rec[4]),
-            variance: opt(&rec[5]),
-            truth: opt(&rec[6]).unwrap_or(f64::NAN),
-            raw: opt(&rec[7]),
-        });
-    }
-    Ok(out)
+    r.deserialize().map(|rec| rec.with_context(|| format!("{}: bad row", path.display()))).collect()
 }
 
 /// `map.csv` as dense altitude and variance grids (`NaN` where unobserved).
 fn read_map(path: &Path, rows: usize, cols: usize) -> Result<(Vec<f64>, Vec<f64>)> {
     let mut alt = vec![f64::NAN; rows * cols];
     let mut var = vec![f64::NAN; rows * cols];
-    let mut r = csv::Reader::from_path(path).with_context(|| format!("cannot read {}", path.display()))?;
-    for rec in r.records() {
-        let rec = rec.with_context(|| format!("{}: bad row", path.display()))?;
-        let (row, col): (usize, usize) = (rec[0].parse()?, rec[1].parse()?);
-        if row < rows && col < cols {
-            alt[row * cols + col] = rec[2].parse()?;
-            var[row * cols + col] = rec[3].parse()?;
+    for c in read::<MapCsvRow>(path)? {
+        if c.row < rows && c.col < cols {
+            alt[c.row * cols + c.col] = c.altitude_in;
+            var[c.row * cols + c.col] = c.variance_in2;
         }
     }
     Ok((alt, var))
@@ -55,8 +31,8 @@ fn read_map(path: &Path, rows: usize, cols: usize) -> Result<(Vec<f64>, Vec<f64>
 /// Draws `cells.png/svg`, `map_error.png/svg` and `map_std.png/svg` into
 /// `dir` from its `cells.csv` and `map.csv`; returns (file, caption) pairs.
 pub fn draw_walker_plots(dir: &Path, truth: &Terrain, subtitle: &str) -> Result<Vec<(PathBuf, String)>> {
-    let samples = read_cells(&dir.join("cells.csv"))?;
-    let mut by_cell: BTreeMap<usize, (String, Vec<&CellSample>)> = BTreeMap::new();
+    let samples: Vec<TrackedSample> = read(&dir.join("cells.csv"))?;
+    let mut by_cell: BTreeMap<usize, (String, Vec<&TrackedSample>)> = BTreeMap::new();
     let mut order: Vec<String> = Vec::new();
     for s in &samples {
         if !order.contains(&s.cell) {
@@ -70,13 +46,18 @@ pub fn draw_walker_plots(dir: &Path, truth: &Terrain, subtitle: &str) -> Result<
         let panels: Vec<LineChart> = by_cell
             .values()
             .map(|(cell, rows)| {
-                let filtered: Vec<(f64, f64)> = rows.iter().filter_map(|r| r.filtered.map(|f| (r.scan, f))).collect();
-                let sd: Vec<f64> =
-                    rows.iter().filter(|r| r.filtered.is_some()).map(|r| r.variance.unwrap_or(0.0).sqrt()).collect();
+                let filtered: Vec<(f64, f64)> =
+                    rows.iter().filter_map(|r| r.filtered_altitude_in.map(|f| (r.scan as f64, f))).collect();
+                let sd: Vec<f64> = rows
+                    .iter()
+                    .filter(|r| r.filtered_altitude_in.is_some())
+                    .map(|r| r.variance_in2.unwrap_or(0.0).sqrt())
+                    .collect();
                 let lo = filtered.iter().zip(&sd).map(|((_, f), s)| f - s).collect();
                 let hi = filtered.iter().zip(&sd).map(|((_, f), s)| f + s).collect();
-                let raw: Vec<(f64, f64)> = rows.iter().filter_map(|r| r.raw.map(|v| (r.scan, v))).collect();
-                let truth_alt = rows.first().map_or(f64::NAN, |r| r.truth);
+                let raw: Vec<(f64, f64)> =
+                    rows.iter().filter_map(|r| r.raw_altitude_in.map(|v| (r.scan as f64, v))).collect();
+                let truth_alt = rows.first().map_or(f64::NAN, |r| r.true_altitude_in);
                 let label = cell.replace("beam", "beam ");
                 let mut chart = LineChart::new(format!("cell of {label}"))
                     .x_label("scan")

@@ -110,10 +110,10 @@ pub fn mapping_report(
         report.split_once("\n\n").map_or((report.clone(), String::new()), |(h, r)| (h.to_string(), r.to_string()));
     let mut out = format!("{head}\n\n");
     let sets: Vec<&str> =
-        ["reference", "sampled"].into_iter().filter(|s| runs.iter().any(|r| r.0.pose_set == *s)).collect();
-    let n_runs = |set: &str| runs.iter().filter(|r| r.0.pose_set == set && r.0.scan == 1).count();
+        ["reference", "sampled"].into_iter().filter(|s| runs.iter().any(|r| r.pose_set == *s)).collect();
+    let n_runs = |set: &str| runs.iter().filter(|r| r.pose_set == set && r.scan == 1).count();
     let sampled_poses =
-        runs.iter().filter(|r| r.0.pose_set == "sampled").map(|r| r.0.pose_index).collect::<BTreeSet<_>>().len();
+        runs.iter().filter(|r| r.pose_set == "sampled").map(|r| r.pose_index).collect::<BTreeSet<_>>().len();
     let _ = writeln!(
         out,
         "{} walker runs: {}. Each run has its own noise seed; figures below the statistics are from the first run (the reference pose, repeat 0).\n",
@@ -139,20 +139,20 @@ fn runs_statistics(runs: &[RunRow], cells: &[String], scans: u32, sets: &[&str])
     type Get = Box<dyn Fn(&RunRow) -> Option<f64>>;
     // Cells in the order of their column names, as the table has always listed them.
     let mut by_name: Vec<(usize, String)> =
-        cells.iter().enumerate().map(|(i, c)| (i, super::files::cell_column(c))).collect();
+        cells.iter().enumerate().map(|(i, c)| (i, format!("error_{}_in", c.replace(':', "_")))).collect();
     by_name.sort_by(|a, b| a.1.cmp(&b.1));
     let mut metrics: Vec<(String, Get)> = by_name
         .into_iter()
         .map(|(i, col)| {
             let label = format!("filtered error, {}", col.trim_start_matches("error_").trim_end_matches("_in"));
-            let get: Get = Box::new(move |r: &RunRow| r.1.get(i).and_then(|c| c.0));
+            let get: Get = Box::new(move |r: &RunRow| r.cells.get(i).copied().flatten());
             (label, get)
         })
         .collect();
-    metrics.push(("raw altitude scatter (sd over all scans)".into(), Box::new(|r: &RunRow| Some(r.0.raw_sd_in))));
-    metrics.push(("map bias (mean error)".into(), Box::new(|r: &RunRow| Some(r.0.map_bias_in))));
-    metrics.push(("map rms error".into(), Box::new(|r: &RunRow| Some(r.0.map_rms_in))));
-    metrics.push(("believed position error".into(), Box::new(|r: &RunRow| Some(r.0.position_error_in))));
+    metrics.push(("raw altitude scatter (sd over all scans)".into(), Box::new(|r: &RunRow| Some(r.raw_sd_in))));
+    metrics.push(("map bias (mean error)".into(), Box::new(|r: &RunRow| Some(r.map_bias_in))));
+    metrics.push(("map rms error".into(), Box::new(|r: &RunRow| Some(r.map_rms_in))));
+    metrics.push(("believed position error".into(), Box::new(|r: &RunRow| Some(r.position_error_in))));
     let mut s = format!("## Over runs, after scan {scans}\n\n| quantity (in) |");
     for set in sets {
         let _ = write!(s, " {set} poses: mean [95% CI] | mean abs |");
@@ -164,7 +164,7 @@ fn runs_statistics(runs: &[RunRow], cells: &[String], scans: u32, sets: &[&str])
         let _ = write!(s, "| {label} |");
         for set in sets {
             let v: Vec<f64> =
-                runs.iter().filter(|r| r.0.pose_set == *set && r.0.scan == scans as usize).filter_map(get).collect();
+                runs.iter().filter(|r| r.pose_set == *set && r.scan == scans as usize).filter_map(get).collect();
             let (m, (lo, hi)) = mean_t(&v);
             let abs = mean_t(&v.iter().map(|x| x.abs()).collect::<Vec<_>>()).0;
             if lo.is_nan() {
