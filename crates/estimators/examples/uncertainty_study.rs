@@ -159,7 +159,13 @@ fn main() {
                     for (k, e) in [&ex, &tg, &pm, &pf].into_iter().enumerate() {
                         locks[k] += usize::from(locked(error(e, &t)));
                     }
-                    if locked(error(&pm, &t)) {
+                    if std::env::var("STUDY_VERBOSE").is_ok() && !locked(error(&pm, &t)) {
+                    eprintln!(
+                        "{} sigma {sigma} pose ({}, {}) offset {:?}: exhaustive {:?} pm {:?} pm consistency {:?} multimodality {:?} degenerate {}",
+                        kind.name(), t.pose.x_in, t.pose.y_in, t.offset, error(&ex, &t), error(&pm, &t), pm.consistency, pm.multimodality, pm.is_degenerate()
+                    );
+                }
+                if locked(error(&pm, &t)) {
                         suspect_locked += usize::from(pm.suspect);
                     } else {
                         unlocked += 1;

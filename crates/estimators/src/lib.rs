@@ -58,6 +58,7 @@ pub mod exhaustive;
 pub mod filters;
 pub mod gradient;
 pub mod grid;
+mod heading;
 pub mod registry;
 mod search;
 pub mod uncertainty;

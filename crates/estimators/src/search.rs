@@ -9,6 +9,8 @@ use crate::uncertainty::{assess, Checks};
 pub(crate) struct Search<'a> {
     criterion: &'a dyn Criterion,
     evaluations_before: u64,
+    /// Evaluations made on other criteria (e.g. rebuilt for another heading).
+    elsewhere: u64,
     trajectory: Vec<TrajectoryPoint>,
 }
 
@@ -20,6 +22,7 @@ impl<'a> Search<'a> {
         let mut search = Search {
             criterion: input.criterion,
             evaluations_before: input.criterion.evaluations(),
+            elsewhere: 0,
             trajectory: Vec::new(),
         };
         let phi = search.phi(input.start);
@@ -39,6 +42,11 @@ impl<'a> Search<'a> {
     /// The criterion being minimised.
     pub(crate) fn criterion(&self) -> &'a dyn Criterion {
         self.criterion
+    }
+
+    /// Counts `n` evaluations made on another criterion of the same frame.
+    pub(crate) fn add_evaluations(&mut self, n: u64) {
+        self.elsewhere += n;
     }
 
     /// Appends an accepted point.
@@ -79,7 +87,7 @@ impl<'a> Search<'a> {
     /// The estimate without the checks (for estimators that make their own).
     pub(crate) fn finish_unchecked(self, position: [f64; 2], phi: f64, iterations: u64, status: Status) -> Estimate {
         let status = if phi.is_finite() { status } else { Status::LeftMap };
-        let evaluations = self.criterion.evaluations() - self.evaluations_before;
+        let evaluations = self.criterion.evaluations() - self.evaluations_before + self.elsewhere;
         Estimate::new(position, phi, evaluations, iterations, status, self.trajectory)
     }
 }

@@ -414,7 +414,7 @@ where
 }
 
 /// The estimate's status from argmin's termination reason.
-fn status_of(reason: Option<&TerminationReason>) -> Status {
+pub(crate) fn status_of(reason: Option<&TerminationReason>) -> Status {
     match reason {
         Some(TerminationReason::MaxItersReached) => Status::IterationLimit,
         Some(TerminationReason::SolverConverged | TerminationReason::TargetCostReached) => Status::Converged,
@@ -454,7 +454,7 @@ fn finish(
 }
 
 /// A solver error as the status of the search it ended.
-fn status_of_error(error: &Error) -> Status {
+pub(crate) fn status_of_error(error: &Error) -> Status {
     let text = error.to_string().to_lowercase();
     if text.contains("inverse") || text.contains("invert") || text.contains("singular") {
         Status::SingularFit

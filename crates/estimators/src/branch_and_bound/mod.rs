@@ -4,13 +4,17 @@
 mod bound;
 
 use crate::core::{
-    Criterion, Estimate, Estimator, EstimatorError, EstimatorParams, ParamError, ResidualKind, SearchInput, Status,
+    Criterion, Estimate, Estimator, EstimatorError, EstimatorParams, HeadingEstimate, ParamError, ResidualKind,
+    SearchInput, Status,
 };
+use crate::heading::{heading_frame, heading_lattice};
 use crate::search::{in_range, positive, Search};
+use crate::uncertainty::{assess, Checks};
 use bound::HeightBound;
 use serde::{Deserialize, Serialize};
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
+use terrain_sim::PreparedScan;
 
 /// Parameters of [`BranchAndBound`]: the same window and lattices as
 /// [`ExhaustiveParams`](crate::ExhaustiveParams).
@@ -28,11 +32,23 @@ pub struct BranchAndBoundParams {
     /// Most window points; a wider window is sampled more coarsely so that
     /// it fits (default 250000).
     pub max_points: u64,
+    /// With a heading search: headings within +- this many INS heading
+    /// sigmas of the INS heading (default 3).
+    pub heading_window_scale: f64,
+    /// ... every this many degrees (default 0.25).
+    pub heading_resolution_deg: f64,
 }
 
 impl Default for BranchAndBoundParams {
     fn default() -> Self {
-        BranchAndBoundParams { window_scale: 3.0, resolution_in: 1.0, refine_in: 0.25, max_points: 250_000 }
+        BranchAndBoundParams {
+            window_scale: 3.0,
+            resolution_in: 1.0,
+            refine_in: 0.25,
+            max_points: 250_000,
+            heading_window_scale: 3.0,
+            heading_resolution_deg: 0.25,
+        }
     }
 }
 
@@ -42,6 +58,7 @@ impl EstimatorParams for BranchAndBoundParams {
         "exhaustive's optimum (same +-window_scale sigma window, resolution_in lattice, refine_in refinement) by best-first branch and bound with min/max-pyramid lower bounds on the height criterion; on range, where no cheap admissible bound exists, every lattice point";
     const BOWL_TOLERANCE_IN: Option<f64> = Some(0.2);
     const IN_ALL: bool = false;
+    const HEADING: bool = true;
     type Estimator = BranchAndBound;
 
     fn check(&self) -> Result<BranchAndBound, ParamError> {
@@ -56,6 +73,8 @@ impl EstimatorParams for BranchAndBoundParams {
             ));
         }
         in_range(Self::NAME, "max_points", self.max_points, 9, 100_000_000)?;
+        positive(Self::NAME, "heading_window_scale", self.heading_window_scale)?;
+        positive(Self::NAME, "heading_resolution_deg", self.heading_resolution_deg)?;
         Ok(BranchAndBound { params: self.clone() })
     }
 }
@@ -97,8 +116,19 @@ impl EstimatorParams for BranchAndBoundParams {
 /// hold for it. There, and for a criterion without a frame, every lattice
 /// point is evaluated, as `exhaustive` does.
 ///
-/// Evaluations: the points evaluated; `iterations`: the nodes bounded (a
-/// bound costs about one evaluation of work).
+/// With a heading search (the criterion's frame carries a
+/// [`HeadingFrame`](crate::HeadingFrame) with `sigma_deg > 0`), heading is an
+/// outer loop over rotated scans, as in Cartographer: the window lattice is
+/// searched at the INS heading, then at the offsets `-d, +d, -2d, ...`
+/// (`d = heading_resolution_deg`, out to `heading_window_scale` sigmas),
+/// each with the best so far as the incumbent, so that most headings are
+/// pruned near the root; ties go to the earlier heading after the point
+/// nearer the start. The refinement lattice is searched at the best
+/// heading, whose offset is the estimate's `heading`; Phi, the covariance
+/// and the checks are those at that heading.
+///
+/// Evaluations: the points evaluated (at every heading); `iterations`: the
+/// nodes bounded (a bound costs a few evaluations of work).
 #[derive(Debug, Clone, PartialEq)]
 pub struct BranchAndBound {
     params: BranchAndBoundParams,
@@ -134,15 +164,21 @@ struct Best {
     position: [f64; 2],
     phi: f64,
     distance: f64,
+    /// The heading's rank in the order headings are searched (0: the INS heading).
+    rank: usize,
     /// Row-order index of the point, -1 for the point the scan started from.
     order: i64,
 }
 
 impl Best {
+    /// Least Phi, then nearest the anchor, then the earlier heading, then
+    /// the first in row order (infinite Phi never beats anything finite).
     fn beats(&self, o: &Best) -> bool {
         self.phi < o.phi
             || (self.phi == o.phi
-                && (self.distance < o.distance || (self.distance == o.distance && self.order < o.order)))
+                && (self.distance < o.distance
+                    || (self.distance == o.distance
+                        && (self.rank < o.rank || (self.rank == o.rank && self.order < o.order)))))
     }
 }
 
@@ -184,29 +220,31 @@ fn halves(a: i64, b: i64) -> ([(i64, i64); 2], usize) {
     }
 }
 
-/// Runs one lattice: the point minimising Phi (ties as [`Best`]) among the
-/// lattice and `start` (already evaluated, excluded from the lattice), by
-/// branch and bound with `bound`, or by evaluating every point without one.
-/// Returns the best and the nodes bounded.
+/// Runs one lattice of heading `rank` (its criterion `criterion`): the point
+/// minimising Phi (ties as [`Best`]) among the lattice and `incumbent` (the
+/// best so far; a point of this heading equal to it is not evaluated
+/// again), by branch and bound with `bound`, or by evaluating every point
+/// without one. Returns the best and the nodes bounded.
 fn search_lattice(
-    search: &Search<'_>,
+    criterion: &dyn Criterion,
+    rank: usize,
     lattice: Lattice,
     anchor: [f64; 2],
-    start: ([f64; 2], f64),
+    incumbent: Best,
     bound: Option<&HeightBound<'_>>,
 ) -> (Best, u64) {
     let distance = |p: [f64; 2]| (p[0] - anchor[0]).hypot(p[1] - anchor[1]);
-    let mut best = Best { position: start.0, phi: start.1, distance: distance(start.0), order: -1 };
+    let mut best = incumbent;
     let n = lattice.n;
     let side = 2 * n + 1;
     // As exhaustive: a point equal to the best so far is not evaluated again.
     let visit = |i: i64, j: i64, best: &mut Best| {
         let p = lattice.point(i, j);
-        if p == best.position {
+        if p == best.position && best.rank == rank {
             return;
         }
-        let candidate =
-            Best { position: p, phi: search.phi(p), distance: distance(p), order: (j + n) * side + (i + n) };
+        let phi = criterion.value(p).phi;
+        let candidate = Best { position: p, phi, distance: distance(p), rank, order: (j + n) * side + (i + n) };
         if candidate.beats(best) {
             *best = candidate;
         }
@@ -235,8 +273,8 @@ fn search_lattice(
         for &(j0, j1) in &ys[..ny] {
             for &(i0, i1) in &xs[..nx] {
                 if i0 == i1 && j0 == j1 {
-                    // A point: its Phi, not a bound (the start is already in).
-                    if lattice.point(i0, j0) != start.0 {
+                    // A point: its Phi, not a bound (the incumbent is already in).
+                    if lattice.point(i0, j0) != incumbent.position || incumbent.rank != rank {
                         visit(i0, j0, &mut best);
                     }
                     continue;
@@ -270,15 +308,34 @@ impl Estimator for BranchAndBound {
         }
         let (mut search, phi0) = Search::start(input, resolution)?;
         let m = (resolution / p.refine_in).round() as i64;
-        let bound = height_bound(input.criterion, input.start, n as f64 * resolution + resolution);
+        let reach = n as f64 * resolution + resolution;
+        // Heading as an outer loop over rotated scans (INS heading first).
+        let heading = heading_frame(input.criterion);
+        let offsets = heading.map_or_else(
+            || vec![0.0],
+            |h| heading_lattice(p.heading_window_scale * h.sigma_deg, p.heading_resolution_deg),
+        );
+        let scans: Vec<PreparedScan> =
+            heading.map_or_else(Vec::new, |h| offsets[1..].iter().map(|&d| h.scan_at(d)).collect());
+        let rotated: Vec<Box<dyn Criterion + '_>> = scans.iter().filter_map(|s| input.criterion.on_scan(s)).collect();
+        let criteria: Vec<&dyn Criterion> =
+            std::iter::once(input.criterion).chain(rotated.iter().map(|c| &**c)).collect();
+        let bounds: Vec<Option<HeightBound<'_>>> =
+            criteria.iter().map(|c| height_bound(*c, input.start, reach)).collect();
         let coarse_lattice = Lattice { centre: input.start, spacing: resolution, n };
-        let (coarse, mut nodes) =
-            search_lattice(&search, coarse_lattice, input.start, (input.start, phi0), bound.as_ref());
+        let mut coarse = Best { position: input.start, phi: phi0, distance: 0.0, rank: 0, order: -1 };
+        let mut nodes = 0;
+        for (rank, c) in criteria.iter().enumerate() {
+            let (best, k) = search_lattice(*c, rank, coarse_lattice, input.start, coarse, bounds[rank].as_ref());
+            coarse = best;
+            nodes += k;
+        }
         search.record(coarse.position, coarse.phi, resolution);
+        let rank = coarse.rank;
         let fine = if m > 1 {
             let lattice = Lattice { centre: coarse.position, spacing: resolution / m as f64, n: m };
-            let (fine, k) =
-                search_lattice(&search, lattice, input.start, (coarse.position, coarse.phi), bound.as_ref());
+            let best = Best { order: -1, ..coarse };
+            let (fine, k) = search_lattice(criteria[rank], rank, lattice, input.start, best, bounds[rank].as_ref());
             nodes += k;
             fine
         } else {
@@ -287,7 +344,14 @@ impl Estimator for BranchAndBound {
         if fine.position != coarse.position {
             search.record(fine.position, fine.phi, resolution / m as f64);
         }
-        Ok(search.finish(fine.position, fine.phi, nodes, Status::Converged, None))
+        if heading.is_none() {
+            return Ok(search.finish(fine.position, fine.phi, nodes, Status::Converged, None));
+        }
+        search.add_evaluations(rotated.iter().map(|c| c.evaluations()).sum());
+        let mut e = search.finish_unchecked(fine.position, fine.phi, nodes, Status::Converged);
+        assess(criteria[rank], &mut e, &Checks::DEFAULT, true);
+        e.heading = Some(HeadingEstimate { offset_deg: offsets[rank], variance_deg2: None });
+        Ok(e)
     }
 }
 

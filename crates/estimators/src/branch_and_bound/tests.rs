@@ -74,6 +74,7 @@ fn equals_exhaustive_on_random_small_windows() {
             resolution_in: resolution,
             refine_in: resolution / rng.random_range(1..5) as f64,
             max_points: if rng.random_bool(0.2) { 200 } else { 250_000 },
+            ..Default::default()
         };
         let start = [pose.x_in + rng.random_range(-8.0..8.0), pose.y_in + rng.random_range(-8.0..8.0)];
         let build = || CriterionKind::Height.build(&maps[t], &scan, &measured, pose.z_in, DropoutPolicy::MeanScaled);
@@ -157,4 +158,67 @@ fn at_the_default_window_it_evaluates_a_few_percent_of_the_points() {
     }
     eprintln!("branch-and-bound / exhaustive evaluations, nodes: {fractions:?}");
     assert!(fractions.iter().all(|f| f.0 <= 0.05), "{fractions:?}");
+}
+
+/// The estimate of branch and bound with a heading search, and exhaustive
+/// at every heading in the search order with the documented ties.
+fn heading_case(noisy: bool) -> (Estimate, (f64, [f64; 2], f64), u64) {
+    use crate::core::HeadingFrame;
+    let map = TerrainSpec::default().build().unwrap();
+    let scanner = Scanner::new(ScanPattern::thesis(), Ranging::ExactBilinear);
+    let truth = Pose::reference();
+    // The INS heading is 1 degree more than the true one.
+    let ins = Pose { azimuth_deg: truth.azimuth_deg + 1.0, ..truth };
+    let mut measured = scanner.prepare(&truth).ranges(&map, truth.position());
+    if noisy {
+        RangeNoise::default().apply(&mut measured, 4, 0);
+    }
+    let scan = scanner.prepare(&ins);
+    let heading = HeadingFrame { scanner: &scanner, attitude: ins, sigma_deg: 0.5 };
+    let c = CriterionKind::Height.build_with_heading(
+        &map,
+        &scan,
+        &measured,
+        truth.z_in,
+        DropoutPolicy::MeanScaled,
+        heading,
+    );
+    // Noise-free, the truth is on the lattice; noisy, not.
+    let offset = if noisy { [1.6, -2.3] } else { [2.0, -3.0] };
+    let (start, sigma) = ([truth.x_in + offset[0], truth.y_in + offset[1]], 2.0);
+    let p = BranchAndBoundParams { window_scale: 2.0, refine_in: 1.0, ..Default::default() };
+    let bb = p.check().unwrap().estimate(&SearchInput { criterion: &*c, start, sigma_in: sigma, seed: 0 }).unwrap();
+    let exhaustive = ExhaustiveParams { window_scale: 2.0, refine_in: 1.0, ..Default::default() }.check().unwrap();
+    let mut best: Option<(f64, f64, usize, [f64; 2], f64)> = None;
+    let mut evaluations = 0;
+    for (rank, offset) in crate::heading::heading_lattice(1.5, 0.25).into_iter().enumerate() {
+        let rotated_scan = heading.scan_at(offset);
+        let rotated = c.on_scan(&rotated_scan).unwrap();
+        let e = exhaustive.estimate(&SearchInput { criterion: &*rotated, start, sigma_in: sigma, seed: 0 }).unwrap();
+        evaluations += e.evaluations;
+        let key = (e.phi, (e.position[0] - start[0]).hypot(e.position[1] - start[1]), rank, e.position, offset);
+        if best.is_none_or(|b| (key.0, key.1, key.2) < (b.0, b.1, b.2)) {
+            best = Some(key);
+        }
+    }
+    let best = best.unwrap();
+    (bb, (best.0, best.3, best.4), evaluations)
+}
+
+#[test]
+fn with_heading_it_equals_exhaustive_at_every_heading_and_finds_the_heading_error() {
+    for noisy in [true, false] {
+        let (bb, (phi, position, offset), evaluations) = heading_case(noisy);
+        assert_eq!(bb.position, position, "noisy {noisy}: {bb:?}");
+        assert_eq!(bb.phi.to_bits(), phi.to_bits());
+        assert_eq!(bb.heading.unwrap().offset_deg, offset);
+        assert!(bb.evaluations * 10 < evaluations, "{} of {evaluations}", bb.evaluations);
+        assert!(bb.consistency.is_some());
+        if !noisy {
+            // The truth: 1 degree back, at (150, -303.125).
+            assert_eq!(offset, -1.0);
+            assert_eq!(position, [150.0, -303.125]);
+            assert!(phi < 1e-9);
+        }
+    }
 }
