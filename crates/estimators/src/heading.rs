@@ -81,11 +81,13 @@ mod tests {
     }
 
     /// Every estimator registered as estimating heading finds a 1 degree
-    /// INS heading error (noise-free, height criterion), and the others
-    /// leave the heading alone.
+    /// INS heading error (noise-free, height criterion; a filter's posterior
+    /// holds it), and the others leave the heading alone.
     #[test]
     fn every_heading_estimator_finds_the_heading_error() {
-        let map = TerrainSpec::default().build().unwrap();
+        // Not the thesis rings: a rotation about their centre leaves them
+        // unchanged, so heading trades against position along a valley.
+        let map = TerrainSpec::parse("fbm").unwrap().build().unwrap();
         let scanner = Scanner::new(ScanPattern::thesis(), Ranging::ExactBilinear);
         let truth = Pose::reference();
         let ins = Pose { azimuth_deg: truth.azimuth_deg + 1.0, ..truth };
@@ -115,9 +117,22 @@ mod tests {
             tested.push(entry.name);
             let offset = e.heading.unwrap_or_else(|| panic!("{}: no heading", entry.name)).offset_deg;
             let error = [e.position[0] - truth.x_in, e.position[1] - truth.y_in];
-            assert!((offset + 1.0).abs() < 0.1, "{}: heading offset {offset}", entry.name);
-            assert!(error[0].hypot(error[1]) < 0.5, "{}: error {error:?}", entry.name);
+            if entry.sequential {
+                // A filter's posterior (under its noise model, which this
+                // noise-free frame beats) holds the truth: one frame trades
+                // heading against position along a shallow valley.
+                let var = e.heading.unwrap().variance_deg2.unwrap();
+                assert!(var < 1.0, "{}: the heading variance {var} is no better than the prior", entry.name);
+                assert!((offset + 1.0).abs() < 3.0 * var.sqrt(), "{}: heading offset {offset}, var {var}", entry.name);
+                let nees = crate::uncertainty::nees(error, e.covariance.unwrap()).unwrap();
+                assert!(nees < 13.8, "{}: error {error:?}, NEES {nees}", entry.name);
+            } else {
+                assert!((offset + 1.0).abs() < 0.1, "{}: heading offset {offset}", entry.name);
+                assert!(error[0].hypot(error[1]) < 0.5, "{}: error {error:?}", entry.name);
+            }
         }
-        assert!(tested.contains(&"branch-and-bound") && tested.contains(&"nelder-mead"), "{tested:?}");
+        for name in ["branch-and-bound", "nelder-mead", "particle"] {
+            assert!(tested.contains(&name), "{tested:?}");
+        }
     }
 }

@@ -1,6 +1,7 @@
 //! The frame likelihood both filters use.
 
-use crate::core::{BeamResidual, Criterion, ParamError};
+use crate::core::{BeamResidual, Criterion, HeadingFrame, ParamError};
+use crate::heading::at_heading;
 use crate::search::{non_negative, positive};
 use crate::uncertainty::{frame_terms, Checks, FrameTerms, NoiseModel};
 use terrain_sim::RangeVariance;
@@ -122,8 +123,27 @@ impl<'c> FrameLikelihood<'c> {
 
     /// The log-likelihood at `xy` (one criterion evaluation).
     pub(crate) fn log_likelihood(&mut self, xy: [f64; 2]) -> f64 {
+        self.log_likelihood_on(self.criterion, xy)
+    }
+
+    /// The log-likelihood at `xy` with the heading `offset_deg` from the INS
+    /// heading (the criterion rebuilt on the rotated scan, same variance
+    /// terms and gains), and the evaluations made on the rebuilt criterion.
+    pub(crate) fn log_likelihood_at(
+        &mut self,
+        xy: [f64; 2],
+        heading: &HeadingFrame<'_>,
+        offset_deg: f64,
+    ) -> (f64, u64) {
+        let criterion = self.criterion;
+        at_heading(criterion, heading, offset_deg, |c| self.log_likelihood_on(c, xy)).unwrap_or((f64::NEG_INFINITY, 0))
+    }
+
+    /// The log-likelihood of the frame on `criterion` (this frame's, or it
+    /// rebuilt on other beams) at `xy`.
+    pub(crate) fn log_likelihood_on(&mut self, criterion: &dyn Criterion, xy: [f64; 2]) -> f64 {
         let mut buffer = std::mem::take(&mut self.buffer);
-        let total = if self.criterion.beam_residuals(xy, &mut buffer) {
+        let total = if criterion.beam_residuals(xy, &mut buffer) {
             buffer
                 .iter()
                 .zip(self.gains.iter().chain(std::iter::repeat(&1.0)))
@@ -142,7 +162,7 @@ impl<'c> FrameLikelihood<'c> {
         } else {
             // A synthetic criterion: Gaussian in Phi.
             let v = self.model.noise.range.variance(0.0) + self.model.noise.model_variance_in2;
-            -0.5 * self.criterion.value(xy).phi / v
+            -0.5 * criterion.value(xy).phi / v
         };
         self.buffer = buffer;
         total

@@ -4,8 +4,10 @@ use super::likelihood::{checks, likelihood_params, FrameLikelihood, Likelihood};
 use super::point_mass::check_common;
 use super::{effective_size, gaussian_log_density, normalise, standard_normal, Moments};
 use crate::core::{
-    Estimate, Estimator, EstimatorError, EstimatorParams, FrameInput, ParamError, SearchInput, Status, Tracker,
+    Estimate, Estimator, EstimatorError, EstimatorParams, FrameInput, HeadingEstimate, ParamError, SearchInput, Status,
+    Tracker,
 };
+use crate::heading::{at_heading, heading_frame};
 use crate::search::{in_range, positive, Search};
 use crate::uncertainty::assess;
 use rand::{Rng, SeedableRng};
@@ -45,6 +47,9 @@ pub struct ParticleParams {
     /// INS drift between frames: the standard deviation per axis of the
     /// random walk added per frame, inches (default 0: stationary).
     pub process_noise_in: f64,
+    /// With a heading search: the heading drift between frames, degrees per
+    /// frame (default 0).
+    pub heading_process_noise_deg: f64,
     /// The estimate is suspect when more weight than this lies outside the
     /// cluster around the densest bin (default 0.05).
     pub multimodal_mass: f64,
@@ -69,6 +74,7 @@ impl Default for ParticleParams {
             outlier_fraction: 0.05,
             outlier_range_in: 384.0,
             process_noise_in: 0.0,
+            heading_process_noise_deg: 0.0,
             multimodal_mass: 0.05,
             suspect_probability: 1e-3,
             degenerate_std_in: 3.0,
@@ -83,6 +89,7 @@ impl EstimatorParams for ParticleParams {
     const STOCHASTIC: bool = true;
     const IN_ALL: bool = false;
     const SEQUENTIAL: bool = true;
+    const HEADING: bool = true;
     const BOWL_TOLERANCE_IN: Option<f64> = Some(0.1);
     type Estimator = Particle;
 
@@ -98,6 +105,7 @@ impl EstimatorParams for ParticleParams {
         positive(Self::NAME, "roughening", self.roughening)?;
         in_range(Self::NAME, "max_stages", self.max_stages, 1, 1000)?;
         positive(Self::NAME, "move_scale", self.move_scale)?;
+        crate::search::non_negative(Self::NAME, "heading_process_noise_deg", self.heading_process_noise_deg)?;
         let likelihood = likelihood_params(
             Self::NAME,
             self.sigma0_sq,
@@ -155,10 +163,21 @@ impl EstimatorParams for ParticleParams {
 /// `multimodal_mass` or the residuals at the mean fail the consistency
 /// test, `degeneracy` from the Fisher information at the mean.
 /// `iterations` counts the stages.
+///
+/// With a heading search (the criterion's frame carries a
+/// [`HeadingFrame`](crate::HeadingFrame) with `sigma_deg > 0`) the state is
+/// `(x, y, heading)`: each particle also carries a heading offset from the
+/// INS heading, drawn from `N(0, sigma_deg^2)` at the first such frame and
+/// drifting by `heading_process_noise_deg` per frame; its likelihood is the
+/// frame's on the scan rotated by it (the criterion rebuilt per particle,
+/// about twice an evaluation's cost), the moves step in heading too (scaled
+/// to the particles' heading spread), and the estimate's `heading` is the
+/// weighted mean offset with its variance; Phi and the checks are at the
+/// mean heading.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Particle {
     params: ParticleParams,
-    likelihood: Likelihood,
+    pub(super) likelihood: Likelihood,
 }
 
 impl Particle {
@@ -273,9 +292,73 @@ pub struct ParticleTracker<'e> {
     filter: &'e Particle,
     start: [f64; 2],
     sigma_in: f64,
-    /// The particles and their normalised weights, once the first frame has drawn them.
-    cloud: Option<(Vec<[f64; 2]>, Vec<f64>)>,
+    /// The particles, once the first frame has drawn them.
+    cloud: Option<Cloud>,
     position: [f64; 2],
+}
+
+/// Particles: positions, heading offsets (with a heading search) and
+/// normalised weights.
+#[derive(Debug, Clone)]
+struct Cloud {
+    points: Vec<[f64; 2]>,
+    headings: Option<Vec<f64>>,
+    w: Vec<f64>,
+}
+
+/// Weighted mean and covariance of `(x, y, heading)`.
+fn moments3(points: &[[f64; 2]], headings: &[f64], w: &[f64]) -> ([f64; 3], [[f64; 3]; 3]) {
+    let v = |k: usize| [points[k][0], points[k][1], headings[k]];
+    let mut m = [0.0; 3];
+    for (k, w) in w.iter().enumerate() {
+        let x = v(k);
+        (0..3).for_each(|i| m[i] += w * x[i]);
+    }
+    let mut c = [[0.0; 3]; 3];
+    for (k, w) in w.iter().enumerate() {
+        let x = v(k);
+        for i in 0..3 {
+            for j in 0..3 {
+                c[i][j] += w * (x[i] - m[i]) * (x[j] - m[j]);
+            }
+        }
+    }
+    (m, c)
+}
+
+/// The lower Cholesky factor of a 3 x 3 covariance, `None` unless positive definite.
+fn cholesky3(c: [[f64; 3]; 3]) -> Option<[[f64; 3]; 3]> {
+    let mut l = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..=i {
+            let s: f64 = c[i][j] - (0..j).map(|k| l[i][k] * l[j][k]).sum::<f64>();
+            if i == j {
+                if s.is_nan() || s <= 0.0 {
+                    return None;
+                }
+                l[i][i] = s.sqrt();
+            } else {
+                l[i][j] = s / l[j][j];
+            }
+        }
+    }
+    Some(l)
+}
+
+/// `ln N(v; mean, L L^T)` up to a constant.
+fn log_gauss3(v: [f64; 3], mean: [f64; 3], l: &[[f64; 3]; 3]) -> f64 {
+    let d = [v[0] - mean[0], v[1] - mean[1], v[2] - mean[2]];
+    let mut z = [0.0; 3];
+    for i in 0..3 {
+        z[i] = (d[i] - (0..i).map(|k| l[i][k] * z[k]).sum::<f64>()) / l[i][i];
+    }
+    -0.5 * (z[0] * z[0] + z[1] * z[1] + z[2] * z[2])
+}
+
+/// Weighted mean and variance of `v`.
+fn mean_var(v: &[f64], w: &[f64]) -> (f64, f64) {
+    let m: f64 = v.iter().zip(w).map(|(x, w)| w * x).sum();
+    (m, v.iter().zip(w).map(|(x, w)| w * (x - m).powi(2)).sum())
 }
 
 impl ParticleTracker<'_> {
@@ -283,18 +366,21 @@ impl ParticleTracker<'_> {
         let p = &self.filter.params;
         let n = p.particles;
         let mut rng = ChaCha8Rng::seed_from_u64(frame.seed);
-        let (mut points, mut w) = match self.cloud.clone() {
+        let criterion = frame.criterion;
+        let heading = heading_frame(criterion);
+        let first = self.cloud.is_none();
+        let Cloud { mut points, headings, mut w } = match self.cloud.clone() {
             None => {
                 let start = [self.start[0] + frame.motion_in[0], self.start[1] + frame.motion_in[1]];
                 let s = self.sigma_in;
                 let points = (0..n)
                     .map(|_| [start[0] + s * standard_normal(&mut rng), start[1] + s * standard_normal(&mut rng)])
                     .collect();
-                (points, vec![1.0 / n as f64; n])
+                Cloud { points, headings: None, w: vec![1.0 / n as f64; n] }
             }
-            Some((mut points, w)) => {
+            Some(mut cloud) => {
                 let q = p.process_noise_in;
-                for x in points.iter_mut() {
+                for x in cloud.points.iter_mut() {
                     x[0] += frame.motion_in[0];
                     x[1] += frame.motion_in[1];
                     if q > 0.0 {
@@ -302,29 +388,80 @@ impl ParticleTracker<'_> {
                         x[1] += q * standard_normal(&mut rng);
                     }
                 }
-                (points, w)
+                cloud
             }
         };
-        let criterion = frame.criterion;
+        // With a heading search each particle carries a heading offset: drawn
+        // from N(0, sigma_deg^2) the first time, then carried (with drift).
+        let mut headings = match (heading, headings) {
+            (None, _) => None,
+            (Some(h), None) => Some((0..n).map(|_| h.sigma_deg * standard_normal(&mut rng)).collect::<Vec<f64>>()),
+            (Some(_), Some(mut v)) => {
+                if p.heading_process_noise_deg > 0.0 {
+                    v.iter_mut().for_each(|d| *d += p.heading_process_noise_deg * standard_normal(&mut rng));
+                }
+                Some(v)
+            }
+        };
         // The search starts at the prior mean: the start itself for the first frame.
-        let prior = match &self.cloud {
-            None => Moments {
+        let prior = if first {
+            Moments {
                 mean: [self.start[0] + frame.motion_in[0], self.start[1] + frame.motion_in[1]],
                 cov: [[self.sigma_in.powi(2), 0.0], [0.0, self.sigma_in.powi(2)]],
-            },
-            Some(_) => Moments::of(points.iter().copied(), &w),
+            }
+        } else {
+            Moments::of(points.iter().copied(), &w)
+        };
+        let heading_prior = match (&headings, heading) {
+            (Some(v), Some(h)) => {
+                if first {
+                    (0.0, h.sigma_deg.powi(2))
+                } else {
+                    mean_var(v, &w)
+                }
+            }
+            _ => (0.0, 0.0),
         };
         let input = SearchInput { criterion, start: prior.mean, sigma_in: self.sigma_in, seed: frame.seed };
         let (mut search, _) = Search::start(&input, 0.0)?;
         let mut likelihood = FrameLikelihood::new(&self.filter.likelihood, criterion, prior.mean);
+        let mut elsewhere = 0;
+        let mut log_lik_at = |x: [f64; 2], d: f64| match heading {
+            Some(h) => {
+                let (l, k) = likelihood.log_likelihood_at(x, &h, d);
+                elsewhere += k;
+                l
+            }
+            None => likelihood.log_likelihood(x),
+        };
         let target = p.ess_threshold * n as f64;
         // The prior density the moves keep: the prior itself for the first
         // frame, a Gaussian fit of the predicted particles afterwards.
         let prior_cov = [[prior.cov[0][0] + 1e-12, prior.cov[0][1]], [prior.cov[1][0], prior.cov[1][1] + 1e-12]];
-        let log_prior = |x: [f64; 2]| gaussian_log_density(x, prior.mean, prior_cov);
+        // With a heading: the prior as a Gaussian in (x, y, heading), which keeps
+        // the correlation of position and heading across frames.
+        let prior3 = match (&headings, heading) {
+            (Some(v), Some(_)) => {
+                let (m, c) = if first {
+                    let (s, t) = (self.sigma_in.powi(2), heading_prior.1);
+                    ([prior.mean[0], prior.mean[1], 0.0], [[s, 0.0, 0.0], [0.0, s, 0.0], [0.0, 0.0, t]])
+                } else {
+                    moments3(&points, v, &w)
+                };
+                let c = [0, 1, 2].map(|i| [0, 1, 2].map(|j| c[i][j] + if i == j { 1e-12 } else { 0.0 }));
+                cholesky3(c).map(|l| (m, l))
+            }
+            _ => None,
+        };
+        let log_prior = |x: [f64; 2], d: f64| match &prior3 {
+            Some((m, l)) => log_gauss3([x[0], x[1], d], *m, l),
+            None => gaussian_log_density(x, prior.mean, prior_cov),
+        };
+        let heading_of = |headings: &Option<Vec<f64>>, k: usize| headings.as_ref().map_or(0.0, |v| v[k]);
         let (mut done, mut stages, mut status) = (0.0f64, 0u32, Status::Converged);
         let mut log_w: Vec<f64> = w.iter().map(|w| w.ln()).collect();
-        let mut log_lik: Vec<f64> = points.iter().map(|x| likelihood.log_likelihood(*x)).collect();
+        let mut log_lik: Vec<f64> =
+            points.iter().enumerate().map(|(k, x)| log_lik_at(*x, heading_of(&headings, k))).collect();
         let mut trial = Vec::with_capacity(n);
         loop {
             stages += 1;
@@ -365,43 +502,89 @@ impl ParticleTracker<'_> {
             let picked = systematic_resample(&w, &mut rng);
             points = picked.iter().map(|&k| points[k]).collect();
             log_lik = picked.iter().map(|&k| log_lik[k]).collect();
-            let m = Moments::of(points.iter().copied(), &vec![1.0 / n as f64; n]);
-            let l = cholesky(m.cov).map(|l| l.map(|r| r.map(|v| v * p.move_scale * 2.38 / 2f64.sqrt())));
-            if let Some(l) = l {
-                for (x, ll) in points.iter_mut().zip(log_lik.iter_mut()) {
+            headings = headings.map(|v| picked.iter().map(|&k| v[k]).collect());
+            let uniform = vec![1.0 / n as f64; n];
+            let m = Moments::of(points.iter().copied(), &uniform);
+            let step = p.move_scale * 2.38 / if heading.is_some() { 3f64.sqrt() } else { 2f64.sqrt() };
+            if let Some(v) = headings.as_mut() {
+                // Correlated steps in (x, y, heading).
+                let (_, c) = moments3(&points, v, &uniform);
+                if let Some(l) = cholesky3(c) {
+                    for k in 0..n {
+                        let x = [points[k][0], points[k][1], v[k]];
+                        let z = [standard_normal(&mut rng), standard_normal(&mut rng), standard_normal(&mut rng)];
+                        let y: [f64; 3] = [0, 1, 2].map(|i| x[i] + step * (0..=i).map(|j| l[i][j] * z[j]).sum::<f64>());
+                        let ly = log_lik_at([y[0], y[1]], y[2]);
+                        let log_ratio = log_prior([y[0], y[1]], y[2]) + done * ly
+                            - log_prior([x[0], x[1]], x[2])
+                            - done * log_lik[k];
+                        let u: f64 = rng.random::<f64>();
+                        if u.ln() < log_ratio {
+                            points[k] = [y[0], y[1]];
+                            v[k] = y[2];
+                            log_lik[k] = ly;
+                        }
+                    }
+                }
+            } else if let Some(l) = cholesky(m.cov).map(|l| l.map(|r| r.map(|v| v * step))) {
+                for k in 0..n {
+                    let x = points[k];
                     let (z0, z1) = (standard_normal(&mut rng), standard_normal(&mut rng));
                     let y = [x[0] + l[0][0] * z0, x[1] + l[1][0] * z0 + l[1][1] * z1];
-                    let ly = likelihood.log_likelihood(y);
-                    let log_ratio = log_prior(y) + done * ly - log_prior(*x) - done * *ll;
+                    let ly = log_lik_at(y, 0.0);
+                    let log_ratio = log_prior(y, 0.0) + done * ly - log_prior(x, 0.0) - done * log_lik[k];
                     let u: f64 = rng.random::<f64>();
                     if u.ln() < log_ratio {
-                        *x = y;
-                        *ll = ly;
+                        points[k] = y;
+                        log_lik[k] = ly;
                     }
                 }
             }
-            w = vec![1.0 / n as f64; n];
+            w = uniform;
             log_w = w.iter().map(|w| w.ln()).collect();
             let m = Moments::of(points.iter().copied(), &w);
             search.record(m.mean, search.phi(m.mean), m.cov[0][0].max(m.cov[1][1]).sqrt());
         }
         let m = Moments::of(points.iter().copied(), &w);
         let (mode, multimodality) = mode_and_multimodality(&points, &w, &m);
-        let phi = search.phi(m.mean);
+        let estimated_heading = headings.as_ref().map(|v| mean_var(v, &w));
+        // Phi at the mean (and the mean heading).
+        let phi = match (heading, estimated_heading) {
+            (Some(h), Some((d, _))) => {
+                let (phi, k) = at_heading(criterion, &h, d, |c| c.value(m.mean).phi).unwrap_or((f64::INFINITY, 0));
+                elsewhere += k;
+                phi
+            }
+            _ => search.phi(m.mean),
+        };
         search.record(m.mean, phi, m.cov[0][0].max(m.cov[1][1]).sqrt());
+        search.add_evaluations(elsewhere);
         let mut e = search.finish_unchecked(m.mean, phi, u64::from(stages), status);
         e.covariance = Some(m.cov);
         e.map_position = Some(mode);
         e.multimodality = Some(multimodality);
         e.suspect = multimodality > p.multimodal_mass;
         let checks = checks(&self.filter.likelihood, p.suspect_probability, p.degenerate_std_in);
-        assess(criterion, &mut e, &checks, false);
+        match (heading, estimated_heading) {
+            (Some(h), Some((d, var))) => {
+                at_heading(criterion, &h, d, |c| assess(c, &mut e, &checks, false));
+                e.heading = Some(HeadingEstimate { offset_deg: d, variance_deg2: Some(var) });
+            }
+            _ => assess(criterion, &mut e, &checks, false),
+        }
         if effective_size(&w) < target {
-            points = systematic_resample(&w, &mut rng).into_iter().map(|k| points[k]).collect();
+            let picked = systematic_resample(&w, &mut rng);
+            points = picked.iter().map(|&k| points[k]).collect();
+            headings = headings.map(|v| picked.iter().map(|&k| v[k]).collect());
             roughen(&mut points, p.roughening, &mut rng);
+            if let Some(v) = headings.as_mut() {
+                let (lo, hi) = v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), d| (a.min(*d), b.max(*d)));
+                let sd = p.roughening * (hi - lo) / (n as f64).sqrt();
+                v.iter_mut().for_each(|d| *d += sd * standard_normal(&mut rng));
+            }
             w = vec![1.0 / n as f64; n];
         }
-        self.cloud = Some((points, w));
+        self.cloud = Some(Cloud { points, headings, w });
         self.position = m.mean;
         Ok(e)
     }

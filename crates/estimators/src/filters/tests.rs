@@ -347,4 +347,46 @@ mod terrain {
             assert!(estimates[7].evaluations < estimates[0].evaluations, "{}", estimator.name());
         }
     }
+
+    /// With a heading error of 1 degree, four noisy frames on fBm terrain
+    /// (not the thesis rings, which a rotation about their centre leaves
+    /// unchanged, so that heading trades against position along a valley):
+    /// the particle filter's heading posterior narrows over the frames and
+    /// holds the truth.
+    #[test]
+    fn the_particle_filter_tracks_a_heading_error() {
+        use crate::core::HeadingFrame;
+        let map = TerrainSpec::parse("fbm").unwrap().build().unwrap();
+        let scanner = Scanner::new(ScanPattern::thesis(), Ranging::ExactBilinear);
+        let truth = Pose::reference();
+        let ins = Pose { azimuth_deg: truth.azimuth_deg + 1.0, ..truth };
+        let scan = scanner.prepare(&ins);
+        let frames: Vec<_> = (0..4)
+            .map(|k| {
+                let mut m = scanner.prepare(&truth).ranges(&map, truth.position());
+                RangeNoise::default().apply(&mut m, 23, k);
+                m
+            })
+            .collect();
+        let h = HeadingFrame { scanner: &scanner, attitude: ins, sigma_deg: 1.0 };
+        let pf = ParticleParams::default().check().unwrap();
+        for estimator in [&pf as &dyn Estimator] {
+            let mut tracker = estimator.tracker([truth.x_in + 3.0, truth.y_in - 2.0], 6.0);
+            let mut variances = Vec::new();
+            for (k, m) in frames.iter().enumerate() {
+                let c =
+                    CriterionKind::Height.build_with_heading(&map, &scan, m, truth.z_in, DropoutPolicy::MeanScaled, h);
+                let e = tracker.update(&FrameInput { criterion: &*c, motion_in: [0.0, 0.0], seed: k as u64 }).unwrap();
+                let hd = e.heading.unwrap();
+                let var = hd.variance_deg2.unwrap();
+                assert!(
+                    (hd.offset_deg + 1.0).abs() < 3.0 * var.sqrt() + 0.05,
+                    "{} frame {k}: {hd:?}",
+                    estimator.name()
+                );
+                variances.push(var);
+            }
+            assert!(variances[3] < 0.6 * variances[0], "{}: {variances:?}", estimator.name());
+        }
+    }
 }
