@@ -83,6 +83,8 @@ enum Fixture {
     Whole,
     /// The mapping experiment `walk`.
     Walk,
+    /// Shard 2/3 of `tiny` (a split of another N).
+    Shard2of3,
 }
 
 /// The fixture result directories, made by running the binary once.
@@ -103,6 +105,7 @@ impl Fixtures {
         ok(d, &["run", "other.toml", "--shard", "2/2", "--out", "o2"]);
         ok(d, &["run", "tiny.toml", "--out", "whole"]);
         ok(d, &["run", "walk.toml", "--out", "m"]);
+        ok(d, &["run", "tiny.toml", "--shard", "2/3", "--out", "s23"]);
         Fixtures { dir }
     }
 
@@ -114,6 +117,7 @@ impl Fixtures {
             Fixture::OtherShard2 => d.join("o2/other"),
             Fixture::Whole => d.join("whole/tiny"),
             Fixture::Walk => d.join("m/walk"),
+            Fixture::Shard2of3 => d.join("s23/tiny"),
         }
     }
 }
@@ -157,6 +161,14 @@ impl Case {
 
     fn copy(mut self, fixture: Fixture, dest: &str) -> Case {
         self.copies.push((fixture, dest.to_string()));
+        self
+    }
+
+    /// Edits the text of the first input file.
+    fn tap_file(mut self, f: impl FnOnce(&mut String)) -> Case {
+        let mut text = String::from_utf8(self.files[0].1.clone()).expect("text input");
+        f(&mut text);
+        self.files[0].1 = text.into_bytes();
         self
     }
 
@@ -1241,6 +1253,299 @@ fn run_command_line_cases() -> Vec<Case> {
     ]
 }
 
+/// `dir/s2/trials.csv` cut to its header (a shard cut short).
+fn cut_s2_trials(dir: &Path) {
+    let p = dir.join("s2/trials.csv");
+    let text = std::fs::read_to_string(&p).unwrap();
+    let kept: Vec<&str> = text.lines().take(1).collect();
+    std::fs::write(&p, kept.join("\n") + "\n").unwrap();
+}
+
+fn remove_whole_manifest(dir: &Path) {
+    std::fs::remove_file(dir.join("out/tiny/manifest.json")).unwrap();
+}
+
+/// Inputs that broke the contract before the reliability work, kept here
+/// so that they stay fixed: the old known violations, and the reproducers
+/// that fuzzing and kill testing found (resource limits, non-finite
+/// inputs, incomplete merges, resume edges, the `slurm` command).
+fn fixed_cases() -> Vec<Case> {
+    let good_dem = format!("{DEM_HEAD}1 2 3\n4 5 6\n");
+    let sub = |base: &str, from: &str, to: &str| edit(base, from, to);
+    let two = TINY.replace("trials = 1", "trials = 2");
+    let shards = |c: Case| c.copy(Fixture::Shard1, "s1").copy(Fixture::Shard2, "s2");
+    let offsets_million = format!("offsets_in = [{}]", vec!["1"; 1_000_000].join(","));
+    vec![
+        // Once panics and aborts.
+        case("fixed/thesis-cell-0", &["terrain", "--terrain", "thesis:cell_in=0"], &["thesis", "cell_in"]),
+        case("fixed/thesis-cell-nan", &["scan", "--terrain", "thesis:cell_in=nan"], &["thesis", "cell_in"]),
+        exp("fixed", "thesis-cell-negative", plus(TINY, "terrains = [\"thesis:cell_in=-1\"]"), &["cell_in"]),
+        case("fixed/thesis-size-huge", &["terrain", "--terrain", "thesis:size=100000"], &["thesis", "size"]),
+        // A DEM header demanding terabytes (item 2).
+        dem(
+            "huge-header",
+            "ncols 1000000\nnrows 1000000\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 2 3\n",
+            &["ncols", "1000000", "limit", "67108864"],
+        ),
+        // Estimator parameters of the wrong type.
+        est_param("param-type-text", "grid:levels=abc", &["grid", "levels", "abc"]),
+        est_param("param-type-negative", "grid:levels=-1", &["grid", "levels", "-1"]),
+        est_param(
+            "param-type-variant",
+            "lbfgs:line_search=foo",
+            &["line_search", "foo", "more-thuente", "hager-zhang"],
+        ),
+        exp(
+            "fixed",
+            "estimators-param-type",
+            sub(TINY, "[\"thesis-grid\"]", "[{ kind = \"grid\", levels = -1 }]"),
+            &["levels", "-1"],
+        ),
+        exp(
+            "fixed",
+            "correction-param-type",
+            plus(WALK, "correction = { estimator = \"grid:levels=abc\", sigma_in = 12 }"),
+            &["levels", "abc"],
+        ),
+        // Once accepted.
+        case(
+            "fixed/dem-unknown-option",
+            &["terrain", "--terrain", "dem:good.asc,scale=2"],
+            &["scale", "cell_in", "vertical_scale"],
+        )
+        .file("good.asc", &good_dem),
+        case("fixed/terrain-kind-option", &["terrain", "--terrain", "plane:kind=flat"], &["kind"]),
+        case("fixed/terrain-option-twice", &["terrain", "--terrain", "flat:rows=2,rows=3"], &["rows"]),
+        exp(
+            "fixed",
+            "estimators-label-number",
+            sub(TINY, "[\"thesis-grid\"]", "[{ kind = \"grid\", label = 5 }]"),
+            &["label", "5", "string"],
+        ),
+        // Mapping experiments checked before any output (item 7).
+        exp("fixed", "mapping-cell-beam-9999", plus(WALK, "cells = [\"beam:9999\"]"), &["9999", "1..=385"]),
+        exp("fixed", "mapping-cell-off-terrain", plus(WALK, "cells = [\"999:5\"]"), &["999:5", "128 x 128"]),
+        exp("fixed", "mapping-pose-off-map", plus(WALK, "pose = [5000, 5000, -120]"), &["pose", "5000"]),
+        exp("fixed", "mapping-poses-off-map", plus(WALK, "poses = [[5000, 5000, -120]]"), &["poses", "5000"]),
+        // Non-finite results from finite inputs: refused before running (item 10).
+        case("fixed/plane-slope-overflow", &["terrain", "--terrain", "plane:slope_y=8.9e307"], &["plane", "limit"]),
+        case(
+            "fixed/fbm-period-subnormal",
+            &["terrain", "--terrain", "fbm:base_period_in=1e-320"],
+            &["fbm", "base_period_in"],
+        ),
+        dem("cells-1e308", format!("{DEM_HEAD}1e308 1e308 1e308\n1 2 3\n"), &["limit"]),
+        case(
+            "fixed/dem-vertical-scale-1e300",
+            &["terrain", "--terrain", "dem:good.asc,vertical_scale=1e300"],
+            &["good.asc", "limit"],
+        )
+        .file("good.asc", &good_dem),
+        exp(
+            "fixed",
+            "lockin-plane-overflow",
+            plus(TINY, "terrains = [\"plane:slope_y=8.9e307\"]"),
+            &["plane", "limit"],
+        ),
+        exp(
+            "fixed",
+            "mapping-ins-offset-off-map",
+            plus(WALK, "ins_offset_in = [1000, 0]"),
+            &["no measurement", "INS offset (1000, 0)"],
+        ),
+        exp("fixed", "mapping-pose-z-1e307", plus(WALK, "pose = [150, -303.125, 1e307]"), &["pose", "Z", "10000000"]),
+        exp("fixed", "mapping-pose-z-1.7e308", plus(WALK, "pose = [150, -303.125, 1.7e308]"), &["pose", "Z"]),
+        map("ins-offset-off-map", &["--scans", "2", "--ins-offset", "1e6,-1"], &["no measurement", "map"]),
+        map("ins-offset-1000", &["--scans", "2", "--ins-offset", "1000,0"], &["no measurement", "INS offset"]),
+        map("ins-offset-huge", &["--scans", "2", "--ins-offset", "1e300,0"], &["--ins-offset", "1e300", "1e7"]),
+        // Huge lengths: the line chart's axis hang (item 3), the grid's integer step (item 4).
+        exp(
+            "fixed",
+            "offsets-1.7e308",
+            sub(TINY, "offsets_in = [6]", "offsets_in = [1.7e308]"),
+            &["offsets_in", "1.7e308", "1e7"],
+        ),
+        exp(
+            "fixed",
+            "offsets-xy-huge",
+            sub(TINY, "offsets_in = [6]", "offsets_xy_in = [[1e300, 0]]"),
+            &["offsets_xy_in", "1e300"],
+        ),
+        exp("fixed", "sigmas-1e19", sub(TINY, "sigmas_in = [12]", "sigmas_in = [1e19]"), &["sigmas_in", "1e19", "1e7"]),
+        exp(
+            "fixed",
+            "correction-sigma-1.7e308",
+            plus(WALK, "correction = { estimator = \"thesis-grid\", sigma_in = 1.7e308 }"),
+            &["correction.sigma_in", "1e7"],
+        ),
+        case(
+            "fixed/estimate-sigma-1e19",
+            &["estimate", "--estimator", "thesis-grid", "--sigma", "1e19", "--offset", "3,3"],
+            &["--sigma", "1e19", "1e7"],
+        ),
+        case(
+            "fixed/estimate-offset-huge",
+            &["estimate", "--estimator", "thesis-grid", "--sigma", "12", "--offset", "1e300,0"],
+            &["--offset", "1e300"],
+        ),
+        // The exhaustive window's refine grid at a large sigma (item 5).
+        case(
+            "fixed/exhaustive-sigma-1e6",
+            &[
+                "estimate",
+                "--estimator",
+                "exhaustive",
+                "--sigma",
+                "1e6",
+                "--terrain",
+                "flat",
+                "--noise",
+                "none",
+                "--offset",
+                "3,3",
+            ],
+            &["exhaustive", "refine_in", "max_points", "250000"],
+        ),
+        case(
+            "fixed/branch-and-bound-sigma-1e6",
+            &["estimate", "--estimator", "branch-and-bound", "--sigma", "1e6", "--offset", "3,3"],
+            &["branch-and-bound", "refine_in", "max_points"],
+        ),
+        est_param("exhaustive-refine-tiny", "exhaustive:refine_in=0.0001", &["exhaustive", "refine_in", "max_points"]),
+        exp(
+            "fixed",
+            "lockin-exhaustive-sigma-1e6",
+            sub(&sub(TINY, "sigmas_in = [12]", "sigmas_in = [1e6]"), "\"thesis-grid\"", "\"exhaustive\""),
+            &["exhaustive", "max_points"],
+        ),
+        // Counts without an upper bound (item 6).
+        map("scans-1e9", &["--scans", "1000000000"], &["--scans", "1000000000", "10000"]),
+        exp(
+            "fixed",
+            "trials-1e12",
+            sub(TINY, "trials = 1", "trials = 1000000000000"),
+            &["1000000000000", "trials", "limit of 1000000"],
+        ),
+        exp("fixed", "trials-1e8", sub(TINY, "trials = 1", "trials = 100000000"), &["100000000", "limit of 1000000"]),
+        exp(
+            "fixed",
+            "offsets-in-million-values",
+            sub(TINY, "offsets_in = [6]", &offsets_million),
+            &["offsets_in", "1000000", "limit of 10000"],
+        ),
+        exp("fixed", "estimators-rows", sub(TINY, "trials = 1", "trials = 1000000"), &["rows", "limit of 10000000"])
+            .tap_file(|t| {
+                *t = t.replace(
+                    "[\"thesis-grid\"]",
+                    &format!(
+                        "[{}]",
+                        (0..11)
+                            .map(|i| format!("{{ kind = \"grid\", label = \"g{i}\" }}"))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                )
+            }),
+        exp(
+            "fixed",
+            "mapping-runs-1e9",
+            plus(WALK, "poses = { sample = 100000 }\nrepeats = 10000"),
+            &["limit of 1000000"],
+        ),
+        case(
+            "fixed/run-threads-100000",
+            &["run", "a.toml", "--threads", "100000", "--out", "out"],
+            &["--threads", "100000", "4096"],
+        )
+        .file("a.toml", TINY),
+        case(
+            "fixed/run-shard-slurm-outside-slurm",
+            &["run", "a.toml", "--shard", "slurm", "--out", "out"],
+            &["--shard slurm", "SLURM_ARRAY_TASK_ID"],
+        )
+        .file("a.toml", TINY),
+        // --max-range overflowing the march (item 11).
+        case(
+            "fixed/scan-max-range-1e19",
+            &["scan", "--max-range", "1e19", "--ranging", "march"],
+            &["--max-range", "1e19"],
+        ),
+        // Merges of incomplete or mismatched shard sets (item 8).
+        shards(case(
+            "fixed/merge-missing-trials",
+            &["merge", "s1", "s2", "--out", "merged"],
+            &["s2", "trials.csv", "missing"],
+        ))
+        .prepare("s2/trials.csv removed", |d| std::fs::remove_file(d.join("s2/trials.csv")).unwrap()),
+        shards(case(
+            "fixed/merge-cut-short",
+            &["merge", "s1", "s2", "--out", "merged"],
+            &["s2/trials.csv", "1 of the 1", "--resume"],
+        ))
+        .prepare("s2/trials.csv cut to its header", cut_s2_trials),
+        case("fixed/merge-one-shard-of-two", &["merge", "s1", "--out", "merged"], &["s1", "shard 2/2", "missing"])
+            .copy(Fixture::Shard1, "s1"),
+        case(
+            "fixed/merge-mismatched-splits",
+            &["merge", "s1", "s23", "--out", "merged"],
+            &["s23", "2/3", "s1", "--shard K/N"],
+        )
+        .copy(Fixture::Shard1, "s1")
+        .copy(Fixture::Shard2of3, "s23"),
+        shards(case("fixed/merge-into-foreign-dir", &["merge", "s1", "s2", "--out", "merged"], &["merged", "--force"]))
+            .file("merged/notes.txt", "mine"),
+        // Resume edges (item 9).
+        case(
+            "fixed/resume-another-shard",
+            &["run", "tiny.toml", "--shard", "2/2", "--resume", "--out", "out"],
+            &["shard 1/2", "2/2", "--shard"],
+        )
+        .file("tiny.toml", &two)
+        .copy(Fixture::Shard1, "out/tiny"),
+        case(
+            "fixed/resume-without-manifest",
+            &["run", "tiny.toml", "--resume", "--out", "out"],
+            &["manifest.json", "--resume --force"],
+        )
+        .file("tiny.toml", &two)
+        .copy(Fixture::Whole, "out/tiny")
+        .prepare("out/tiny/manifest.json removed", remove_whole_manifest),
+        // `driftlock slurm`: checked before any script is written.
+        case("fixed/slurm-tasks-0", &["slurm", "a.toml", "--tasks", "0"], &["--tasks", "1..=10000"])
+            .file("a.toml", TINY),
+        case("fixed/slurm-tasks-huge", &["slurm", "a.toml", "--tasks", "10001"], &["--tasks", "10001"])
+            .file("a.toml", TINY),
+        case(
+            "fixed/slurm-partition-newline",
+            &["slurm", "a.toml", "--tasks", "2", "--partition", "a\n#SBATCH --x"],
+            &["--partition"],
+        )
+        .file("a.toml", TINY),
+        case(
+            "fixed/slurm-time-shell",
+            &["slurm", "a.toml", "--tasks", "2", "--time", "$(reboot)"],
+            &["--time", "$(reboot)"],
+        )
+        .file("a.toml", TINY),
+        case(
+            "fixed/slurm-cpus-0",
+            &["slurm", "a.toml", "--tasks", "2", "--cpus-per-task", "0"],
+            &["--cpus-per-task", "0"],
+        )
+        .file("a.toml", TINY),
+        case(
+            "fixed/slurm-bad-experiment",
+            &["slurm", "bad.toml", "--tasks", "2"],
+            &["bad.toml", "trials", "at least 1"],
+        )
+        .file("bad.toml", TINY.replace("trials = 1", "trials = 0")),
+        case("fixed/slurm-pose-off-map", &["slurm", "bad.toml", "--tasks", "2"], &["bad.toml", "poses", "5000"])
+            .file("bad.toml", plus(TINY, "poses = [[5000, 5000, -120]]")),
+        case("fixed/slurm-no-experiment", &["slurm", "--tasks", "2"], &["required"]),
+        case("fixed/slurm-no-tasks", &["slurm", "a.toml"], &["--tasks"]).file("a.toml", TINY),
+    ]
+}
+
 fn unfinish_s2(dir: &Path) {
     let p = dir.join("s2/manifest.json");
     let mut m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&p).unwrap()).unwrap();
@@ -1357,6 +1662,7 @@ fn all_cases() -> Vec<Case> {
         run_command_line_cases(),
         results_cases(),
         clap_cases(),
+        fixed_cases(),
     ]
     .into_iter()
     .flatten()
@@ -1593,6 +1899,11 @@ fn clap_errors_are_one_line_too() {
     check_all(clap_cases());
 }
 
+#[test]
+fn once_broken_inputs_stay_fixed() {
+    check_all(fixed_cases());
+}
+
 /// The table is broad, its names unique and no two cases the same input.
 #[test]
 fn the_table_is_broad_and_distinct() {
@@ -1623,6 +1934,10 @@ fn the_unspoilt_inputs_are_accepted() {
     ok(d, &["scan", "--pose", "150,-303.125,-120,0,0,0", "--pattern", "rect:4x4,-20,-60,30,-30"]);
     ok(d, &["estimate", "--estimator", "thesis-grid", "--offset", "1,1", "--sigma", "12"]);
     ok(d, &["map", "--scans", "2", "--cells", "beam:61,30:40", "--out", "map"]);
+    ok(d, &["map", "--scans", "2", "--ins-offset", "10,-5", "--out", "map-offset"]);
+    ok(d, &["scan", "--max-range", "1e7", "--ranging", "march", "--noise", "none"]);
+    ok(d, &["estimate", "--estimator", "thesis-grid", "--offset", "3,3", "--sigma", "1e7"]);
+    ok(d, &["slurm", "tiny.toml", "--tasks", "2", "--partition", "debug", "--time", "10:00", "--out", "sl"]);
     let claimed = plus(TINY, &claim("metric = \"lock-rate\"\nexpect_min = 0.5"));
     write(d, "claimed.toml", &claimed.replace("tiny", "claimed"));
     let walk_claimed = plus(WALK, &claim("metric = \"cell-error\"\ncell = \"beam:61\"\nexpect_max = 3"));
@@ -1630,59 +1945,16 @@ fn the_unspoilt_inputs_are_accepted() {
     ok(d, &["run", "claimed.toml", "walk_claimed.toml", "--out", "out"]);
 }
 
-/// Bad inputs that break the contract with the pre-refactor binary (panics,
-/// exit 0, two lines, files left behind), written as they should behave
-/// once fixed. Not run by default; `-- --ignored known` lists which still
-/// break. Move a case into the tables above when it is fixed.
+/// Bad inputs that still break the contract (exit 0, or a run that fails
+/// late), written as they should behave once fixed. Not run by default;
+/// `-- --ignored known` lists which still break. Move a case into the
+/// tables above when it is fixed (the fixed ones are in [`fixed_cases`];
+/// `lockin-then-mapping-sharded` was dropped: mapping experiments shard
+/// now, so `run a.toml m.toml --shard 1/2` is valid).
 fn known_violations() -> Vec<Case> {
-    let good_dem = format!("{DEM_HEAD}1 2 3\n4 5 6\n");
-    let sub = |base: &str, from: &str, to: &str| edit(base, from, to);
     vec![
-        // Panics and aborts.
-        case("known/thesis-cell-0", &["terrain", "--terrain", "thesis:cell_in=0"], &["thesis", "cell_in"]),
-        case("known/thesis-cell-nan", &["scan", "--terrain", "thesis:cell_in=nan"], &["thesis", "cell_in"]),
-        exp("known", "thesis-cell-negative", plus(TINY, "terrains = [\"thesis:cell_in=-1\"]"), &["cell_in"]),
-        case("known/thesis-size-huge", &["terrain", "--terrain", "thesis:size=100000"], &["thesis", "size"]),
-        dem(
-            "known-huge-header",
-            "ncols 1000000\nnrows 1000000\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 2 3\n",
-            &["ncols"],
-        ),
-        // Two stderr lines: a wrongly typed estimator parameter.
-        est_param("known-param-type-text", "grid:levels=abc", &["grid", "levels", "abc"]),
-        est_param("known-param-type-negative", "grid:levels=-1", &["grid", "levels", "-1"]),
-        est_param(
-            "known-param-type-variant",
-            "lbfgs:line_search=foo",
-            &["line_search", "foo", "more-thuente", "hager-zhang"],
-        ),
-        exp(
-            "known",
-            "estimators-param-type",
-            sub(TINY, "[\"thesis-grid\"]", "[{ kind = \"grid\", levels = -1 }]"),
-            &["levels", "-1"],
-        ),
-        exp(
-            "known",
-            "correction-param-type",
-            plus(WALK, "correction = { estimator = \"grid:levels=abc\", sigma_in = 12 }"),
-            &["levels", "abc"],
-        ),
-        // Accepted (exit 0).
-        case(
-            "known/dem-unknown-option",
-            &["terrain", "--terrain", "dem:good.asc,scale=2"],
-            &["scale", "cell_in", "vertical_scale"],
-        )
-        .file("good.asc", &good_dem),
-        case("known/terrain-kind-option", &["terrain", "--terrain", "plane:kind=flat"], &["kind"]),
-        case("known/terrain-option-twice", &["terrain", "--terrain", "flat:rows=2,rows=3"], &["rows"]),
-        exp(
-            "known",
-            "estimators-label-number",
-            sub(TINY, "[\"thesis-grid\"]", "[{ kind = \"grid\", label = 5 }]"),
-            &["label"],
-        ),
+        // Accepted (exit 0), or a NaN that reaches the report (now exit 1: the
+        // runner refuses to write it): checks the thesis crate does not make yet.
         exp(
             "known",
             "claims-expect-nan",
@@ -1701,28 +1973,6 @@ fn known_violations() -> Vec<Case> {
             plus(TINY, &claim("metric = \"lock-rate\"\nexpect_min = 0.5\noffset_min_in = 10\noffset_max_in = 1")),
             &["offset_min_in", "offset_max_in"],
         ),
-        case("known/merge-missing-trials", &["merge", "s1", "s2", "--out", "merged"], &["s2", "trials.csv"])
-            .copy(Fixture::Shard1, "s1")
-            .copy(Fixture::Shard2, "s2")
-            .prepare("s2/trials.csv removed", |d| std::fs::remove_file(d.join("s2/trials.csv")).unwrap()),
-        case("known/merge-one-shard-of-two", &["merge", "s1", "--out", "merged"], &["s1", "shard"])
-            .copy(Fixture::Shard1, "s1"),
-        case("known/merge-into-foreign-dir", &["merge", "s1", "s2", "--out", "merged"], &["merged", "--force"])
-            .copy(Fixture::Shard1, "s1")
-            .copy(Fixture::Shard2, "s2")
-            .file("merged/notes.txt", "mine"),
-        // Exit 2 but files left behind.
-        case(
-            "known/lockin-then-mapping-sharded",
-            &["run", "a.toml", "m.toml", "--shard", "1/2", "--out", "out"],
-            &["m.toml", "--shard", "mapping"],
-        )
-        .file("a.toml", TINY)
-        .file("m.toml", WALK),
-        exp("known", "mapping-cell-beam-9999", plus(WALK, "cells = [\"beam:9999\"]"), &["9999", "1..=385"]),
-        exp("known", "mapping-cell-off-terrain", plus(WALK, "cells = [\"999:5\"]"), &["999:5", "128 x 128"]),
-        exp("known", "mapping-pose-off-map", plus(WALK, "pose = [5000, 5000, -120]"), &["pose", "5000"]),
-        exp("known", "mapping-poses-off-map", plus(WALK, "poses = [[5000, 5000, -120]]"), &["poses", "5000"]),
     ]
     .into_iter()
     .map(|mut c| {

@@ -4,7 +4,7 @@
 //! infer a float column) and no field is `NaN` or `inf`.
 
 use driftlock_e2e::{ok, write};
-use elevation_map::{MapCsvRow, ScanCsvRow, TrackedSample};
+use elevation_map::{FusedTip, MapCsvRow, ScanCsvRow, TrackedSample};
 use experiment_runner::kinds::lockin::{ScanRow, SummaryRow, TrialRow};
 use experiment_runner::kinds::mapping::{CellRow, RunRow};
 use experiment_runner::BeamCsvRow;
@@ -75,12 +75,13 @@ fn every_table_reads_back_into_the_struct_that_wrote_it() {
             ("m", "cells.csv") => round_trip::<TrackedSample>(f),
             ("m", "scans.csv") => round_trip::<ScanCsvRow>(f),
             ("m", "map.csv") => round_trip::<MapCsvRow>(f),
+            ("m", "fused_tips.csv") => round_trip::<FusedTip>(f),
             other => panic!("{}: a table this test does not know ({other:?}): add its struct", f.display()),
         };
         assert!(n > 0, "{} is empty", f.display());
         seen.push(format!("{kind_dir}/{name}"));
     }
-    assert_eq!(seen.len(), 8, "tables written: {seen:?}");
+    assert_eq!(seen.len(), 9, "tables written: {seen:?}");
     // `driftlock scan --format csv`, from stdout.
     let beams = ok(d, &["scan", "--noise", "gaussian"]);
     let p = d.join("beams.csv");

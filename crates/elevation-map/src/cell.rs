@@ -68,6 +68,16 @@ pub enum UpdateOutcome {
 }
 
 impl UpdateOutcome {
+    /// The kebab-case name (`initialised`, `updated`, `rejected`, `inflated`).
+    pub fn name(&self) -> &'static str {
+        match self {
+            UpdateOutcome::Initialised => "initialised",
+            UpdateOutcome::Updated => "updated",
+            UpdateOutcome::Rejected => "rejected",
+            UpdateOutcome::Inflated => "inflated",
+        }
+    }
+
     /// Whether the measurement changed the cell.
     pub fn applied(&self) -> bool {
         !matches!(self, UpdateOutcome::Rejected)

@@ -81,6 +81,6 @@ pub use params::{ElevationMapParams, ElevationMapValidParams};
 pub use stats::{ErrorAccumulator, ErrorStats};
 pub use variance::{GateMode, VarianceModel};
 pub use walker::{
-    run_walker, run_walker_with, try_run_walker_with, ScanContext, ScanCsvRow, TrackedCell, TrackedSample,
+    run_walker, run_walker_with, try_run_walker_with, FusedTip, ScanContext, ScanCsvRow, TrackedCell, TrackedSample,
     WalkerConfig, WalkerResult,
 };

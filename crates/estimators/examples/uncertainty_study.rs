@@ -160,12 +160,12 @@ fn main() {
                         locks[k] += usize::from(locked(error(e, &t)));
                     }
                     if std::env::var("STUDY_VERBOSE").is_ok() && !locked(error(&pm, &t)) {
-                    eprintln!(
+                        eprintln!(
                         "{} sigma {sigma} pose ({}, {}) offset {:?}: exhaustive {:?} pm {:?} pm consistency {:?} multimodality {:?} degenerate {}",
                         kind.name(), t.pose.x_in, t.pose.y_in, t.offset, error(&ex, &t), error(&pm, &t), pm.consistency, pm.multimodality, pm.is_degenerate()
                     );
-                }
-                if locked(error(&pm, &t)) {
+                    }
+                    if locked(error(&pm, &t)) {
                         suspect_locked += usize::from(pm.suspect);
                     } else {
                         unlocked += 1;
@@ -224,6 +224,75 @@ fn main() {
                 rmse[0] / crlb[0],
                 rmse[1] / crlb[1],
                 nees_sum / k as f64
+            );
+        }
+    }
+    if sections.contains('6') {
+        println!("\n## 6. NEES and RMSE / CRLB after 1, 2, 4 and 8 frames: point-mass, range criterion, exact-bilinear ranging, sigma 12\n");
+        println!("| frames | mean NEES (95% band) | RMSE / CRLB x, y |");
+        println!("|---|---|---|");
+        let scanner = Scanner::new(ScanPattern::thesis(), Ranging::ExactBilinear);
+        let ts = trials(n, 12.0, 3);
+        let mut rows = vec![(0.0, [0.0; 2], [0.0; 2]); 8];
+        for t in &ts {
+            let (scan, f) = frames(&map, &scanner, t, 8);
+            let estimator = EstimatorConfig::parse("point-mass").unwrap().build().unwrap();
+            let mut tracker = estimator.tracker([t.pose.x_in + t.offset[0], t.pose.y_in + t.offset[1]], 12.0);
+            let j = fisher_information(&map, &scan, t.pose.position(), &NoiseModel::LISTING);
+            for (k, m) in f.iter().enumerate() {
+                let c = CriterionKind::Range.build(&map, &scan, m, t.pose.z_in, DropoutPolicy::MeanScaled);
+                let e = tracker.update(&FrameInput { criterion: &*c, motion_in: [0.0, 0.0], seed: k as u64 }).unwrap();
+                let err = error(&e, t);
+                let crlb = j.times(k + 1).crlb().unwrap();
+                rows[k].0 += nees(err, e.covariance.unwrap()).unwrap_or(f64::NAN);
+                for i in 0..2 {
+                    rows[k].1[i] += err[i] * err[i];
+                    rows[k].2[i] += crlb[i][i];
+                }
+            }
+        }
+        let (lo, hi) = nees_mean_band(n, 2, 0.95);
+        for k in [0, 1, 3, 7] {
+            let (s, e2, c2) = rows[k];
+            println!(
+                "| {} | {:.2} ({lo:.2}..{hi:.2}) | {:.2}, {:.2} |",
+                k + 1,
+                s / n as f64,
+                (e2[0] / c2[0]).sqrt(),
+                (e2[1] / c2[1]).sqrt()
+            );
+        }
+    }
+    if sections.contains('5') {
+        println!("\n## 5. false fixes: offsets of 4 to 6 sigma (outside the 3 sigma window), range criterion, march ranging, sigma 6\n");
+        println!("| estimator | trials | locked | suspect when locked | suspect when not locked |");
+        println!("|---|---|---|---|---|");
+        let scanner = Scanner::new(ScanPattern::thesis(), Ranging::March);
+        let sigma = 6.0;
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let poses = poses();
+        let ts: Vec<Trial> = (0..n)
+            .map(|k| {
+                let r = sigma * rng.random_range(4.0..6.0);
+                let a = std::f64::consts::TAU * rng.random::<f64>();
+                Trial { pose: poses[k % poses.len()], offset: [r * a.cos(), r * a.sin()], seed: 5000 + k as u64 }
+            })
+            .collect();
+        for (name, count) in [("exhaustive", 1), ("thesis-grid", 1), ("point-mass", 8)] {
+            let (mut locked_n, mut s_locked, mut s_unlocked) = (0, 0, 0);
+            for t in &ts {
+                let (scan, f) = frames(&map, &scanner, t, count);
+                let e = track(name, &map, &scan, &f, CriterionKind::Range, t, sigma);
+                if locked(error(&e, t)) {
+                    locked_n += 1;
+                    s_locked += usize::from(e.suspect);
+                } else {
+                    s_unlocked += usize::from(e.suspect);
+                }
+            }
+            println!(
+                "| {name} ({count} frames) | {n} | {locked_n} | {s_locked}/{locked_n} | {s_unlocked}/{} |",
+                n - locked_n
             );
         }
     }

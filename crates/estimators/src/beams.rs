@@ -60,7 +60,10 @@ pub(crate) fn beam_residuals(
             view.scan.ranges_into(view.map, Vector3::new(xy[0], xy[1], view.z_in), predicted);
             for (m, p) in view.measured.iter().zip(predicted.iter()) {
                 if let Some(m) = m {
-                    out.push(BeamResidual { residual: p.map(|p| m - p), range_in: *m, gain: 1.0 });
+                    // The noise model's range is the predicted one where there is
+                    // one: R_measured ~ N(R(p), var(R(p))); a variance taken at the
+                    // measured range would correlate with the noise and bias a fix.
+                    out.push(BeamResidual { residual: p.map(|p| m - p), range_in: p.unwrap_or(*m), gain: 1.0 });
                 }
             }
         }

@@ -47,7 +47,47 @@ impl EstimatorParams for ExhaustiveParams {
             ));
         }
         in_range(Self::NAME, "max_points", self.max_points, 9, 100_000_000)?;
+        // The refine grid at the given resolution (at any sigma) fits max_points too.
+        let m = (self.resolution_in / self.refine_in).round();
+        if (2.0 * m + 1.0).powi(2) > self.max_points as f64 {
+            return Err(ParamError::new(
+                Self::NAME,
+                "refine_in",
+                format!(
+                    "resolution_in / refine_in = {m} gives a refine grid of more than max_points = {} points",
+                    self.max_points
+                ),
+            ));
+        }
         Ok(Exhaustive { params: self.clone() })
+    }
+}
+
+impl ExhaustiveParams {
+    /// Validation at an input sigma, before anything runs: the window's
+    /// points are capped by `max_points` (a wider window is sampled more
+    /// coarsely), but the refine grid spans one coarsened spacing at
+    /// `refine_in`, so at a large sigma it would grow without bound; it
+    /// must fit `max_points` too. Computes the spacing as
+    /// [`Exhaustive::estimate`] does.
+    pub fn check_sigma(&self, sigma_in: f64) -> Result<(), ParamError> {
+        let half = self.window_scale * sigma_in;
+        let side_max = (((self.max_points as f64).sqrt().floor() - 1.0) / 2.0).floor();
+        let n = (half / self.resolution_in).floor();
+        let resolution = if n > side_max { half / side_max.max(1.0) } else { self.resolution_in };
+        let m = (resolution / self.refine_in).round();
+        let points = (2.0 * m + 1.0).powi(2);
+        if points.is_nan() || points > self.max_points as f64 {
+            return Err(ParamError::new(
+                Self::NAME,
+                "refine_in",
+                format!(
+                    "at sigma {sigma_in} in the window is sampled every {resolution:.4} in, so its refine grid at refine_in = {} would have {points:.3e} points, more than max_points = {}; raise refine_in or lower the sigma",
+                    self.refine_in, self.max_points
+                ),
+            ));
+        }
+        Ok(())
     }
 }
 
@@ -129,6 +169,16 @@ impl Estimator for Exhaustive {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_refine_grid_fits_max_points_at_every_sigma() {
+        let p = ExhaustiveParams::default();
+        assert!(p.check_sigma(12.0).is_ok() && p.check_sigma(5000.0).is_ok());
+        let e = p.check_sigma(1e6).unwrap_err();
+        assert_eq!(e.param, "refine_in");
+        assert!(e.rule.contains("max_points = 250000"), "{}", e.rule);
+        assert!(ExhaustiveParams { refine_in: 0.0001, ..Default::default() }.check().is_err());
+    }
 
     #[test]
     fn refine_must_not_exceed_resolution() {

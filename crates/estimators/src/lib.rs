@@ -23,7 +23,11 @@
 //! estimator's parameters, name and properties), [`Estimate`], [`Status`],
 //! [`TrajectoryPoint`], [`EstimatorError`], [`ParamError`]; across frames,
 //! [`Tracker`], [`FrameInput`] and [`Chained`] (any estimator as a tracker:
-//! [`Estimator::tracker`]).
+//! [`Estimator::tracker`]); beyond Phi, [`FrameView`] (a criterion's frame),
+//! [`BeamResidual`], [`ResidualKind`] and [`HeadingFrame`] (what a heading
+//! search needs, given through [`CriterionKind::build_with_heading`]); and
+//! how sure an estimate is, [`Consistency`], [`Degeneracy`] and
+//! [`HeadingEstimate`] (with the [`uncertainty`] module).
 //!
 //! ```
 //! use estimators::{CriterionKind, DropoutPolicy, EstimatorConfig, SearchInput};

@@ -40,10 +40,15 @@ enum Command {
     Plot(commands::plot::PlotArgs),
     /// Merge shard outputs of one experiment.
     Merge(commands::merge::MergeArgs),
+    /// Write (and with --submit, submit) a SLURM array job running a sweep's shards, and its merge job.
+    Slurm(commands::slurm::SlurmArgs),
 }
 
-/// Runs `driftlock` with the process's arguments and exits: 0 on success, 2
-/// with one `driftlock: error: ...` line on stderr otherwise.
+/// Runs `driftlock` with the process's arguments and exits: 0 on success;
+/// 2 with one `driftlock: error: ...` line on stderr for bad input (a usage
+/// error, a bad value, a file that cannot be read); 1 with one such line
+/// when a valid command fails while running (a result that cannot be
+/// written, a search that fails).
 pub fn main(extensions: &[&dyn Checks]) -> ! {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
@@ -58,15 +63,15 @@ pub fn main(extensions: &[&dyn Checks]) -> ! {
             e.exit()
         }
         Err(e) => {
-            // One line, like every other bad input: clap's first line and its tip.
-            let text = e.to_string();
-            let mut lines = text.lines().map(str::trim).filter(|l| !l.is_empty());
-            let first = lines.next().unwrap_or("bad arguments").trim_start_matches("error: ").to_string();
-            let tip = lines.find(|l| l.starts_with("tip:")).map(|t| format!(" ({t})")).unwrap_or_default();
-            eprintln!("driftlock: error: {first}{tip}; see driftlock --help");
+            eprintln!("driftlock: error: {}", one_line(&clap_message(&e)));
             std::process::exit(2);
         }
     };
+    if cli.command.is_none() {
+        eprintln!(
+            "driftlock: no command given: running the default suite (experiments/default: a lock-in sweep and a stationary walker) into results/default/; `driftlock --help` lists the commands"
+        );
+    }
     let result = match cli.command {
         None => commands::run::run(commands::run::RunArgs::default(), extensions).map(|_| ()),
         Some(Command::Terrain(a)) => commands::terrain::run(a),
@@ -77,12 +82,145 @@ pub fn main(extensions: &[&dyn Checks]) -> ! {
         Some(Command::List(a)) => commands::list::run(a, extensions),
         Some(Command::Plot(a)) => commands::plot::run(a, extensions),
         Some(Command::Merge(a)) => commands::merge::run(a, extensions),
+        Some(Command::Slurm(a)) => commands::slurm::run(a, extensions),
     };
     if let Err(e) = result {
-        // One line: the error and its causes.
-        let msg = e.chain().map(|c| c.to_string()).collect::<Vec<_>>().join(": ");
-        eprintln!("driftlock: error: {msg}");
-        std::process::exit(2);
+        eprintln!("driftlock: error: {}", one_line(&error_message(&e)));
+        std::process::exit(if is_runtime(&e) { 1 } else { 2 });
     }
     std::process::exit(0)
+}
+
+/// clap's error with its content on one line: the message, the arguments
+/// it lists, its tip and the usage line.
+fn clap_message(e: &clap::Error) -> String {
+    let text = e.render().to_string();
+    let mut parts: Vec<String> = Vec::new();
+    for line in text.lines().map(str::trim).filter(|l| !l.is_empty()) {
+        if line.starts_with("For more information") {
+            continue;
+        }
+        let line = line.strip_prefix("error: ").unwrap_or(line);
+        let own_part = line.starts_with("Usage:") || line.starts_with("tip:");
+        match parts.last_mut() {
+            // The items of a list ("...were not provided:") join their heading.
+            Some(last) if !own_part && (last.ends_with(':') || last.ends_with(',')) => {
+                last.push(' ');
+                last.push_str(line);
+                last.push(',');
+            }
+            // "[possible values: ...]" belongs to the message before it.
+            Some(last) if line.starts_with('[') => {
+                last.push(' ');
+                last.push_str(line);
+            }
+            _ => parts.push(line.to_string()),
+        }
+    }
+    let parts: Vec<String> = parts.into_iter().map(|p| p.trim_end_matches(',').to_string()).collect();
+    let command = std::env::args().nth(1).filter(|a| !a.starts_with('-'));
+    let help = match command {
+        Some(c) if Command::has(&c) => format!("see driftlock {c} --help"),
+        _ => "see driftlock --help".to_string(),
+    };
+    format!("{}; {help}", parts.join("; ").replace("Usage:", "usage:"))
+}
+
+impl Command {
+    /// Whether `name` is a subcommand.
+    fn has(name: &str) -> bool {
+        use clap::CommandFactory;
+        Cli::command().get_subcommands().any(|s| s.get_name() == name)
+    }
+}
+
+/// The error and its causes, each cause once (a cause whose text the
+/// message already ends with is not repeated).
+fn error_message(e: &anyhow::Error) -> String {
+    let mut msg = String::new();
+    for cause in e.chain() {
+        let c = cause.to_string();
+        if c.is_empty() || msg.ends_with(&c) {
+            continue;
+        }
+        if !msg.is_empty() {
+            msg += ": ";
+        }
+        msg += &c;
+    }
+    msg
+}
+
+/// A message made safe for one terminal line: line breaks become spaces,
+/// control characters are shown escaped, and very long numbers (a 309-digit
+/// float) are shortened to scientific notation.
+fn one_line(msg: &str) -> String {
+    let mut out = String::with_capacity(msg.len());
+    let mut digits = String::new();
+    let flush = |digits: &mut String, out: &mut String| {
+        let n = digits.chars().filter(char::is_ascii_digit).count();
+        match digits.parse::<f64>() {
+            Ok(v) if n > 21 => out.push_str(&format!("{v:e}")),
+            _ => out.push_str(digits),
+        }
+        digits.clear();
+    };
+    for ch in msg.chars() {
+        if ch.is_ascii_digit() || (ch == '.' && !digits.is_empty()) {
+            digits.push(ch);
+            continue;
+        }
+        flush(&mut digits, &mut out);
+        match ch {
+            '\n' | '\r' | '\t' => out.push(' '),
+            c if c.is_control() => out.push_str(&c.escape_unicode().to_string()),
+            c => out.push(c),
+        }
+    }
+    flush(&mut digits, &mut out);
+    let mut squeezed = String::with_capacity(out.len());
+    for part in out.split(' ').filter(|p| !p.is_empty()) {
+        if !squeezed.is_empty() {
+            squeezed.push(' ');
+        }
+        squeezed.push_str(part);
+    }
+    squeezed
+}
+
+/// Whether a failure happened while running a valid command (exit 1)
+/// rather than on bad input (exit 2): errors marked [`crate::RuntimeFailure`].
+fn is_runtime(e: &anyhow::Error) -> bool {
+    e.downcast_ref::<crate::RuntimeFailure>().is_some() || e.chain().any(|c| c.is::<crate::RuntimeFailure>())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn messages_fit_one_line() {
+        assert_eq!(one_line("a\nb\r\n c"), "a b c");
+        assert_eq!(one_line("x\u{1b}[31m"), "x\\u{1b}[31m");
+        let long = format!("sigma {}: too big", 1.7e308);
+        assert_eq!(one_line(&long), "sigma 1.7e308: too big");
+        assert_eq!(one_line("offset 12.5 in, trial 3"), "offset 12.5 in, trial 3");
+    }
+
+    #[test]
+    fn runtime_failures_are_told_from_bad_input() {
+        let io = anyhow::anyhow!("disk full").context(crate::RuntimeFailure).context("results/x/trials.csv");
+        assert!(is_runtime(&io));
+        assert_eq!(error_message(&io), "results/x/trials.csv: disk full");
+        assert!(!is_runtime(&anyhow::anyhow!("`trials` = 0: must be at least 1")));
+    }
+
+    #[test]
+    fn causes_are_not_repeated() {
+        let e =
+            anyhow::anyhow!("No such file (os error 2)").context("DEM a.asc: cannot read: No such file (os error 2)");
+        assert_eq!(error_message(&e), "DEM a.asc: cannot read: No such file (os error 2)");
+        let e = anyhow::anyhow!("inner").context("outer");
+        assert_eq!(error_message(&e), "outer: inner");
+    }
 }

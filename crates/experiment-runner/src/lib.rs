@@ -17,6 +17,8 @@
 pub mod cli;
 mod commands;
 mod exec;
+#[doc(hidden)]
+pub mod fuzzing;
 pub mod kinds;
 mod seeds;
 pub mod sinks;
@@ -28,3 +30,18 @@ pub use kinds::KIND_NAMES;
 pub use commands::scan::BeamCsvRow;
 pub use exec::output::write_atomic;
 pub use seeds::mix_seed;
+
+/// Marks an error as a failure of a valid command while it ran (a result
+/// that could not be written, a search that failed): `driftlock` exits 1
+/// for these and 2 for bad input. Attach it with `.context(RuntimeFailure)`;
+/// it adds no text to the message.
+#[derive(Debug, Clone, Copy)]
+pub struct RuntimeFailure;
+
+impl std::fmt::Display for RuntimeFailure {
+    fn fmt(&self, _: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        Ok(())
+    }
+}
+
+impl std::error::Error for RuntimeFailure {}

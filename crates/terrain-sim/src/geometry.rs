@@ -11,6 +11,15 @@ use serde::{Deserialize, Serialize};
 /// The listing's distance between the scanner mirrors, `a7 = -5` in.
 pub const A7_IN: f64 = -5.0;
 
+/// The largest magnitude a length given as input may have (a position, an
+/// offset, a sigma, an altitude), inches: 10^7 in (about 250 km), far
+/// beyond any map, and small enough that squares and sums of lengths stay
+/// finite and exact to well below an inch.
+pub const MAX_LENGTH_IN: f64 = 1e7;
+
+/// The largest magnitude an attitude angle given as input may have, degrees.
+pub const MAX_ANGLE_DEG: f64 = 3600.0;
+
 /// Vehicle pose: INS position (inches, z down) and body attitude (degrees).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Pose {
@@ -67,6 +76,10 @@ impl Pose {
             let x: f64 = p.parse().map_err(|_| format!("pose `{text}`: {} = `{p}` is not a number", names[i]))?;
             if !x.is_finite() {
                 return Err(format!("pose `{text}`: {} = `{p}` must be finite", names[i]));
+            }
+            let (limit, unit) = if i < 3 { (MAX_LENGTH_IN, "inches") } else { (MAX_ANGLE_DEG, "degrees") };
+            if x.abs() > limit {
+                return Err(format!("pose `{text}`: {} = `{p}` must be within +-{limit} {unit}", names[i]));
             }
             v[i] = x;
         }

@@ -41,7 +41,7 @@ pub mod terrain;
 
 pub use dem::{read_dem, DemError, DemOptions};
 pub use generators::{DemTerrain, Generator, GeneratorError, TerrainSpec, TERRAIN_NAMES};
-pub use geometry::{BodyFrame, Pose, Ray};
+pub use geometry::{BodyFrame, Pose, Ray, MAX_ANGLE_DEG, MAX_LENGTH_IN};
 pub use noise::{NoiseKind, RangeNoise, RangeVariance};
 pub use pattern::{BeamAngles, ScanPattern};
 pub use ranging::{PreparedScan, Ranging, Scanner, DEFAULT_MAX_RANGE_IN};

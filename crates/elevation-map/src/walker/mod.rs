@@ -26,7 +26,7 @@ mod result;
 pub(crate) use result::write_rows;
 
 pub use config::{TrackedCell, WalkerConfig, THESIS_TRACKED_BEAMS};
-pub use result::{ScanCsvRow, ScanRecord, TrackedCellSummary, TrackedSample, WalkerResult};
+pub use result::{FusedTip, ScanCsvRow, ScanRecord, TrackedCellSummary, TrackedSample, WalkerResult};
 
 use crate::beams::FusionBeams;
 use crate::error::WalkerError;
@@ -117,6 +117,7 @@ where
     let mut raw_per_cell = vec![ErrorAccumulator::new(); tracked.len()];
     let preallocated = config.scans.min(PREALLOCATED_SCANS);
     let mut samples = Vec::with_capacity(preallocated * tracked.len());
+    let mut fused = Vec::new();
     let mut scans = Vec::with_capacity(preallocated);
     let mut beams: Option<FusionBeams> = None;
 
@@ -154,6 +155,16 @@ where
                 if hit {
                     raw_now[j].0 += f.altitude_in;
                     raw_now[j].1 += 1;
+                }
+                if f.cell == Some((tc.row, tc.col)) && f.outcome.is_some() {
+                    fused.push(FusedTip {
+                        scan: k + 1,
+                        cell: tc.spec.to_string(),
+                        beam: f.beam + 1,
+                        tracked_beam: tc.beam == Some(f.beam),
+                        altitude_in: f.altitude_in,
+                        outcome: f.outcome.map(|o| o.name().to_string()).unwrap_or_default(),
+                    });
                 }
             }
         })?;
@@ -211,6 +222,7 @@ where
         config: config.clone(),
         tracked,
         samples,
+        fused,
         scans,
         raw_scatter: raw_all.stats(),
         map_error: map.error_stats(truth),

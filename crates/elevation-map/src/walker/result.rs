@@ -37,6 +37,25 @@ pub struct TrackedSample {
     pub raw_altitude_in: Option<f64>,
 }
 
+/// A measurement fused into a tracked cell: a row of `fused_tips.csv`
+/// (every tip the filter applied to the cell, not only the tracked beam's).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct FusedTip {
+    /// Scan number, 1-based.
+    pub scan: usize,
+    /// Cell label: `beamN` or `ROW:COL`.
+    pub cell: String,
+    /// The beam whose tip it is (1-based).
+    pub beam: usize,
+    /// Whether that is the tracked beam itself.
+    pub tracked_beam: bool,
+    /// The tip's altitude, inches.
+    #[serde(with = "csv_float::float")]
+    pub altitude_in: f64,
+    /// What the filter did with it (`initialised`, `updated`, `rejected`, ...).
+    pub outcome: String,
+}
+
 /// One tracked cell at the end of the run.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TrackedCellSummary {
@@ -92,6 +111,8 @@ pub struct WalkerResult {
     pub tracked: Vec<TrackedCellSummary>,
     /// Each tracked cell after each scan, scan-major.
     pub samples: Vec<TrackedSample>,
+    /// Every measurement fused into a tracked cell, in order.
+    pub fused: Vec<FusedTip>,
     /// Per-scan records.
     pub scans: Vec<ScanRecord>,
     /// Raw altitude errors over all beams and scans: measured tip altitude
@@ -199,6 +220,11 @@ impl WalkerResult {
     /// (inches, square inches; empty where there is no value).
     pub fn write_tracked_csv<W: Write>(&self, writer: W) -> Result<(), ElevationMapError> {
         write_rows(writer, &self.samples)
+    }
+
+    /// Writes [`fused`](Self::fused), one [`FusedTip`] per row.
+    pub fn write_fused_csv<W: Write>(&self, writer: W) -> Result<(), ElevationMapError> {
+        write_rows(writer, &self.fused)
     }
 
     /// Writes [`scans`](Self::scans), one [`ScanCsvRow`] per scan.

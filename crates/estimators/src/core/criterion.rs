@@ -17,10 +17,16 @@ pub struct Evaluation {
 }
 
 /// A criterion over horizontal positions. Every call of
-/// [`value`](Criterion::value) and [`residuals`](Criterion::residuals), and
-/// of [`gradient`](Criterion::gradient) where the criterion has an analytic
-/// one, is counted in [`evaluations`](Criterion::evaluations); a criterion
-/// without one answers `None` at no cost, uncounted.
+/// [`value`](Criterion::value) and [`residuals`](Criterion::residuals), of
+/// [`gradient`](Criterion::gradient) where the criterion has an analytic
+/// one, and of [`beam_residuals`](Criterion::beam_residuals) where it has
+/// them, is counted in [`evaluations`](Criterion::evaluations); a criterion
+/// without one answers `None` (or `false`) at no cost, uncounted.
+///
+/// The last three methods have defaults (no frame, no beam residuals, no
+/// rebuilding), so a criterion that only gives Phi needs none of them;
+/// estimators that need them (filters, branch and bound, the checks, a
+/// heading search) fall back or say what they cannot do.
 pub trait Criterion {
     /// `range` or `height`.
     fn name(&self) -> &'static str;

@@ -86,7 +86,9 @@ pub struct BeamResidual {
     /// beam was measured but has no prediction at this position (off the
     /// map, over a hole, past the maximum range).
     pub residual: Option<f64>,
-    /// The measured range, inches (what the range noise depends on).
+    /// The range the noise variance is taken at, inches: for the range
+    /// residual the predicted range (the measured one where there is no
+    /// prediction), for the height residual the measured range.
     pub range_in: f64,
     /// `|d residual / d measured range|`: 1 for the range residual; for the
     /// height residual `|d_z + dh/dx d_x + dh/dy d_y|` at the tip (the

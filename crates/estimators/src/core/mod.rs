@@ -8,6 +8,7 @@ mod error;
 mod estimate;
 mod estimator;
 mod frame;
+pub(crate) mod mat2;
 mod params;
 mod tracker;
 

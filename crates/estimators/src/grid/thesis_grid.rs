@@ -78,11 +78,13 @@ pub(crate) fn listing_update(f: &mut i64, kk: &mut i64, safe: &mut i64, centre_s
         *kk = 1;
         *safe += 1;
     } else if centre_stayed {
-        *f *= 2;
+        // Saturating: a huge sigma (s near i64::MAX) must end the loop
+        // (f >= s), not wrap f to 0 and divide by it.
+        *f = f.saturating_mul(2);
         *kk += 1;
         *safe = 4;
     } else if *safe == 4 {
-        *f *= 2;
+        *f = f.saturating_mul(2);
         *kk += 1;
     }
 }
@@ -148,6 +150,15 @@ impl Estimator for ThesisGrid {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_huge_sigma_ends_the_loop_instead_of_dividing_by_zero() {
+        // `(int)1e19` saturates to i64::MAX; f doubles up to it, never wraps to 0.
+        let (_, _, passes) = listing_loop(i64::MAX, [0.0, 0.0], 1.0, |_| 1.0, |_, _, _| {});
+        assert!(passes <= 70, "{passes} passes");
+        let (_, _, passes) = listing_loop(i64::MAX, [0.0, 0.0], 1.0, |p| p[0].abs(), |_, _, _| {});
+        assert!(passes <= 70, "{passes} passes");
+    }
 
     #[test]
     fn safe_counter_allows_four_full_step_moves_then_halves_every_pass() {

@@ -5,8 +5,8 @@
 
 use super::{chi_square_quantile, range_sensitivity, Information, NoiseModel};
 use crate::beams;
+use crate::core::mat2::{inverse2, positive_definite};
 use crate::core::{BeamResidual, Consistency, Criterion, Estimate, FrameView, ResidualKind};
-use crate::search::{inverse2, positive_definite};
 use terrain_sim::{Ranging, Ray};
 
 /// What the checks assume.

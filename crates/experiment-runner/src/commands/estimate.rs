@@ -2,7 +2,7 @@
 
 use super::world_args::{parse_pair, WorldArgs};
 use crate::kinds::lockin::{track, TrialFrames, TrialOutcome, TrialSetup};
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use clap::Args;
 use driftlock_plots::{palette, ColorMap, HeatMap, LabelledPoint, Marker, Overlay};
 use estimators::{CriterionKind, DropoutPolicy, EstimatorConfig};
@@ -25,10 +25,10 @@ pub struct EstimateArgs {
     /// The simulated world.
     pub world: WorldArgs,
     /// Criterion: range (Eq. 3.10) or height.
-    #[arg(long, default_value = "range")]
+    #[arg(long, default_value = "range", value_parser = clap::builder::PossibleValuesParser::new(["range", "height"]))]
     pub criterion: String,
     /// Dropout policy of the range criterion: mean-scaled or plain-sum (the thesis's).
-    #[arg(long, default_value = "mean-scaled")]
+    #[arg(long, default_value = "mean-scaled", value_parser = clap::builder::PossibleValuesParser::new(["mean-scaled", "plain-sum"]))]
     pub dropouts: String,
     /// Successive frames; each search starts from the last estimate.
     #[arg(long, default_value_t = 1)]
@@ -37,7 +37,7 @@ pub struct EstimateArgs {
     #[arg(long, default_value_t = 3.0, allow_hyphen_values = true)]
     pub tolerance: f64,
     /// Output: json or text.
-    #[arg(long, default_value = "json")]
+    #[arg(long, default_value = "json", value_parser = clap::builder::PossibleValuesParser::new(["json", "text"]))]
     pub format: String,
     /// Draw Phi around the truth with the trajectory on top (FILE.png or FILE.svg).
     #[arg(long)]
@@ -61,6 +61,7 @@ pub fn run(args: EstimateArgs) -> Result<()> {
     if !(args.sigma.is_finite() && args.sigma > 0.0) {
         bail!("--sigma {}: must be a positive number of inches", args.sigma);
     }
+    crate::exec::limits::check_length("--sigma", args.sigma)?;
     if args.scans == 0 || args.scans > 10_000 {
         bail!("--scans {}: must be in 1..=10000", args.scans);
     }
@@ -71,8 +72,12 @@ pub fn run(args: EstimateArgs) -> Result<()> {
         crate::sinks::figures::check_plot_path(p)?;
     }
     let offset = parse_pair(&args.offset, "--offset")?;
+    for v in offset {
+        crate::exec::limits::check_length("--offset", v)?;
+    }
     let config = EstimatorConfig::parse(&args.estimator)?;
     let estimator = config.build()?;
+    crate::exec::limits::check_estimator_at("--estimator", &config, args.sigma)?;
     let criterion = CriterionKind::parse(&args.criterion).map_err(anyhow::Error::msg)?;
     let dropouts = parse_dropouts(&args.dropouts)?;
     let world = args.world.build()?;
@@ -91,7 +96,14 @@ pub fn run(args: EstimateArgs) -> Result<()> {
         tolerance_in: args.tolerance,
     };
     let frames = TrialFrames::measure(&setup);
-    let outcome = track(&setup, &frames, estimator.as_ref()).context("the search failed")?;
+    let outcome = match track(&setup, &frames, estimator.as_ref()) {
+        Ok(o) => o,
+        // A start with no usable beam is an input the search cannot take (exit 2).
+        Err(e @ estimators::EstimatorError::NoData { .. }) => {
+            return Err(anyhow::Error::new(e).context("the search failed"))
+        }
+        Err(e) => return Err(anyhow::Error::new(e).context(crate::RuntimeFailure).context("the search failed")),
+    };
     if let Some(p) = &args.plot {
         phi_landscape(&setup, &frames, &outcome, config.name(), p)?;
     }

@@ -8,7 +8,8 @@ use clap::Args;
 /// Arguments of `driftlock list`.
 #[derive(Debug, Clone, Args)]
 pub struct ListArgs {
-    /// What to list: estimators, terrains, patterns or experiments.
+    /// What to list.
+    #[arg(value_parser = clap::builder::PossibleValuesParser::new(["estimators", "terrains", "patterns", "experiments"]))]
     pub what: String,
 }
 

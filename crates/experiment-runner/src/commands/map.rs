@@ -20,7 +20,7 @@ pub struct MapArgs {
     #[arg(long)]
     pub scans: usize,
     /// Variance model: listing, text or propagated.
-    #[arg(long, default_value = "listing")]
+    #[arg(long, default_value = "listing", value_parser = clap::builder::PossibleValuesParser::new(elevation_map::variance::VARIANCE_MODEL_NAMES))]
     pub variance: String,
     /// Mahalanobis gate in sigmas (0 = off; default: the model's preset,
     /// off for listing and text, 2.5 for propagated).
@@ -43,6 +43,9 @@ pub fn run(args: MapArgs) -> Result<()> {
     if args.scans == 0 {
         anyhow::bail!("--scans 0: must be at least 1");
     }
+    if args.scans as u64 > crate::exec::limits::MAX_SCANS {
+        anyhow::bail!("--scans {}: must be at most {}", args.scans, crate::exec::limits::MAX_SCANS);
+    }
     let cells = args
         .cells
         .split(',')
@@ -51,6 +54,9 @@ pub fn run(args: MapArgs) -> Result<()> {
         .collect::<Result<Vec<_>>>()
         .context("--cells")?;
     let ins_offset = parse_pair(&args.ins_offset, "--ins-offset")?;
+    for v in ins_offset {
+        crate::exec::limits::check_length("--ins-offset", v)?;
+    }
     if let Some(g) = args.gate {
         if !(g.is_finite() && g >= 0.0) {
             anyhow::bail!("--gate {g}: must be a non-negative number of sigmas (0 = off)");
@@ -70,6 +76,7 @@ pub fn run(args: MapArgs) -> Result<()> {
         world.seed,
     )?;
     setup.walker.ins_offset_in = ins_offset;
+    setup.check_first_scan()?;
     let result = setup.run()?;
     write_walker_files(&args.out, &setup, &result)?;
     let title = format!("Stationary walker, {} scans", args.scans);
@@ -88,10 +95,15 @@ pub fn run(args: MapArgs) -> Result<()> {
         );
     }
     let (raw, m) = (&result.raw_scatter, &result.map_error);
-    println!("raw altitude error: sd {:.3} in, mean {:.3} in over {} measurements", raw.std_in, raw.mean_in, raw.count);
+    // A statistic of too few values is missing ("-"), never NaN.
+    let f = |v: f64| if v.is_finite() { format!("{v:.3}") } else { "-".to_string() };
+    println!("raw altitude error: sd {} in, mean {} in over {} measurements", f(raw.std_in), f(raw.mean_in), raw.count);
     println!(
-        "filtered map: {} cells, bias {:.3} in, rms {:.3} in, max {:.3} in",
-        m.count, m.mean_in, m.rms_in, m.max_abs_in
+        "filtered map: {} cells, bias {} in, rms {} in, max {} in",
+        m.count,
+        f(m.mean_in),
+        f(m.rms_in),
+        f(m.max_abs_in)
     );
     println!("{}", args.out.join("report.md").display());
     Ok(())

@@ -7,5 +7,6 @@ pub mod merge;
 pub mod plot;
 pub mod run;
 pub mod scan;
+pub mod slurm;
 pub mod terrain;
 pub mod world_args;

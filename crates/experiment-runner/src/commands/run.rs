@@ -28,7 +28,9 @@ pub struct RunArgs {
     /// Worker threads (default: every core).
     #[arg(long)]
     pub threads: Option<usize>,
-    /// Run only shard K of N (trials whose index is K-1 mod N); merge with `driftlock merge`.
+    /// Run only shard K of N (trials whose index is K-1 mod N); merge with
+    /// `driftlock merge`. `slurm`: this SLURM array task's shard
+    /// (SLURM_ARRAY_TASK_ID of SLURM_ARRAY_TASK_COUNT).
     #[arg(long)]
     pub shard: Option<String>,
     /// Complete an interrupted run without redoing finished trials.
@@ -85,10 +87,10 @@ pub fn load_all(args: &RunArgs, extensions: &[&dyn Checks]) -> Result<Vec<Loaded
 
 /// Runs the command; returns the report paths written.
 pub fn run(args: RunArgs, extensions: &[&dyn Checks]) -> Result<Vec<PathBuf>> {
-    if args.threads == Some(0) {
-        bail!("--threads 0: must be at least 1");
+    if let Some(t) = args.threads {
+        crate::exec::limits::check_threads(t)?;
     }
-    let shard = args.shard.as_deref().map(Shard::parse).transpose()?;
+    let shard = args.shard.as_deref().map(Shard::parse_arg).transpose()?;
     let loaded = load_all(&args, extensions)?;
     let opts = RunOptions {
         out: out_root(&args),

@@ -17,7 +17,7 @@ pub struct ScanArgs {
     #[arg(long, default_value_t = 0)]
     pub frame: u64,
     /// Output: csv or json.
-    #[arg(long, default_value = "csv")]
+    #[arg(long, default_value = "csv", value_parser = clap::builder::PossibleValuesParser::new(["csv", "json"]))]
     pub format: String,
 }
 

@@ -19,7 +19,7 @@ pub struct TerrainArgs {
     #[arg(long)]
     pub seed: Option<u64>,
     /// Output: text (generator, parameters and statistics) or csv (the grid, one row per line).
-    #[arg(long, default_value = "text")]
+    #[arg(long, default_value = "text", value_parser = clap::builder::PossibleValuesParser::new(["text", "csv"]))]
     pub format: String,
     /// Also draw the terrain as a colour map (FILE.png or FILE.svg); an
     /// elevation-oblique line drawing (the thesis's Figure 3) goes beside it

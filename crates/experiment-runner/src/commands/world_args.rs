@@ -20,13 +20,13 @@ pub struct WorldArgs {
     #[arg(long, default_value = "thesis")]
     pub pattern: String,
     /// Ranging: march, exact or exact-bilinear.
-    #[arg(long, default_value = "march")]
+    #[arg(long, default_value = "march", value_parser = clap::builder::PossibleValuesParser::new(terrain_sim::ranging::RANGING_NAMES))]
     pub ranging: String,
     /// Range noise: none, gaussian or listing.
-    #[arg(long, default_value = "gaussian")]
+    #[arg(long, default_value = "gaussian", value_parser = clap::builder::PossibleValuesParser::new(terrain_sim::noise::NOISE_NAMES))]
     pub noise: String,
     /// Range-variance constants: listing (sigma1^2 = 0.0001) or text (0.04).
-    #[arg(long, default_value = "listing")]
+    #[arg(long, default_value = "listing", value_parser = clap::builder::PossibleValuesParser::new(["listing", "text"]))]
     pub noise_constants: String,
     /// Quantize measured ranges to the ERIM's 0.125-ft (1.5-in) resolution.
     #[arg(long)]
@@ -74,8 +74,12 @@ impl WorldArgs {
             noise_constants: Parsed::new(&self.noise_constants).map_err(anyhow::Error::msg)?,
             quantize: self.quantize,
         };
-        if !(self.max_range.is_finite() && self.max_range > 0.0) {
-            bail!("--max-range {} must be a positive number of inches", self.max_range);
+        if !(self.max_range.is_finite() && self.max_range > 0.0 && self.max_range <= terrain_sim::MAX_LENGTH_IN) {
+            bail!(
+                "--max-range {:e} must be a positive number of inches, at most {:e}",
+                self.max_range,
+                terrain_sim::MAX_LENGTH_IN
+            );
         }
         let terrain = build_terrain(&self.terrain, Some(self.seed))?;
         let mut scanner = spec.scanner();

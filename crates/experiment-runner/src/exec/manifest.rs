@@ -23,8 +23,11 @@ pub struct Manifest {
     pub quick: bool,
     /// Experiment seed.
     pub seed: u64,
-    /// `git rev-parse HEAD` of the working directory, if any.
+    /// The git revision driftlock was built from (at build time), if known.
     pub git_revision: Option<String>,
+    /// Whether that source tree had uncommitted changes when it was built.
+    #[serde(default)]
+    pub git_dirty: Option<bool>,
     /// driftlock's version.
     pub driftlock_version: String,
     /// Worker threads.
@@ -52,41 +55,30 @@ pub fn experiment_hash(text: &str, quick: bool) -> String {
     h.finalize().iter().map(|b| format!("{b:02x}")).collect()
 }
 
-/// The current git revision, if the working directory is in a git repository.
+/// A value vergen recorded at build time, unless it is a placeholder
+/// (a build outside a git checkout).
+fn built(value: Option<&'static str>) -> Option<&'static str> {
+    value.filter(|v| !v.is_empty() && !v.starts_with("VERGEN_"))
+}
+
+/// The git revision driftlock was built from.
 pub fn git_revision() -> Option<String> {
-    let out = std::process::Command::new("git")
-        .args(["rev-parse", "HEAD"])
-        .stderr(std::process::Stdio::null())
-        .output()
-        .ok()?;
-    out.status.success().then(|| String::from_utf8_lossy(&out.stdout).trim().to_string())
+    built(option_env!("VERGEN_GIT_SHA")).map(String::from)
+}
+
+/// Whether the tree driftlock was built from had uncommitted changes.
+pub fn git_dirty() -> Option<bool> {
+    built(option_env!("VERGEN_GIT_DIRTY")).and_then(|v| v.parse().ok())
 }
 
 /// The host name.
 pub fn host() -> String {
-    std::fs::read_to_string("/etc/hostname")
-        .ok()
-        .map(|s| s.trim().to_string())
-        .filter(|s| !s.is_empty())
-        .or_else(|| std::env::var("HOSTNAME").ok())
-        .unwrap_or_else(|| "unknown".into())
+    gethostname::gethostname().to_string_lossy().trim().to_string()
 }
 
 /// Now, UTC, as RFC 3339 with seconds.
 pub fn now_rfc3339() -> String {
-    let secs = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_secs()).unwrap_or(0);
-    let (days, rem) = (secs / 86_400, secs % 86_400);
-    // Civil date from days since 1970-01-01 (Howard Hinnant's algorithm).
-    let z = days as i64 + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z.rem_euclid(146_097);
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let d = doy - (153 * mp + 2) / 5 + 1;
-    let m = if mp < 10 { mp + 3 } else { mp - 9 };
-    let y = yoe + era * 400 + i64::from(m <= 2);
-    format!("{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}Z", rem / 3600, rem % 3600 / 60, rem % 60)
+    jiff::Timestamp::now().strftime("%Y-%m-%dT%H:%M:%SZ").to_string()
 }
 
 impl Manifest {
@@ -103,6 +95,7 @@ impl Manifest {
             quick: opts.quick,
             seed: head.seed,
             git_revision: git_revision(),
+            git_dirty: git_dirty(),
             driftlock_version: env!("CARGO_PKG_VERSION").into(),
             threads,
             shard: opts.shard.map(|s| format!("{}/{}", s.k, s.n)),

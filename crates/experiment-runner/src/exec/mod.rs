@@ -4,6 +4,7 @@
 //! ([`ExperimentKind`]); [`execute`] owns the output directory, the
 //! manifest, resume, shards, the thread pool, progress and the sorted table.
 
+pub mod limits;
 pub mod manifest;
 pub mod output;
 pub mod progress;
@@ -29,6 +30,48 @@ pub struct Shard {
 }
 
 impl Shard {
+    /// Parses `K/N` with `1 <= K <= N`, or `slurm`: the shard of this task
+    /// of a SLURM array job ([`Shard::from_slurm`]).
+    pub fn parse_arg(text: &str) -> Result<Self> {
+        if text.trim() == "slurm" {
+            return Shard::from_slurm(|k| std::env::var(k).ok());
+        }
+        Shard::parse(text)
+    }
+
+    /// The shard of a SLURM array task: `K = SLURM_ARRAY_TASK_ID -
+    /// SLURM_ARRAY_TASK_MIN + 1` of `N = SLURM_ARRAY_TASK_COUNT` (an array
+    /// `--array=1-N` gives shard `ID/N`); the array must be contiguous.
+    /// `var` reads the environment.
+    pub fn from_slurm(var: impl Fn(&str) -> Option<String>) -> Result<Self> {
+        let get = |name: &str| -> Result<u64> {
+            let v = var(name).with_context(|| {
+                format!("--shard slurm: {name} is not set (not a task of a SLURM array job); give --shard K/N instead")
+            })?;
+            v.trim().parse().map_err(|_| anyhow::anyhow!("--shard slurm: {name} = {v:?} is not a task number"))
+        };
+        let (id, count) = (get("SLURM_ARRAY_TASK_ID")?, get("SLURM_ARRAY_TASK_COUNT")?);
+        let min = if var("SLURM_ARRAY_TASK_MIN").is_some() { get("SLURM_ARRAY_TASK_MIN")? } else { 1 };
+        if min > 1 {
+            bail!(
+                "--shard slurm: the array starts at task {min} (a part of an array, or a task resubmitted alone): it cannot tell its shard; give --shard {id}/N"
+            );
+        }
+        if let Some(max) = var("SLURM_ARRAY_TASK_MAX") {
+            let max: u64 = max
+                .trim()
+                .parse()
+                .map_err(|_| anyhow::anyhow!("--shard slurm: SLURM_ARRAY_TASK_MAX = {max:?} is not a task number"))?;
+            if max.checked_sub(min).and_then(|d| d.checked_add(1)) != Some(count) {
+                bail!("--shard slurm: the array {min}-{max} has {count} tasks, not one per id: use a contiguous --array=1-N");
+            }
+        }
+        if count == 0 || id < min || id - min >= count {
+            bail!("--shard slurm: task {id} is not in the array's {count} tasks from {min}");
+        }
+        Ok(Shard { k: id - min + 1, n: count })
+    }
+
     /// Parses `K/N` with `1 <= K <= N`.
     pub fn parse(text: &str) -> Result<Self> {
         let bad = || anyhow::anyhow!("--shard `{text}`: must be K/N with 1 <= K <= N, e.g. 1/2");
@@ -64,9 +107,12 @@ pub struct RunOptions {
 }
 
 impl RunOptions {
-    /// The number of worker threads: `threads`, else every core.
+    /// The number of worker threads: `threads`, else every core (at most
+    /// [`limits::MAX_THREADS`]).
     pub fn thread_count(&self) -> usize {
-        self.threads.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1))
+        self.threads.unwrap_or_else(|| {
+            std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1).min(limits::MAX_THREADS)
+        })
     }
 }
 
@@ -184,15 +230,35 @@ pub fn details_of<K: ExperimentKind, R>(
 /// (with `--resume`), in parallel, appending each unit's rows as it
 /// finishes, then the sorted table and [`ExperimentKind::finish`]. Returns
 /// the number of units run now.
+///
+/// The directory is locked ([`output::DirLock`]) from before it is read
+/// until everything is written: a second run or resume on it is refused at
+/// once.
 pub fn execute<K: ExperimentKind>(kind: &K, head: &RunHead<'_>, dir: &Path, opts: &RunOptions) -> Result<u64> {
+    limits::check_units(u128::from(kind.units()), kind.rows_per_unit() as u128, "")?;
+    let threads = opts.thread_count();
+    limits::check_threads(threads)?;
     let hash = experiment_hash(head.text, opts.quick);
     let mine: Vec<u64> = (0..kind.units()).filter(|&i| opts.shard.is_none_or(|s| s.owns(i))).collect();
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    // A file where a directory must go is bad input, not a failure to write.
+    if let Some(file) = dir.ancestors().find(|a| a.exists() && !a.is_dir()) {
+        bail!("cannot create {}: {} is a file, not a directory", dir.display(), file.display());
+    }
+    std::fs::create_dir_all(dir)
+        .context(crate::RuntimeFailure)
+        .with_context(|| format!("cannot create {}", dir.display()))?;
+    let lock = output::DirLock::acquire(dir)?;
+    if let Some(stale) = &lock.stale {
+        eprintln!("driftlock: {}: taking over the lock of a run that is no longer running ({stale})", dir.display());
+    }
     let table_path = dir.join(kind.table());
     let header = kind.header();
-    let resumed = prepare_dir(dir, &hash, opts)?;
-    let done = if resumed { read_tables(kind, dir)? } else { Tables { rows: BTreeMap::new(), details: Vec::new() } };
-    let threads = opts.thread_count();
+    let resumed = prepare_dir(dir, &hash, opts, kind.table())?;
+    let mut done =
+        if resumed { read_tables(kind, dir)? } else { Tables { rows: BTreeMap::new(), details: Vec::new() } };
+    // Only this shard's units of this plan count as done.
+    done.rows.retain(|&u, _| u < kind.units() && opts.shard.is_none_or(|s| s.owns(u)));
+    done.details = details_of(kind, std::mem::take(&mut done.details), &done.rows);
     let mut manifest = Manifest::begin(head, hash, opts, threads, mine.len() as u64);
     manifest.write(dir)?;
     // Rewrite what is complete (dropping torn or partial units), then append:
@@ -206,7 +272,12 @@ pub fn execute<K: ExperimentKind>(kind: &K, head: &RunHead<'_>, dir: &Path, opts
     let appender = Mutex::new(table::Appender::open(&table_path)?);
     let detail_appender = detail.as_ref().map(|(p, _)| table::Appender::open(p)).transpose()?.map(Mutex::new);
     let progress = Progress::new(head.name, kind.unit_name(), mine.len() as u64, (mine.len() - todo.len()) as u64);
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().context("cannot start worker threads")?;
+    // No more threads than units left: the rows do not depend on it.
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.min(todo.len()).max(1))
+        .build()
+        .context("cannot start worker threads")
+        .context(crate::RuntimeFailure)?;
     pool.install(|| {
         todo.par_iter().try_for_each(|&i| -> Result<()> {
             let unit = kind.run_unit(i)?;
@@ -230,6 +301,7 @@ pub fn execute<K: ExperimentKind>(kind: &K, head: &RunHead<'_>, dir: &Path, opts
     kind.finish(dir, &rows, &tables.details)?;
     manifest.finished = manifest::now_rfc3339();
     manifest.write(dir)?;
+    drop(lock);
     Ok(todo.len() as u64)
 }
 
@@ -248,6 +320,73 @@ pub fn complete_units<K: ExperimentKind>(kind: &K, rows: Vec<K::Row>) -> BTreeMa
         .collect()
 }
 
+/// Merges the tables of shard directories `dirs` (each with its manifest)
+/// into `out` and writes the kind's outputs from them; returns the number
+/// of units. Every shard must hold every unit it owns, complete (a shard
+/// missing some is refused, naming it and its table: resume it first),
+/// and no unit may be in two directories. Nothing is written unless all
+/// of that holds.
+pub fn merge<K: ExperimentKind>(kind: &K, dirs: &[PathBuf], out: &Path) -> Result<u64> {
+    let mut rows = BTreeMap::new();
+    let mut details = Vec::new();
+    for d in dirs {
+        let shard = match Manifest::read(d)?.and_then(|m| m.shard) {
+            Some(text) => {
+                Some(Shard::parse(&text).with_context(|| format!("{}/manifest.json: bad `shard`", d.display()))?)
+            }
+            None => None,
+        };
+        let t = read_tables(kind, d)?;
+        let owned: Vec<u64> = (0..kind.units()).filter(|&u| shard.is_none_or(|s| s.owns(u))).collect();
+        let missing: Vec<u64> = owned.iter().copied().filter(|u| !t.rows.contains_key(u)).collect();
+        if !missing.is_empty() {
+            bail!(
+                "{}: {} of the {} {} of {} are missing or incomplete (first: {}); complete it with `driftlock run ... --resume` before merging",
+                d.join(kind.table()).display(),
+                missing.len(),
+                owned.len(),
+                kind.unit_name(),
+                shard.map_or("the whole experiment".to_string(), |s| format!("shard {}/{}", s.k, s.n)),
+                missing[0]
+            );
+        }
+        for (unit, r) in t.rows {
+            if unit >= kind.units() || shard.is_some_and(|s| !s.owns(unit)) {
+                continue;
+            }
+            if rows.insert(unit, r).is_some() {
+                bail!(
+                    "trial {unit} appears in more than one shard ({}); were the same shards given twice?",
+                    d.display()
+                );
+            }
+        }
+        details.extend(t.details);
+    }
+    let details = details_of(kind, details, &rows);
+    let units = rows.len() as u64;
+    let rows: Vec<K::Row> = rows.into_values().flatten().collect();
+    std::fs::create_dir_all(out)
+        .with_context(|| format!("cannot create {}", out.display()))
+        .context(crate::RuntimeFailure)?;
+    clear_results(out);
+    table::write_all(&out.join(kind.table()), &kind.header(), &rows)?;
+    if let Some((file, header)) = kind.detail() {
+        table::write_all(&out.join(file), &header, &details)?;
+    }
+    kind.finish(out, &rows, &details)?;
+    Ok(units)
+}
+
+/// Removes earlier results (and stale temporary files) from `dir`.
+pub fn clear_results(dir: &Path) {
+    for name in RESULT_FILES {
+        let _ = std::fs::remove_file(dir.join(name));
+    }
+    let _ = std::fs::remove_dir_all(dir.join("plots"));
+    remove_temporaries(dir);
+}
+
 /// The files a run writes directly in its directory (removed before a fresh run).
 const RESULT_FILES: &[&str] = &[
     "trials.csv",
@@ -260,34 +399,134 @@ const RESULT_FILES: &[&str] = &[
     "claims.json",
     "scans.csv",
     "map.csv",
+    "fused_tips.csv",
     "cell_errors.csv",
 ];
 
-/// Prepares `dir` for a run identified by `hash`: refuses a directory
-/// holding another experiment unless `--force`; with `--resume` and the
-/// same experiment keeps what is there (returns true); otherwise clears
-/// earlier results.
-pub fn prepare_dir(dir: &Path, hash: &str, opts: &RunOptions) -> Result<bool> {
+/// Prepares `dir` (locked by the caller) for a run identified by `hash`
+/// whose table is `table`: refuses a directory holding another experiment
+/// (or another shard of this one, with `--resume`) unless `--force`; with
+/// `--resume` and the same experiment keeps what is there (returns true);
+/// otherwise clears earlier results. A directory holding only driftlock's
+/// bookkeeping (a lock file, a temporary file of a write that was killed,
+/// as when a run dies writing its first manifest) counts as empty. With
+/// `manifest.json` lost, `--resume --force` keeps the finished units of
+/// `table` (as this experiment's: `--force` vouches for them).
+pub fn prepare_dir(dir: &Path, hash: &str, opts: &RunOptions, table: &str) -> Result<bool> {
+    let shard_text =
+        |s: Option<Shard>| s.map_or("none (the whole experiment)".to_string(), |s| format!("{}/{}", s.k, s.n));
+    let results: Vec<String> = std::fs::read_dir(dir)
+        .map(|d| {
+            d.flatten()
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .filter(|n| !output::is_bookkeeping(n))
+                .collect()
+        })
+        .unwrap_or_default();
     if let Some(m) = Manifest::read(dir).ok().flatten() {
         if m.experiment_sha256 != hash && !opts.force {
             bail!(
                 "{} holds a different experiment (`{}`, sha256 {}…); use --force to overwrite it or --out for another place",
                 dir.display(),
                 m.experiment,
-                &m.experiment_sha256[..12]
+                &m.experiment_sha256[..m.experiment_sha256.len().min(12)]
             );
         }
         if m.experiment_sha256 == hash && opts.resume {
-            return Ok(true);
+            let want = opts.shard.map(|s| format!("{}/{}", s.k, s.n));
+            if m.shard != want && !opts.force {
+                bail!(
+                    "{} holds shard {} of this experiment, not {}: resume it with the same --shard (or --force to start afresh)",
+                    dir.display(),
+                    m.shard.as_deref().unwrap_or("none (the whole experiment)"),
+                    shard_text(opts.shard)
+                );
+            }
+            if m.shard == want {
+                remove_temporaries(dir);
+                return Ok(true);
+            }
         }
-    } else if dir.exists() && std::fs::read_dir(dir).map(|mut d| d.next().is_some()).unwrap_or(false) && !opts.force {
-        bail!("{} exists and is not a driftlock results directory; use --force or another --out", dir.display());
+    } else if !results.is_empty() {
+        if opts.resume && dir.join(table).is_file() {
+            if opts.force {
+                eprintln!(
+                    "driftlock: {}: no readable manifest.json; --resume --force keeps the finished units of {table} as this experiment's",
+                    dir.display()
+                );
+                remove_temporaries(dir);
+                return Ok(true);
+            }
+            bail!(
+                "{} has no readable manifest.json but holds {table}: `--resume --force` keeps its finished units as this experiment's, `--force` alone starts afresh",
+                dir.display()
+            );
+        }
+        if !opts.force {
+            bail!("{} exists and is not a driftlock results directory; use --force or another --out", dir.display());
+        }
     }
     if dir.exists() {
-        for name in RESULT_FILES {
-            let _ = std::fs::remove_file(dir.join(name));
-        }
-        let _ = std::fs::remove_dir_all(dir.join("plots"));
+        clear_results(dir);
     }
     Ok(false)
+}
+
+/// Removes temporary files that killed writes left in `dir` (the caller
+/// holds its lock, so no live write owns them).
+fn remove_temporaries(dir: &Path) {
+    for sub in [dir.to_path_buf(), dir.join("plots")] {
+        for e in std::fs::read_dir(&sub).into_iter().flatten().flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            if output::is_bookkeeping(&name) && name != output::LOCK_FILE {
+                let _ = std::fs::remove_file(e.path());
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn env<'a>(pairs: &'a [(&'a str, &'a str)]) -> impl Fn(&str) -> Option<String> + 'a {
+        move |k| pairs.iter().find(|(n, _)| *n == k).map(|(_, v)| v.to_string())
+    }
+
+    #[test]
+    fn slurm_array_tasks_are_shards() {
+        let full = |id: &str| {
+            Shard::from_slurm(env(&[
+                ("SLURM_ARRAY_TASK_ID", id),
+                ("SLURM_ARRAY_TASK_COUNT", "4"),
+                ("SLURM_ARRAY_TASK_MIN", "1"),
+                ("SLURM_ARRAY_TASK_MAX", "4"),
+            ]))
+        };
+        assert_eq!(full("3").unwrap(), Shard { k: 3, n: 4 });
+        assert!(full("5").is_err());
+        let zero_based = Shard::from_slurm(env(&[
+            ("SLURM_ARRAY_TASK_ID", "0"),
+            ("SLURM_ARRAY_TASK_COUNT", "2"),
+            ("SLURM_ARRAY_TASK_MIN", "0"),
+            ("SLURM_ARRAY_TASK_MAX", "1"),
+        ]));
+        assert_eq!(zero_based.unwrap(), Shard { k: 1, n: 2 });
+        // A task resubmitted alone (--array=3) cannot tell N.
+        let alone = Shard::from_slurm(env(&[
+            ("SLURM_ARRAY_TASK_ID", "3"),
+            ("SLURM_ARRAY_TASK_COUNT", "1"),
+            ("SLURM_ARRAY_TASK_MIN", "3"),
+            ("SLURM_ARRAY_TASK_MAX", "3"),
+        ]));
+        assert!(alone.unwrap_err().to_string().contains("--shard 3/N"));
+        let stepped = Shard::from_slurm(env(&[
+            ("SLURM_ARRAY_TASK_ID", "3"),
+            ("SLURM_ARRAY_TASK_COUNT", "2"),
+            ("SLURM_ARRAY_TASK_MIN", "1"),
+            ("SLURM_ARRAY_TASK_MAX", "3"),
+        ]));
+        assert!(stepped.unwrap_err().to_string().contains("contiguous"));
+        assert!(Shard::from_slurm(env(&[])).unwrap_err().to_string().contains("SLURM_ARRAY_TASK_ID is not set"));
+    }
 }

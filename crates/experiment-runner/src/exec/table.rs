@@ -89,6 +89,7 @@ pub fn write_all<R: Serialize>(path: &Path, header: &[String], rows: &[R]) -> Re
 /// An append-only table.
 pub struct Appender {
     file: std::fs::File,
+    path: std::path::PathBuf,
 }
 
 impl Appender {
@@ -97,15 +98,18 @@ impl Appender {
         let file = std::fs::OpenOptions::new()
             .append(true)
             .open(path)
+            .context(crate::RuntimeFailure)
             .with_context(|| format!("cannot append to {}", path.display()))?;
-        Ok(Appender { file })
+        Ok(Appender { file, path: path.to_path_buf() })
     }
 
     /// Appends one unit's rows in one write and flushes them to the OS.
     pub fn append<R: Serialize>(&mut self, rows: &[R]) -> Result<()> {
         let bytes = format_rows(rows)?;
-        self.file.write_all(&bytes)?;
-        self.file.flush()?;
+        // The same rule as every file written: no NaN or infinity.
+        let bytes = super::output::finite_only(&self.path, &bytes)?;
+        self.file.write_all(&bytes).context(crate::RuntimeFailure)?;
+        self.file.flush().context(crate::RuntimeFailure)?;
         Ok(())
     }
 }
@@ -142,6 +146,27 @@ mod tests {
         std::fs::write(&p, &bytes).unwrap();
         let rows: Vec<Row> = read_rows(&p, &h).unwrap();
         assert_eq!(rows, vec![row(0), row(1), Row { trial: 3, name: "r3".into(), value: Some(1.5) }]);
+    }
+
+    #[test]
+    fn a_non_finite_value_is_written_as_a_missing_one() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("t.csv");
+        let h = struct_header::<Row>();
+        let nan = Row { trial: 0, name: "nan".into(), value: Some(f64::NAN) };
+        write_all(&p, &h, &[nan]).unwrap();
+        Appender::open(&p)
+            .unwrap()
+            .append(&[Row { trial: 1, name: "infinite".into(), value: Some(f64::INFINITY) }])
+            .unwrap();
+        assert_eq!(std::fs::read_to_string(&p).unwrap(), "trial,name,value\n0,nan,\n1,infinite,\n");
+        let inf_name = Row { trial: 2, name: "NaN".into(), value: None };
+        write_all(&p, &h, &[inf_name]).unwrap();
+        assert_eq!(
+            std::fs::read_to_string(&p).unwrap(),
+            "trial,name,value\n2,,\n",
+            "a name spelled as Rust prints NaN is blanked too; labels may not be one"
+        );
     }
 
     #[test]

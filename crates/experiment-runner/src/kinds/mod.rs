@@ -10,7 +10,7 @@ pub mod checks;
 pub mod lockin;
 pub mod mapping;
 
-use crate::exec::{execute, output, table, ExperimentKind, RunHead, RunOptions};
+use crate::exec::{execute, output, ExperimentKind, RunHead, RunOptions};
 use crate::spec::{self, Header};
 use anyhow::{Context, Result};
 use checks::{CheckSet, Checks};
@@ -113,34 +113,9 @@ impl<K: ExperimentKind> PlanRunner for K {
     }
 }
 
-/// Merges the tables of shard directories into `out` (each shard's
-/// complete units; a unit in two shards is an error) and writes the kind's
-/// outputs from them; returns the number of units.
+/// Merges the tables of shard directories into `out` ([`crate::exec::merge`]).
 fn merge<K: ExperimentKind>(kind: &K, dirs: &[PathBuf], out: &Path) -> Result<u64> {
-    let mut rows = std::collections::BTreeMap::new();
-    let mut details = Vec::new();
-    for d in dirs {
-        let t = crate::exec::read_tables(kind, d)?;
-        for (unit, r) in t.rows {
-            if rows.insert(unit, r).is_some() {
-                anyhow::bail!(
-                    "trial {unit} appears in more than one shard ({}); were the same shards given twice?",
-                    d.display()
-                );
-            }
-        }
-        details.extend(t.details);
-    }
-    let details = crate::exec::details_of(kind, details, &rows);
-    let units = rows.len() as u64;
-    let rows: Vec<K::Row> = rows.into_values().flatten().collect();
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    table::write_all(&out.join(kind.table()), &kind.header(), &rows)?;
-    if let Some((file, header)) = kind.detail() {
-        table::write_all(&out.join(file), &header, &details)?;
-    }
-    kind.finish(out, &rows, &details)?;
-    Ok(units)
+    crate::exec::merge(kind, dirs, out)
 }
 
 /// An experiment ready to run: checked, with its checks, its text and where it came from.

@@ -1,12 +1,19 @@
 //! Interval estimates the reports and checks share.
 
-/// The Wilson score interval for `k` successes in `n` trials at z = 1.96.
+use statrs::distribution::{ContinuousCDF, Normal, StudentsT};
+
+/// The two-sided 95% point of the standard normal (statrs).
+fn z975() -> f64 {
+    Normal::new(0.0, 1.0).map_or(f64::NAN, |n| n.inverse_cdf(0.975))
+}
+
+/// The Wilson score interval for `k` successes in `n` trials at 95% (z from statrs).
 pub fn wilson(k: u64, n: u64) -> (f64, f64) {
     if n == 0 {
         return (0.0, 1.0);
     }
     let (n, p) = (n as f64, k as f64 / n as f64);
-    let z = 1.959_963_984_540_054_f64;
+    let z = z975();
     let z2 = z * z;
     let denom = 1.0 + z2 / n;
     let centre = (p + z2 / (2.0 * n)) / denom;
@@ -15,7 +22,9 @@ pub fn wilson(k: u64, n: u64) -> (f64, f64) {
 }
 
 /// The q-quantile (0..=1) by linear interpolation between order statistics
-/// (type 7, as numpy's default); NaN for no data.
+/// (Hyndman and Fan's type 7, the default of numpy, pandas and polars, so
+/// that a reader reproduces a summary row with `quantile(q)`; statrs's
+/// quantile is type 8); NaN for no data.
 pub fn quantile(values: &[f64], q: f64) -> f64 {
     let mut v: Vec<f64> = values.iter().copied().filter(|x| !x.is_nan()).collect();
     if v.is_empty() {
@@ -27,25 +36,9 @@ pub fn quantile(values: &[f64], q: f64) -> f64 {
     v[lo] + (h - lo as f64) * (v[hi] - v[lo])
 }
 
-/// The two-sided 97.5% quantile of Student's t with `df` degrees of freedom
-/// (tabulated for df 1 to 10; Hill's series, accurate to about 1e-4, beyond).
+/// The 97.5% quantile of Student's t with `df` degrees of freedom (statrs); NaN for `df` 0.
 pub fn t975(df: u64) -> f64 {
-    const TABLE: [f64; 10] =
-        [12.706_205, 4.302_653, 3.182_446, 2.776_445, 2.570_582, 2.446_912, 2.364_624, 2.306_004, 2.262_157, 2.228_139];
-    match df {
-        0 => f64::NAN,
-        1..=10 => TABLE[df as usize - 1],
-        _ => {
-            let z: f64 = 1.959_963_984_540_054;
-            let d = df as f64;
-            let g1 = (z.powi(3) + z) / 4.0;
-            let g2 = (5.0 * z.powi(5) + 16.0 * z.powi(3) + 3.0 * z) / 96.0;
-            let g3 = (3.0 * z.powi(7) + 19.0 * z.powi(5) + 17.0 * z.powi(3) - 15.0 * z) / 384.0;
-            let g4 =
-                (79.0 * z.powi(9) + 776.0 * z.powi(7) + 1482.0 * z.powi(5) - 1920.0 * z.powi(3) - 945.0 * z) / 92160.0;
-            z + g1 / d + g2 / d.powi(2) + g3 / d.powi(3) + g4 / d.powi(4)
-        }
-    }
+    StudentsT::new(0.0, 1.0, df as f64).map_or(f64::NAN, |t| t.inverse_cdf(0.975))
 }
 
 /// Mean with a Student-t 95% interval (no interval for one value; NaN values ignored).
@@ -99,8 +92,14 @@ mod tests {
             (31, 2.0395),
             (127, 1.9788),
         ] {
-            assert!((t975(df) - t).abs() < 2e-3, "df {df}: {} vs {t}", t975(df));
+            assert!((t975(df) - t).abs() < 1e-4, "df {df}: {} vs {t}", t975(df));
         }
+    }
+
+    #[test]
+    fn the_normal_and_t_points_come_from_statrs() {
+        assert!(t975(0).is_nan());
+        assert!((z975() - 1.959_963_984_540_054).abs() < 1e-12);
     }
 
     #[test]

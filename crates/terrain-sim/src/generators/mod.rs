@@ -35,7 +35,9 @@ mod synthetic;
 mod thesis;
 
 pub use dem_terrain::DemTerrain;
-pub use registry::{describe, names, registry, terrain_descriptions, GeneratorEntry, TerrainSpec, TERRAIN_NAMES};
+pub use registry::{
+    check_altitudes, describe, names, registry, terrain_descriptions, GeneratorEntry, TerrainSpec, TERRAIN_NAMES,
+};
 pub use synthetic::{FbmTerrain, FlatTerrain, PlaneTerrain, RidgesTerrain, RipplesTerrain, MAX_FBM_LATTICE_VALUES};
 pub use thesis::{ListingRan, ThesisDraws, ThesisTerrain};
 

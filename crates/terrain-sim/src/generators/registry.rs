@@ -14,6 +14,7 @@ use super::{
     DemTerrain, FbmTerrain, FlatTerrain, Generator, GeneratorError, PlaneTerrain, RidgesTerrain, RipplesTerrain,
     ThesisTerrain,
 };
+use crate::geometry::MAX_LENGTH_IN;
 use crate::terrain::Terrain;
 use serde::{Deserialize, Serialize};
 
@@ -60,6 +61,40 @@ const fn same(a: &str, b: &str) -> bool {
         i += 1;
     }
     true
+}
+
+/// Checks a built terrain's altitudes, the one check every generator and
+/// the DEM reader pass through: each cell within +-[`MAX_LENGTH_IN`] (so
+/// that ranges, Phi and map statistics stay finite), a hole (NaN) only
+/// where `holes` allows them (a DEM's NODATA cells), and at least one cell
+/// with data. Parameters that overflow (`plane:slope_y=8.9e307`, a DEM of
+/// 1e308 cells or `vertical_scale=1e300`, `fbm:base_period_in=1e-320`)
+/// fail here instead of giving NaN results.
+pub fn check_altitudes(label: &str, t: &Terrain, holes: bool) -> Result<(), GeneratorError> {
+    let bad = |message: String| GeneratorError::BadOption { generator: label.to_string(), message };
+    let cols = t.cols();
+    let mut data = 0usize;
+    for (i, &a) in t.altitudes().iter().enumerate() {
+        let (row, col) = (i / cols, i % cols);
+        if a.is_nan() {
+            if !holes {
+                return Err(bad(format!(
+                    "no altitude (NaN) at row {row}, col {col}: its parameters are out of any useful range"
+                )));
+            }
+            continue;
+        }
+        if a.abs() > MAX_LENGTH_IN {
+            return Err(bad(format!(
+                "altitude {a:e} in at row {row}, col {col} is beyond the limit of +-{MAX_LENGTH_IN:e} in (check its parameters, or a file's values and vertical_scale)"
+            )));
+        }
+        data += 1;
+    }
+    if data == 0 {
+        return Err(bad("no cell has an altitude".into()));
+    }
+    Ok(())
 }
 
 macro_rules! generators {
@@ -135,11 +170,13 @@ macro_rules! generators {
                 }
             }
 
-            /// Makes the terrain.
+            /// Makes the terrain; its altitudes are checked ([`check_altitudes`]).
             pub fn build(&self) -> Result<Terrain, GeneratorError> {
-                match self {
+                let t = match self {
                     $( TerrainSpec::$variant(g) => g.generate(), )+
-                }
+                }?;
+                check_altitudes(&self.label(), &t, matches!(self, TerrainSpec::Dem(_)))?;
+                Ok(t)
             }
 
             /// The parameters as a TOML table (no `kind`).

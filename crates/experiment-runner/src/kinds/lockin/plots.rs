@@ -1,23 +1,34 @@
 //! The lock-in plots, drawn from the summary (PNG and SVG each):
 //!
 //! 1. `lockin_vs_offset`: lock-in rate against offset magnitude, one panel
-//!    per sigma, one line per estimator, Wilson 95% bands;
-//! 2. `heatmap_<estimator>`: lock-in rate over offset x sigma;
+//!    per sigma, one line per estimator, Wilson 95% bands (with more than
+//!    [`OVERLAP_LIMIT`] estimators, one small-multiples figure per sigma
+//!    instead: a panel per estimator, the others in grey);
+//! 2. `heatmap_<estimator>`: lock-in rate over offset x sigma, cells at the
+//!    sampled values;
 //! 3. `lockin_vs_ratio`: lock-in rate against offset / sigma, one panel per
 //!    estimator, all sigmas overlaid, with the thesis's "2 sigma" marked;
 //! 4. `basin_<estimator>` (offset grids): median final error per starting offset;
-//! 5. `cost_benefit`: median evaluations against lock-in rate per estimator.
+//! 5. `cost_benefit`: median evaluations against lock-in rate per estimator,
+//!    with the rate's Wilson interval and the evaluations' interquartile range.
+//!
+//! An estimator has the same colour and marker in every figure: its
+//! category is its kind's position in the estimator registry.
 
 use super::summary::SummaryRow;
 use crate::sinks::file_safe;
-use anyhow::Result;
+use crate::sinks::stats::{quantile, wilson};
+use anyhow::{Context, Result};
 use driftlock_plots::{
-    palette, ColorMap, HeatMap, LabelledPoint, LegendPosition, LineChart, Marker, PanelGrid, RefLine, Series,
+    palette, ColorMap, Dash, HeatMap, LabelledPoint, LegendPosition, LineChart, Marker, PanelGrid, RefLine, Series,
 };
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-/// What every title names.
+/// More estimators than this on one panel overlap: small multiples instead.
+pub const OVERLAP_LIMIT: usize = 5;
+
+/// What every title names, and each estimator's colour category.
 pub struct PlotContext {
     /// Terrain label.
     pub terrain: String,
@@ -25,11 +36,17 @@ pub struct PlotContext {
     pub model: String,
     /// Trials per point.
     pub trials_per_point: u64,
+    /// Each estimator's category (by experiment index): its registry position.
+    pub categories: Vec<usize>,
 }
 
 impl PlotContext {
     fn subtitle(&self) -> String {
         format!("{} terrain, {}, {} trials per point", self.terrain, self.model, self.trials_per_point)
+    }
+
+    fn category(&self, estimator_index: usize) -> usize {
+        self.categories.get(estimator_index).copied().unwrap_or(estimator_index)
     }
 }
 
@@ -40,6 +57,15 @@ fn unique_sorted(v: impl Iterator<Item = f64>) -> Vec<f64> {
     v
 }
 
+/// The estimators of the rows: (experiment index, label), in experiment order.
+fn estimators_of(rows: &[SummaryRow]) -> Vec<(usize, String)> {
+    let mut m = BTreeMap::new();
+    for r in rows {
+        m.entry(r.estimator_index).or_insert_with(|| r.estimator.clone());
+    }
+    m.into_iter().collect()
+}
+
 /// Draws every plot that applies into `plots_dir`; returns the PNG paths
 /// (relative to `plots_dir`) with a caption each.
 pub fn draw_all(
@@ -48,15 +74,9 @@ pub fn draw_all(
     ctx: &PlotContext,
     plots_dir: &Path,
 ) -> Result<Vec<(PathBuf, String)>> {
-    std::fs::create_dir_all(plots_dir)?;
+    std::fs::create_dir_all(plots_dir).context(crate::RuntimeFailure)?;
     let mut out = Vec::new();
-    let estimators: Vec<(usize, String)> = {
-        let mut m = BTreeMap::new();
-        for r in rows {
-            m.entry(r.estimator_index).or_insert_with(|| r.estimator.clone());
-        }
-        m.into_iter().collect()
-    };
+    let estimators = estimators_of(rows);
     let sigmas = unique_sorted(rows.iter().map(|r| r.sigma_in));
     let offsets = unique_sorted(rows.iter().map(|r| r.offset_in));
     if grid {
@@ -80,12 +100,7 @@ pub fn draw_all(
             }
         }
     } else {
-        let base = plots_dir.join("lockin_vs_offset");
-        lockin_vs_offset(rows, &estimators, &sigmas, ctx, &base)?;
-        out.push((
-            rel(&base, plots_dir),
-            "Lock-in rate against offset magnitude, one panel per sigma, with Wilson 95% bands".into(),
-        ));
+        out.extend(lockin_vs_offset(rows, &estimators, &sigmas, &offsets, ctx, plots_dir)?);
         let base = plots_dir.join("lockin_vs_ratio");
         lockin_vs_ratio(rows, &estimators, &sigmas, ctx, &base)?;
         out.push((
@@ -102,28 +117,19 @@ pub fn draw_all(
     }
     let base = plots_dir.join("cost_benefit");
     cost_benefit(rows, &estimators, ctx, &base)?;
-    out.push((
-        rel(&base, plots_dir),
-        "Cost against benefit: median criterion evaluations per trial against overall lock-in rate".into(),
-    ));
+    out.push((rel(&base, plots_dir), COST_BENEFIT_CAPTION.into()));
     Ok(out)
 }
+
+const COST_BENEFIT_CAPTION: &str = "Cost against benefit: median criterion evaluations per trial (with the interquartile range over axis points) against overall lock-in rate (with its Wilson 95% interval)";
 
 /// Only the cost-against-benefit plot (for explicit offset lists, where
 /// rate-against-offset lines would mix directions).
 pub fn draw_cost_benefit(rows: &[SummaryRow], ctx: &PlotContext, plots_dir: &Path) -> Result<Vec<(PathBuf, String)>> {
-    std::fs::create_dir_all(plots_dir)?;
-    let mut m = BTreeMap::new();
-    for r in rows {
-        m.entry(r.estimator_index).or_insert_with(|| r.estimator.clone());
-    }
-    let estimators: Vec<(usize, String)> = m.into_iter().collect();
+    std::fs::create_dir_all(plots_dir).context(crate::RuntimeFailure)?;
     let base = plots_dir.join("cost_benefit");
-    cost_benefit(rows, &estimators, ctx, &base)?;
-    Ok(vec![(
-        rel(&base, plots_dir),
-        "Cost against benefit: median criterion evaluations per trial against overall lock-in rate".into(),
-    )])
+    cost_benefit(rows, &estimators_of(rows), ctx, &base)?;
+    Ok(vec![(rel(&base, plots_dir), COST_BENEFIT_CAPTION.into())])
 }
 
 fn rel(base: &Path, dir: &Path) -> PathBuf {
@@ -131,51 +137,85 @@ fn rel(base: &Path, dir: &Path) -> PathBuf {
 }
 
 fn save(chart_png_svg: impl Fn(&Path) -> Result<(), driftlock_plots::PlotError>, base: &Path) -> Result<()> {
-    chart_png_svg(&base.with_extension("png"))?;
-    chart_png_svg(&base.with_extension("svg"))?;
+    chart_png_svg(&base.with_extension("png")).context(crate::RuntimeFailure)?;
+    chart_png_svg(&base.with_extension("svg")).context(crate::RuntimeFailure)?;
     Ok(())
 }
 
-fn rate_series(name: &str, pts: &[(f64, &SummaryRow)], i: usize) -> Series {
+fn rate_series(name: &str, pts: &[(f64, &SummaryRow)]) -> Series {
     Series::new(name, pts.iter().map(|(x, r)| (*x, r.lock_rate)).collect())
         .band(pts.iter().map(|(_, r)| r.wilson_lo).collect(), pts.iter().map(|(_, r)| r.wilson_hi).collect())
-        .color(palette::categorical(i))
-        .marker(Marker::nth(i))
+}
+
+/// The lock-in rate against offset of one sigma, every estimator a line.
+fn offset_panel(
+    title: String,
+    rows: &[SummaryRow],
+    estimators: &[(usize, String)],
+    s: f64,
+    offsets: &[f64],
+    ctx: &PlotContext,
+) -> LineChart {
+    let mut chart =
+        LineChart::new(title).x_label("offset (in)").y_label("lock-in rate").y_range(0.0, 1.0).x_ticks_at(offsets);
+    for (ei, name) in estimators {
+        let pts: Vec<(f64, &SummaryRow)> =
+            rows.iter().filter(|r| r.estimator_index == *ei && r.sigma_in == s).map(|r| (r.offset_in, r)).collect();
+        chart = chart.series(rate_series(name, &pts).category(ctx.category(*ei)));
+    }
+    chart
+        .ref_line(RefLine::vertical(s).label("sigma").dash(Dash::Dashed))
+        .ref_line(RefLine::vertical(2.0 * s).label("2 sigma").dash(Dash::Dotted))
 }
 
 fn lockin_vs_offset(
     rows: &[SummaryRow],
     estimators: &[(usize, String)],
     sigmas: &[f64],
+    offsets: &[f64],
     ctx: &PlotContext,
-    base: &Path,
-) -> Result<()> {
-    let panels: Vec<LineChart> = sigmas
-        .iter()
-        .map(|&s| {
-            let mut chart = LineChart::new(format!("sigma = {s} in"))
-                .x_label("offset (in)")
-                .y_label("lock-in rate")
-                .y_range(0.0, 1.0);
-            for (i, (ei, name)) in estimators.iter().enumerate() {
-                let pts: Vec<(f64, &SummaryRow)> = rows
-                    .iter()
-                    .filter(|r| r.estimator_index == *ei && r.sigma_in == s)
-                    .map(|r| (r.offset_in, r))
-                    .collect();
-                chart = chart.series(rate_series(name, &pts, i));
-            }
-            chart.ref_line(RefLine::vertical(s).label("sigma")).ref_line(RefLine::vertical(2.0 * s).label("2 sigma"))
-        })
-        .collect();
+    plots_dir: &Path,
+) -> Result<Vec<(PathBuf, String)>> {
+    if estimators.len() > OVERLAP_LIMIT {
+        // One figure per sigma, a panel per estimator.
+        let mut out = Vec::new();
+        for &s in sigmas {
+            let chart = offset_panel(format!("sigma = {s} in"), rows, estimators, s, offsets, ctx);
+            let grid = PanelGrid::small_multiples(
+                format!("Lock-in rate against offset, sigma = {s} in\n{}", ctx.subtitle()),
+                &chart,
+                4,
+            )
+            .context_label("other estimators")
+            .share_x(true)
+            .share_y(true);
+            let base = plots_dir.join(if sigmas.len() > 1 {
+                format!("lockin_vs_offset_sigma{s}")
+            } else {
+                "lockin_vs_offset".into()
+            });
+            save(|p| grid.save(p).map(|_| ()), &base)?;
+            out.push((
+                rel(&base, plots_dir),
+                format!("Lock-in rate against offset magnitude at sigma {s} in, one panel per estimator (the others in grey), with Wilson 95% bands"),
+            ));
+        }
+        return Ok(out);
+    }
+    let panels: Vec<LineChart> =
+        sigmas.iter().map(|&s| offset_panel(format!("sigma = {s} in"), rows, estimators, s, offsets, ctx)).collect();
     let cols = sigmas.len().min(3);
-    let nrows = sigmas.len().div_ceil(cols);
     let grid = PanelGrid::new(format!("Lock-in rate against offset\n{}", ctx.subtitle()), cols)
         .panels(panels)
+        .share_x(true)
         .share_y(true)
-        .legend(true)
-        .size(600 * cols as u32 + 200, 520 * nrows as u32 + 220);
-    save(|p| grid.save(p).map(|_| ()), base)
+        .legend(true);
+    let base = plots_dir.join("lockin_vs_offset");
+    save(|p| grid.save(p).map(|_| ()), &base)?;
+    Ok(vec![(
+        rel(&base, plots_dir),
+        "Lock-in rate against offset magnitude, one panel per sigma, with Wilson 95% bands".into(),
+    )])
 }
 
 fn lockin_vs_ratio(
@@ -190,24 +230,27 @@ fn lockin_vs_ratio(
         .map(|(ei, name)| {
             let mut chart =
                 LineChart::new(name.clone()).x_label("offset / sigma").y_label("lock-in rate").y_range(0.0, 1.0);
-            for (i, &s) in sigmas.iter().enumerate() {
+            for (k, &s) in sigmas.iter().enumerate() {
                 let pts: Vec<(f64, &SummaryRow)> = rows
                     .iter()
                     .filter(|r| r.estimator_index == *ei && r.sigma_in == s)
                     .map(|r| (r.offset_in / s, r))
                     .collect();
-                chart = chart.series(rate_series(&format!("sigma {s} in"), &pts, i));
+                chart = chart.series(
+                    rate_series(&format!("sigma {s} in"), &pts)
+                        .color(palette::ordered(k, sigmas.len()))
+                        .marker(Marker::nth(k)),
+                );
             }
-            chart.ref_line(RefLine::vertical(2.0).label("2 sigma"))
+            chart.ref_line(RefLine::vertical(2.0).label("2 sigma").dash(Dash::Dotted))
         })
         .collect();
     let cols = estimators.len().clamp(1, 4);
-    let nrows = estimators.len().div_ceil(cols);
     let grid = PanelGrid::new(format!("Lock-in rate against offset / sigma\n{}", ctx.subtitle()), cols)
         .panels(panels)
+        .share_x(true)
         .share_y(true)
-        .legend(true)
-        .size(520 * cols as u32 + 200, 440 * nrows as u32 + 220);
+        .legend(true);
     save(|p| grid.save(p).map(|_| ()), base)
 }
 
@@ -232,12 +275,14 @@ fn heatmap(
     }
     let map = HeatMap::new(sigmas.len(), offsets.len(), values)
         .title(format!("{name}: lock-in rate\n{}", ctx.subtitle()))
-        .extent_from_centers(offsets[0], offsets[offsets.len() - 1], sigmas[0], sigmas[sigmas.len() - 1])
+        .x_centers(offsets)
+        .y_centers(sigmas)
         .x_label("offset (in)")
         .y_label("INS sigma (in)")
         .colorbar_label("lock-in rate")
         .colormap(ColorMap::Viridis)
-        .value_range(0.0, 1.0);
+        .value_range(0.0, 1.0)
+        .size(1200, 560);
     save(|p| map.save(p).map(|_| ()), base)
 }
 
@@ -258,7 +303,8 @@ fn basin(rows: &[&SummaryRow], name: &str, sigma: f64, ctx: &PlotContext, base: 
     let hi = values.iter().copied().filter(|v| v.is_finite()).fold(1.0f64, f64::max);
     let map = HeatMap::new(ys.len(), xs.len(), values)
         .title(format!("{name}, sigma {sigma} in: median final error\n{}", ctx.subtitle()))
-        .extent_from_centers(xs[0], xs[xs.len() - 1], ys[0], ys[ys.len() - 1])
+        .x_centers(&xs)
+        .y_centers(&ys)
         .equal_aspect(true)
         .x_label("starting offset dx (in)")
         .y_label("starting offset dy (in)")
@@ -274,19 +320,22 @@ fn cost_benefit(rows: &[SummaryRow], estimators: &[(usize, String)], ctx: &PlotC
     let mut chart = LineChart::new(format!("Cost against benefit\n{}", ctx.subtitle()))
         .x_label("median criterion evaluations per trial")
         .y_label("overall lock-in rate")
-        .y_range(0.0, 1.05)
+        .y_range(0.0, 1.0)
         .log_x(true)
-        .legend(LegendPosition::OutsideRight);
-    for (i, (ei, name)) in estimators.iter().enumerate() {
+        .legend(LegendPosition::Hidden);
+    for (ei, name) in estimators {
         let mine: Vec<&SummaryRow> = rows.iter().filter(|r| r.estimator_index == *ei).collect();
         let (n, k): (u64, u64) = mine.iter().fold((0, 0), |(n, k), r| (n + r.trials, k + r.locked_in));
         let evals: Vec<f64> = mine.iter().map(|r| r.median_evaluations).collect();
-        let x = crate::sinks::stats::quantile(&evals, 0.5).max(1.0);
+        let x = quantile(&evals, 0.5).max(1.0);
+        let (x_lo, x_hi) = (quantile(&evals, 0.25).max(1.0), quantile(&evals, 0.75).max(1.0));
         let y = if n > 0 { k as f64 / n as f64 } else { f64::NAN };
+        let (y_lo, y_hi) = wilson(k, n);
         chart = chart.series(
             Series::points(name.clone(), vec![(x, y)])
-                .color(palette::categorical(i))
-                .marker(Marker::nth(i))
+                .category(ctx.category(*ei))
+                .y_errors(vec![y_lo], vec![y_hi])
+                .x_errors(vec![x_lo], vec![x_hi])
                 .point_labels([name.clone()]),
         );
     }

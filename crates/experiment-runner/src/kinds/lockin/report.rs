@@ -44,6 +44,7 @@ pub fn write_outputs(dir: &Path, c: &LockInSpec, checks: &[Box<dyn CheckSet>], r
                 c.scans
             ),
             trials_per_point: per_point,
+            categories: categories(c),
         };
         let plots_dir = if terrains.len() > 1 { dir.join("plots").join(file_safe(terrain)) } else { dir.join("plots") };
         let figures = if xy && !grid {
@@ -93,6 +94,27 @@ pub fn write_outputs(dir: &Path, c: &LockInSpec, checks: &[Box<dyn CheckSet>], r
     report += &checked;
     report += &sections;
     write_atomic(&dir.join("report.md"), report.as_bytes())
+}
+
+/// Each estimator's plot category: its kind's position in the estimator
+/// registry, so that it keeps its colour and marker in every figure; a
+/// second configuration of one kind takes a category past the registry's.
+fn categories(c: &LockInSpec) -> Vec<usize> {
+    let names = estimators::names();
+    let mut used = std::collections::BTreeSet::new();
+    let mut extra = names.len();
+    c.estimators
+        .iter()
+        .map(|e| {
+            let id = names.iter().position(|n| *n == e.config.name()).unwrap_or(names.len());
+            if used.insert(id) {
+                id
+            } else {
+                extra += 1;
+                extra - 1
+            }
+        })
+        .collect()
 }
 
 /// The per-estimator table and, for sweeps, a rate table per sigma; for

@@ -1,6 +1,7 @@
 //! A `lock-in` experiment file: its keys as written ([`LockInFile`]) and
 //! checked ([`LockInSpec`]), and how `--quick` shrinks it.
 
+use crate::exec::limits;
 use crate::spec::{positive, Header, Parsed, PosesFile, PosesSpec, StoredMap, WorldSpec};
 use anyhow::{bail, Context, Result};
 use estimators::{CriterionKind, DropoutPolicy, EstimatorConfig};
@@ -183,8 +184,13 @@ impl LockInFile {
         if self.sigmas_in.is_empty() {
             bail!("`sigmas_in` is empty: give at least one sigma");
         }
+        limits::check_list("terrains", self.terrains.len())?;
+        limits::check_list("sigmas_in", self.sigmas_in.len())?;
+        limits::check_list("offsets_in", self.offsets_in.len())?;
+        limits::check_list("offsets_xy_in", self.offsets_xy_in.len())?;
         for s in &self.sigmas_in {
             positive("sigmas_in", *s)?;
+            limits::check_length("sigmas_in", *s)?;
         }
         let ways = usize::from(self.offset_grid.is_some())
             + usize::from(!self.offsets_in.is_empty())
@@ -196,6 +202,8 @@ impl LockInFile {
             if !o.iter().all(|v| v.is_finite()) {
                 bail!("`offsets_xy_in`: {o:?} must be two finite numbers of inches");
             }
+            limits::check_length("offsets_xy_in", o[0])?;
+            limits::check_length("offsets_xy_in", o[1])?;
         }
         let offsets = match (self.offset_grid, self.offsets_in.is_empty()) {
             (None, true) if self.offsets_xy_in.is_empty() => {
@@ -208,6 +216,8 @@ impl LockInFile {
                 if !(g.min_in.is_finite() && g.max_in.is_finite() && g.min_in <= g.max_in) {
                     bail!("`offset_grid`: need finite min_in <= max_in, got {} and {}", g.min_in, g.max_in);
                 }
+                limits::check_length("offset_grid.min_in", g.min_in)?;
+                limits::check_length("offset_grid.max_in", g.max_in)?;
                 if ((g.max_in - g.min_in) / g.step_in) > 400.0 {
                     bail!("`offset_grid`: at most 401 x 401 points");
                 }
@@ -218,6 +228,7 @@ impl LockInFile {
                     if !(o.is_finite() && *o >= 0.0) {
                         bail!("`offsets_in` = {o}: must be a non-negative finite number of inches");
                     }
+                    limits::check_length("offsets_in", *o)?;
                 }
                 let directions = match &self.directions {
                     DirectionsFile::Even(0) => bail!("`directions` = 0: must be at least 1 (or \"random\")"),
@@ -237,7 +248,37 @@ impl LockInFile {
         if !(self.tolerance_in.is_finite() && self.tolerance_in >= 0.0) {
             bail!("`tolerance_in` = {}: must be a non-negative number of inches", self.tolerance_in);
         }
+        limits::check_length("tolerance_in", self.tolerance_in)?;
+        if let EstimatorsFile::List(l) = &self.estimators {
+            limits::check_list("estimators", l.len())?;
+        }
+        // The size of the sweep, before any trial is listed.
+        let points: u128 = match &offsets {
+            Offsets::Magnitudes { values, .. } => values.len() as u128,
+            Offsets::Points(p) => p.len() as u128,
+            Offsets::Grid(g) => {
+                let n = ((g.max_in - g.min_in) / g.step_in + 1e-9).floor() as u128 + 1;
+                n * n
+            }
+        };
+        let reps = self.trials as u128 + self.reference_trials as u128;
+        let units = (self.terrains.len() as u128) * (self.sigmas_in.len() as u128) * points * reps;
+        limits::check_units(
+            units,
+            1,
+            &format!(
+                "{} terrains x {} sigmas x {points} offsets x {reps} trials",
+                self.terrains.len(),
+                self.sigmas_in.len()
+            ),
+        )?;
         let estimators = estimator_choices(&self.estimators)?;
+        limits::check_units(units, estimators.len() as u128, "one row per trial and estimator")?;
+        for e in &estimators {
+            for &sigma in &self.sigmas_in {
+                limits::check_estimator_at(&format!("`estimators` (`{}`)", e.label), &e.config, sigma)?;
+            }
+        }
         for e in &estimators {
             e.config.build().with_context(|| format!("`estimators`: `{}`", e.label))?;
         }
@@ -287,7 +328,11 @@ fn estimator_choices(e: &EstimatorsFile) -> Result<Vec<EstimatorChoice>> {
                     toml::Value::String(s) => Ok(choice(s.clone(), EstimatorConfig::parse(s).context("`estimators`")?)),
                     toml::Value::Table(t) => {
                         let mut t = t.clone();
-                        let label = t.remove("label").and_then(|l| l.as_str().map(String::from));
+                        let label = match t.remove("label") {
+                            None => None,
+                            Some(toml::Value::String(l)) => Some(l),
+                            Some(other) => bail!("`estimators`: `label` = {other}: must be a string"),
+                        };
                         let c = EstimatorConfig::from_toml_table(t).context("`estimators`")?;
                         Ok(choice(label.unwrap_or_else(|| c.name().to_string()), c))
                     }
@@ -298,6 +343,9 @@ fn estimator_choices(e: &EstimatorsFile) -> Result<Vec<EstimatorChoice>> {
     };
     let mut seen = std::collections::BTreeSet::new();
     for c in &out {
+        if crate::exec::output::non_finite(&c.label) {
+            bail!("`estimators`: label `{}` reads as a number that is not finite in a table; choose another", c.label);
+        }
         if !seen.insert(c.label.clone()) {
             bail!("`estimators`: `{}` appears twice; give one a `label`", c.label);
         }

@@ -22,11 +22,12 @@ pub struct SummaryRow {
     /// Offset magnitude, inches.
     #[serde(with = "fmt::float")]
     pub offset_in: f64,
-    /// Offset x component for `[dx, dy]` offsets.
-    #[serde(with = "fmt::float::opt")]
+    /// Offset x component for `[dx, dy]` offsets (the column is left out
+    /// of a magnitude sweep's summary, where it has no value).
+    #[serde(with = "fmt::float::opt", default, skip_serializing_if = "Option::is_none")]
     pub offset_dx_in: Option<f64>,
-    /// Offset y component for `[dx, dy]` offsets.
-    #[serde(with = "fmt::float::opt")]
+    /// Offset y component for `[dx, dy]` offsets (likewise).
+    #[serde(with = "fmt::float::opt", default, skip_serializing_if = "Option::is_none")]
     pub offset_dy_in: Option<f64>,
     /// Trials.
     pub trials: u64,

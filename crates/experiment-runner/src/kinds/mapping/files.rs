@@ -1,7 +1,7 @@
 //! The files of a mapping directory: `runs.csv` ([`RunRow`]: every run,
 //! one row per scan), `cell_errors.csv` ([`CellRow`]: every run, scan and
 //! tracked cell), and the first run's walker files (`cells.csv`,
-//! `scans.csv`, `map.csv`, `summary.json`).
+//! `fused_tips.csv`, `scans.csv`, `map.csv`, `summary.json`).
 
 use super::walker::{MappingRun, MappingSetup};
 use crate::exec::output::write_atomic;
@@ -351,6 +351,7 @@ pub fn write_walker_files(dir: &Path, setup: &MappingSetup, result: &WalkerResul
     write_atomic(&dir.join("cells.csv"), &csv(&|b| result.write_tracked_csv(b))?)?;
     write_atomic(&dir.join("scans.csv"), &csv(&|b| result.write_scans_csv(b))?)?;
     write_atomic(&dir.join("map.csv"), &csv(&|b| result.map.write_csv(b))?)?;
+    write_atomic(&dir.join("fused_tips.csv"), &csv(&|b| result.write_fused_csv(b))?)?;
     let doc = WalkerSummary::new(setup, result);
     write_atomic(&dir.join("summary.json"), (serde_json::to_string_pretty(&doc)? + "\n").as_bytes())
 }

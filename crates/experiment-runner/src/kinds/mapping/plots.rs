@@ -4,7 +4,7 @@
 
 use anyhow::{Context, Result};
 use driftlock_plots::{palette, ColorMap, HeatMap, LegendPosition, LineChart, Marker, PanelGrid, RefLine, Series};
-use elevation_map::{MapCsvRow, TrackedSample};
+use elevation_map::{FusedTip, MapCsvRow, TrackedSample};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use terrain_sim::Terrain;
@@ -32,6 +32,8 @@ fn read_map(path: &Path, rows: usize, cols: usize) -> Result<(Vec<f64>, Vec<f64>
 /// `dir` from its `cells.csv` and `map.csv`; returns (file, caption) pairs.
 pub fn draw_walker_plots(dir: &Path, truth: &Terrain, subtitle: &str) -> Result<Vec<(PathBuf, String)>> {
     let samples: Vec<TrackedSample> = read(&dir.join("cells.csv"))?;
+    let fused_path = dir.join("fused_tips.csv");
+    let fused: Vec<FusedTip> = if fused_path.is_file() { read(&fused_path)? } else { Vec::new() };
     let mut by_cell: BTreeMap<usize, (String, Vec<&TrackedSample>)> = BTreeMap::new();
     let mut order: Vec<String> = Vec::new();
     for s in &samples {
@@ -55,16 +57,34 @@ pub fn draw_walker_plots(dir: &Path, truth: &Terrain, subtitle: &str) -> Result<
                     .collect();
                 let lo = filtered.iter().zip(&sd).map(|((_, f), s)| f - s).collect();
                 let hi = filtered.iter().zip(&sd).map(|((_, f), s)| f + s).collect();
-                let raw: Vec<(f64, f64)> =
-                    rows.iter().filter_map(|r| r.raw_altitude_in.map(|v| (r.scan as f64, v))).collect();
+                let mine: Vec<&FusedTip> = fused.iter().filter(|f| &f.cell == cell).collect();
+                let others: Vec<(f64, f64)> =
+                    mine.iter().filter(|f| !f.tracked_beam).map(|f| (f.scan as f64, f.altitude_in)).collect();
+                let raw: Vec<(f64, f64)> = if mine.is_empty() {
+                    rows.iter().filter_map(|r| r.raw_altitude_in.map(|v| (r.scan as f64, v))).collect()
+                } else {
+                    mine.iter().filter(|f| f.tracked_beam).map(|f| (f.scan as f64, f.altitude_in)).collect()
+                };
                 let truth_alt = rows.first().map_or(f64::NAN, |r| r.true_altitude_in);
                 let label = cell.replace("beam", "beam ");
                 let mut chart = LineChart::new(format!("cell of {label}"))
                     .x_label("scan")
                     .y_label("altitude (in)")
                     .legend(LegendPosition::UpperRight);
-                chart = chart
-                    .series(Series::points("raw measurement", raw).color(palette::SKY_BLUE).marker(Marker::Circle));
+                if !others.is_empty() {
+                    chart = chart.series(
+                        Series::points("tip fused into the cell", others)
+                            .color(palette::SKY_BLUE)
+                            .marker(Marker::Circle)
+                            .marker_size(3)
+                            .outline(false)
+                            .opacity(0.55),
+                    );
+                }
+                let own = if cell.starts_with("beam") { "the tracked beam's tip" } else { "raw measurement" };
+                chart = chart.series(
+                    Series::points(own, raw).color(palette::BLUE).marker(Marker::Diamond).marker_size(5).outline(false),
+                );
                 chart =
                     chart.series(Series::line("filtered (±1 sd)", filtered).band(lo, hi).color(palette::VERMILLION));
                 if truth_alt.is_finite() {
@@ -77,9 +97,10 @@ pub fn draw_walker_plots(dir: &Path, truth: &Terrain, subtitle: &str) -> Result<
         let cols = n.min(3);
         let grid = PanelGrid::new(format!("Filtered altitude against scan\n{subtitle}"), cols)
             .panels(panels)
+            .share_x(true)
             .size(560 * cols as u32, 440 * n.div_ceil(cols) as u32 + 60);
         grid.save_png_and_svg(dir.join("cells"))?;
-        out.push((PathBuf::from("cells.png"), "Filtered altitude of the tracked cells against scan, ±1 filter standard deviation, raw measurements as points and the true altitude as a line (the thesis's Figures 10-15)".to_string()));
+        out.push((PathBuf::from("cells.png"), "Filtered altitude of the tracked cells against scan, ±1 filter standard deviation, every tip fused into the cell (the tracked beam's own as diamonds) and the true altitude as a line (the thesis's Figures 10-15)".to_string()));
     }
 
     let (alt, var) = read_map(&dir.join("map.csv"), truth.rows(), truth.cols())?;

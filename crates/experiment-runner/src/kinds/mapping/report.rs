@@ -167,10 +167,11 @@ fn runs_statistics(runs: &[RunRow], cells: &[String], scans: u32, sets: &[&str])
                 runs.iter().filter(|r| r.pose_set == *set && r.scan == scans as usize).filter_map(get).collect();
             let (m, (lo, hi)) = mean_t(&v);
             let abs = mean_t(&v.iter().map(|x| x.abs()).collect::<Vec<_>>()).0;
-            if lo.is_nan() {
-                let _ = write!(s, " {m:.3} (n = {}) | {abs:.3} |", v.len());
+            let f = |x: f64| if x.is_finite() { format!("{x:.3}") } else { "–".to_string() };
+            if lo.is_finite() {
+                let _ = write!(s, " {} [{}, {}] (n = {}) | {} |", f(m), f(lo), f(hi), v.len(), f(abs));
             } else {
-                let _ = write!(s, " {m:.3} [{lo:.3}, {hi:.3}] (n = {}) | {abs:.3} |", v.len());
+                let _ = write!(s, " {} (n = {}) | {} |", f(m), v.len(), f(abs));
             }
         }
         s += "\n";

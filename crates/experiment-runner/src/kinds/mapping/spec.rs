@@ -1,6 +1,7 @@
 //! A `mapping` experiment file: its keys as written ([`MappingFile`]) and
 //! checked ([`MappingSpec`]), and how `--quick` shrinks it.
 
+use crate::exec::limits;
 use crate::spec::{pose_from_vec, positive, Header, Parsed, PosesFile, PosesSpec, WorldSpec};
 use anyhow::{bail, Context, Result};
 use elevation_map::{TrackedCell, VarianceModel};
@@ -179,10 +180,18 @@ impl MappingFile {
         if self.step_in.iter().chain(&self.ins_offset_in).any(|v| !v.is_finite()) {
             bail!("`step_in` and `ins_offset_in` must be finite");
         }
+        for (what, v) in [("step_in", self.step_in), ("ins_offset_in", self.ins_offset_in)] {
+            for x in v {
+                limits::check_length(what, x)?;
+            }
+        }
+        limits::check_list("cells", self.cells.len())?;
         let correction = match self.correction {
             None => None,
             Some(c) => {
                 positive("correction.sigma_in", c.sigma_in)?;
+                limits::check_length("correction.sigma_in", c.sigma_in)?;
+                limits::check_estimator_at("`correction.estimator`", &c.estimator.value, c.sigma_in)?;
                 Some(CorrectionSpec {
                     estimator: c.estimator.value,
                     sigma_in: c.sigma_in,
@@ -195,6 +204,12 @@ impl MappingFile {
             bail!("`repeats` = {}: must be in 1..=10000", self.repeats);
         }
         let poses = self.poses.as_ref().map(PosesFile::check).transpose()?;
+        let pose_count = 1 + poses.as_ref().map_or(0, PosesSpec::len) as u128;
+        limits::check_units(
+            pose_count * self.repeats as u128,
+            u128::from(self.scans),
+            &format!("{pose_count} poses x {} repeats, a row per scan", self.repeats),
+        )?;
         let expected = match self.expected {
             None => None,
             Some(e) => {

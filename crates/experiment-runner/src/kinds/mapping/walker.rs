@@ -6,7 +6,7 @@
 use super::spec::{CorrectionSpec, MappingSpec};
 use crate::seeds::mix_seed;
 use crate::world::{map_params, walker_config};
-use anyhow::{anyhow, Result};
+use anyhow::{anyhow, bail, Context, Result};
 use elevation_map::{run_walker, try_run_walker_with, TrackedCell, VarianceModel, WalkerConfig, WalkerResult};
 use estimators::{Estimator, FrameInput};
 use terrain_sim::{Pose, RangeNoise, Scanner, Terrain};
@@ -75,9 +75,33 @@ impl MappingSetup {
             let estimator = k.estimator.build().map_err(|e| anyhow!("`correction.estimator`: {e}"))?;
             setup.correction = Some(Correction { spec: k.clone(), estimator });
         }
-        let dry = WalkerConfig { scans: 1, ..setup.walker.clone() };
-        run_walker(&dry, &setup.truth).map_err(|e| anyhow!("{e}"))?;
+        setup.check_first_scan()?;
         Ok(setup)
+    }
+
+    /// A one-scan dry run: the tracked cells and the pose must suit the
+    /// terrain, and some measurement must land on the map from the believed
+    /// pose (else every map value would be missing: an INS offset or a
+    /// pose that puts it off the map is refused before anything runs).
+    pub fn check_first_scan(&self) -> Result<()> {
+        let dry = WalkerConfig { scans: 1, ..self.walker.clone() };
+        let p = self.walker.true_pose;
+        let r = self.run_walker(&dry).with_context(|| format!("pose ({}, {}, {})", p.x_in, p.y_in, p.z_in))?;
+        if r.map_error.count == 0 {
+            let (t, o) = (self.walker.true_pose, self.walker.ins_offset_in);
+            let (x0, x1, y0, y1) = self.truth.extent_in();
+            bail!(
+                "no measurement of the first scan lands on the map (x {x0}..{x1}, y {y0}..{y1} in) from the believed pose ({}, {}) = the true pose ({}, {}, {}) plus the INS offset ({}, {}): every map value would be missing",
+                t.x_in + o[0],
+                t.y_in + o[1],
+                t.x_in,
+                t.y_in,
+                t.z_in,
+                o[0],
+                o[1]
+            );
+        }
+        Ok(())
     }
 
     /// Runs the first run's walker.
