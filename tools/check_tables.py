@@ -1,16 +1,17 @@
 #!/usr/bin/env python3
 """Reads every CSV under the given folders (default: results/) with pandas and
 polars defaults and checks the intended types: a column whose name carries a
-float unit (_in, _in2, _deg, _ms) or is a rate is a float column, `locked_in`
-and `hit` are booleans, and no column an integer where floats were meant.
+float unit (_in, _in2, _deg, _ms) or is a rate, NEES or efficiency is a float
+column, the flags (`locked_in`, `suspect`, `degenerate`, `hit`) are booleans, and no column an integer where floats were meant.
 Prints one line per file; exits 1 on the first wrong type."""
 import glob, sys
 import pandas as pd
 import polars as pl
 
 FLOAT_SUFFIXES = ("_in", "_in2", "_deg", "_ms")
-FLOAT_NAMES = {"lock_rate", "wilson_lo", "wilson_hi", "median_evaluations"}
-BOOL_NAMES = {"locked_in", "locked_in_first_scan", "hit", "tracked_beam"}
+FLOAT_NAMES = {"lock_rate", "wilson_lo", "wilson_hi", "median_evaluations", "nees", "mean_nees", "nees_band_lo",
+               "nees_band_hi", "efficiency", "false_fix_rate", "false_fix_lo", "false_fix_hi"}
+BOOL_NAMES = {"locked_in", "locked_in_first_scan", "hit", "tracked_beam", "suspect", "degenerate"}
 
 def intended(col):
     if col in BOOL_NAMES:

@@ -130,8 +130,11 @@ fn runs_killed_at_random_points_resume_to_the_uninterrupted_result() {
         child.wait().unwrap();
         fresh = false;
         let at = lines(&dir.join("trials.csv"));
-        // The damage a crash can leave, now and then.
-        let damage = match rng.below(4) {
+        // The damage a crash can leave, now and then (only after a kill: a
+        // finished run is checked as it is). The draw is made either way so
+        // that a seed gives the same sequence of kill points.
+        let draw = rng.below(4);
+        let damage = match if finished { 3 } else { draw } {
             0 => {
                 append(&dir.join("trials.csv"), b"17,123,thes");
                 "a torn trials.csv line"

@@ -86,7 +86,7 @@ fn a_run_killed_writing_its_first_manifest_can_be_resumed() {
     // And without --resume the same directory is fine too.
     std::fs::write(d.join("out/small/.manifest.json.tmp-4243"), "").unwrap();
     std::fs::remove_file(d.join("out/small/manifest.json")).unwrap();
-    for f in ["trials.csv", "summary.csv", "scans.csv", "report.md"] {
+    for f in ["trials.csv", "summary.csv", "scans.csv", "uncertainty.csv", "report.md"] {
         std::fs::remove_file(d.join("out/small").join(f)).unwrap();
     }
     std::fs::remove_dir_all(d.join("out/small/plots")).unwrap();

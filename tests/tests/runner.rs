@@ -164,7 +164,8 @@ fn quick_shrinks_the_default_suite_and_writes_the_suite_report() {
     assert!(stdout.contains("report.md"), "{stdout}");
     let suite = tmp.path().join("res/default");
     let report = std::fs::read_to_string(suite.join("report.md")).unwrap();
-    assert!(report.contains("lockin/plots/lockin_vs_offset.png"), "{report}");
+    // Seven estimators: one small-multiples figure per sigma.
+    assert!(report.contains("lockin/plots/lockin_vs_offset_sigma"), "{report}");
     assert!(suite.join("stationary/cells.png").is_file());
     assert!(suite.join("stationary/summary.json").is_file());
 }

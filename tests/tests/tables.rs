@@ -5,7 +5,7 @@
 
 use driftlock_e2e::{ok, write};
 use elevation_map::{FusedTip, MapCsvRow, ScanCsvRow, TrackedSample};
-use experiment_runner::kinds::lockin::{ScanRow, SummaryRow, TrialRow};
+use experiment_runner::kinds::lockin::{ScanRow, SummaryRow, TrialRow, UncertaintyRow};
 use experiment_runner::kinds::mapping::{CellRow, RunRow};
 use experiment_runner::BeamCsvRow;
 use serde::de::DeserializeOwned;
@@ -70,6 +70,7 @@ fn every_table_reads_back_into_the_struct_that_wrote_it() {
             ("l", "trials.csv") => round_trip::<TrialRow>(f),
             ("l", "scans.csv") => round_trip::<ScanRow>(f),
             ("l", "summary.csv") => round_trip::<SummaryRow>(f),
+            ("l", "uncertainty.csv") => round_trip::<UncertaintyRow>(f),
             ("m", "runs.csv") => round_trip::<RunRow>(f),
             ("m", "cell_errors.csv") => round_trip::<CellRow>(f),
             ("m", "cells.csv") => round_trip::<TrackedSample>(f),
@@ -81,7 +82,7 @@ fn every_table_reads_back_into_the_struct_that_wrote_it() {
         assert!(n > 0, "{} is empty", f.display());
         seen.push(format!("{kind_dir}/{name}"));
     }
-    assert_eq!(seen.len(), 9, "tables written: {seen:?}");
+    assert_eq!(seen.len(), 10, "tables written: {seen:?}");
     // `driftlock scan --format csv`, from stdout.
     let beams = ok(d, &["scan", "--noise", "gaussian"]);
     let p = d.join("beams.csv");

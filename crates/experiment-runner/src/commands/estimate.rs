@@ -131,12 +131,35 @@ fn to_json(config: &EstimatorConfig, args: &EstimateArgs, o: &TrialOutcome) -> R
         "evaluations": o.evaluations,
         "iterations": o.iterations,
         "status": o.status,
+        "search_ms": o.wall_s * 1e3,
+        "covariance_in2": o.uncertainty.covariance_in2,
+        "crlb_in": o.uncertainty.crlb_in,
+        "nees": o.uncertainty.nees,
+        "suspect": o.uncertainty.suspect,
+        "degenerate": o.uncertainty.degenerate,
         "trajectory": o.trajectory,
     });
     Ok(serde_json::to_string_pretty(&doc)? + "\n")
 }
 
 fn to_text(config: &EstimatorConfig, args: &EstimateArgs, o: &TrialOutcome) -> String {
+    let u = &o.uncertainty;
+    let std = |c: [[f64; 2]; 2]| {
+        format!(
+            "({:.3}, {:.3}) in, correlation {:.3}",
+            c[0][0].sqrt(),
+            c[1][1].sqrt(),
+            c[0][1] / (c[0][0] * c[1][1]).sqrt()
+        )
+    };
+    let sure = format!(
+        "std: {}\ncrlb_in: {}\nnees: {}\nsuspect: {}\ndegenerate: {}\n",
+        u.covariance_in2.map_or("none (the estimator gives no covariance)".into(), std),
+        u.crlb_in.map_or("none (no range noise, or no information)".into(), |c| format!("({:.3}, {:.3})", c[0], c[1])),
+        u.nees.map_or("none".into(), |v| format!("{v:.3}")),
+        u.suspect,
+        u.degenerate.map_or("unknown".into(), |d| d.to_string()),
+    );
     format!(
         "estimator: {}\ncriterion: {}\nsigma_in: {}\nscans: {}\ntrue_position: ({:.3}, {:.3})\nins_position: ({:.3}, {:.3})\nestimate: ({:.3}, {:.3})\nerror_in: ({:.3}, {:.3})\nerror_norm_in: {:.3}\nlocked_in: {} (tolerance {} in per axis)\nevaluations: {}\niterations: {}\nstatus: {}\n",
         config.name(),
@@ -157,7 +180,7 @@ fn to_text(config: &EstimatorConfig, args: &EstimateArgs, o: &TrialOutcome) -> S
         o.evaluations,
         o.iterations,
         o.status.name()
-    )
+    ) + &sure
 }
 
 /// log10(1 + Phi) of the first frame on a window around the truth as a colour map,

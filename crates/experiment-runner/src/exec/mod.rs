@@ -400,6 +400,7 @@ const RESULT_FILES: &[&str] = &[
     "scans.csv",
     "map.csv",
     "fused_tips.csv",
+    "uncertainty.csv",
     "cell_errors.csv",
 ];
 

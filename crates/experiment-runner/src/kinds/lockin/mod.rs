@@ -9,6 +9,7 @@ mod spec;
 mod summary;
 mod sweep;
 mod trial;
+mod uncertainty;
 
 pub use row::{ScanRow, TrialRow};
 pub(crate) use spec::LockInFile;
@@ -17,6 +18,7 @@ pub use summary::SummaryRow;
 pub(crate) use sweep::TrialPoint;
 pub use trial::locked_in;
 pub(crate) use trial::{track, TrialFrames, TrialOutcome, TrialSetup};
+pub use uncertainty::UncertaintyRow;
 
 use super::checks::CheckSet;
 use crate::exec::{table, ExperimentKind, UnitRows};

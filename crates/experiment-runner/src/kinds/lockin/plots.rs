@@ -341,3 +341,151 @@ fn cost_benefit(rows: &[SummaryRow], estimators: &[(usize, String)], ctx: &PlotC
     }
     save(|p| chart.save(p).map(|_| ()), base)
 }
+
+/// The uncertainty figures of a terrain's `uncertainty.csv` rows (none when
+/// there are none): `efficiency` (RMSE of the locked-in estimates over the
+/// RMS Cramér-Rao bound; 1 is the bound), `nees` (mean NEES of the
+/// locked-in estimates, shaded: the 95% band of a consistent estimator at
+/// that many trials) and `false_fixes` (rate of estimates neither locked in
+/// nor flagged suspect, Wilson 95% bands). Against frames, one panel per
+/// sigma, when the trials have more than one scan; against sigma otherwise.
+pub fn draw_uncertainty(
+    rows: &[super::UncertaintyRow],
+    ctx: &PlotContext,
+    plots_dir: &Path,
+) -> Result<Vec<(PathBuf, String)>> {
+    if rows.is_empty() {
+        return Ok(Vec::new());
+    }
+    std::fs::create_dir_all(plots_dir).context(crate::RuntimeFailure)?;
+    let mut ests: BTreeMap<usize, String> = BTreeMap::new();
+    for r in rows {
+        ests.entry(r.estimator_index).or_insert_with(|| r.estimator.clone());
+    }
+    let last = rows.iter().map(|r| r.scan).max().unwrap_or(1);
+    let by_frames = last > 1;
+    let sigmas = unique_sorted(rows.iter().map(|r| r.sigma_in));
+    // (panel title, rows of the panel) and the x of a row.
+    let panels: Vec<(String, Vec<&super::UncertaintyRow>)> = if by_frames {
+        sigmas.iter().map(|&s| (format!("sigma = {s} in"), rows.iter().filter(|r| r.sigma_in == s).collect())).collect()
+    } else {
+        vec![(String::new(), rows.iter().filter(|r| r.scan == last).collect())]
+    };
+    let x_of = |r: &super::UncertaintyRow| if by_frames { f64::from(r.scan) } else { r.sigma_in };
+    let x_label = if by_frames { "frames" } else { "INS sigma (in)" };
+    let x_ticks: Vec<f64> = if by_frames { (1..=last).map(f64::from).collect() } else { sigmas.clone() };
+    let figures = [
+        UncertaintyFigure {
+            file: "efficiency",
+            title: "Efficiency",
+            y_label: "RMSE / CRLB",
+            pick: |r| r.efficiency.map(|e| (e, None)),
+            reference: Some((1.0, "Cramér-Rao bound")),
+            log_y: true,
+            caption: "Efficiency: RMSE of the locked-in estimates over the RMS Cramér-Rao bound at their true poses (1 is the bound)",
+        },
+        UncertaintyFigure {
+            file: "nees",
+            title: "NEES of the locked-in estimates",
+            y_label: "mean NEES",
+            pick: |r| Some((r.mean_nees?, Some((r.nees_band_lo?, r.nees_band_hi?)))),
+            reference: Some((2.0, "expected (2)")),
+            log_y: true,
+            caption: "Mean NEES of the locked-in estimates with a covariance; grey, the 95% band a consistent estimator's mean falls in (at the largest sample's size)",
+        },
+        UncertaintyFigure {
+            file: "false_fixes",
+            title: "False fixes",
+            y_label: "false-fix rate",
+            pick: |r| Some((r.false_fix_rate, Some((r.false_fix_lo, r.false_fix_hi)))),
+            reference: None,
+            log_y: false,
+            caption: "False-fix rate: estimates neither locked in nor flagged suspect, with Wilson 95% bands",
+        },
+    ];
+    let mut out = Vec::new();
+    for UncertaintyFigure { file, title, y_label, pick, reference, log_y, caption } in figures {
+        let charts: Vec<LineChart> = panels
+            .iter()
+            .map(|(panel_title, mine)| {
+                let mut chart =
+                    LineChart::new(panel_title.clone()).x_label(x_label).y_label(y_label).x_ticks_at(&x_ticks);
+                chart = if log_y { chart.log_y(true) } else { chart.y_range(0.0, 1.0) };
+                for (ei, name) in &ests {
+                    let pts: Vec<(f64, Picked)> = mine
+                        .iter()
+                        .filter(|r| r.estimator_index == *ei)
+                        .filter_map(|r| pick(r).map(|p| (x_of(r), p)))
+                        .filter(|(_, (y, _))| y.is_finite() && (!log_y || *y > 0.0))
+                        .collect();
+                    if pts.is_empty() {
+                        continue;
+                    }
+                    let mut s = Series::new(name.clone(), pts.iter().map(|(x, (y, _))| (*x, *y)).collect())
+                        .category(ctx.category(*ei));
+                    if file != "nees" && pts.iter().all(|(_, (_, b))| b.is_some()) {
+                        let (lo, hi): (Vec<f64>, Vec<f64>) = pts.iter().map(|(_, (_, b))| b.unwrap()).unzip();
+                        s = s.band(lo, hi);
+                    }
+                    chart = chart.series(s);
+                }
+                if file == "nees" {
+                    // One band: at each x, that of the largest NEES sample
+                    // (the bands of the others are wider).
+                    let mut best: BTreeMap<u64, (u64, f64, f64, f64)> = BTreeMap::new();
+                    for r in mine.iter() {
+                        if let (Some(lo), Some(hi)) = (r.nees_band_lo, r.nees_band_hi) {
+                            let x = x_of(r);
+                            let e = best.entry(x.to_bits()).or_insert((0, x, lo, hi));
+                            if r.nees_trials > e.0 {
+                                *e = (r.nees_trials, x, lo, hi);
+                            }
+                        }
+                    }
+                    let mut band: Vec<(f64, f64, f64)> = best.values().map(|&(_, x, lo, hi)| (x, lo, hi)).collect();
+                    band.sort_by(|a, b| a.0.total_cmp(&b.0));
+                    if !band.is_empty() {
+                        chart = chart.series(
+                            Series::line("consistent 95% band", band.iter().map(|b| (b.0, 2.0)).collect())
+                                .color(palette::CONTEXT)
+                                .width(1)
+                                .band(band.iter().map(|b| b.1).collect(), band.iter().map(|b| b.2).collect()),
+                        );
+                    }
+                }
+                if let Some((y, label)) = reference {
+                    chart = chart.ref_line(RefLine::horizontal(y).label(label).dash(Dash::Dashed));
+                }
+                chart
+            })
+            .collect();
+        if charts.iter().all(|c| c.series_list().is_empty()) {
+            continue;
+        }
+        let heading = format!("{title}\n{}", ctx.subtitle());
+        let grid = if ests.len() > OVERLAP_LIMIT && charts.len() == 1 {
+            PanelGrid::small_multiples(heading, &charts[0], 4).context_label("other estimators")
+        } else {
+            PanelGrid::new(heading, charts.len().min(3)).panels(charts).share_x(true).share_y(true).legend(true)
+        };
+        let base = plots_dir.join(file);
+        save(|p| grid.save(p).map(|_| ()), &base)?;
+        out.push((rel(&base, plots_dir), caption.to_string()));
+    }
+    Ok(out)
+}
+
+/// A value to plot and, where it has one, its band `(lo, hi)`.
+type Picked = (f64, Option<(f64, f64)>);
+
+/// One uncertainty figure: its file, texts, the value it draws and its
+/// reference line.
+struct UncertaintyFigure {
+    file: &'static str,
+    title: &'static str,
+    y_label: &'static str,
+    pick: fn(&super::UncertaintyRow) -> Option<Picked>,
+    reference: Option<(f64, &'static str)>,
+    log_y: bool,
+    caption: &'static str,
+}

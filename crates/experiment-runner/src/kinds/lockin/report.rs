@@ -6,6 +6,7 @@ use super::plots::{self, PlotContext};
 use super::row::TrialRow;
 use super::spec::{LockInSpec, Offsets};
 use super::summary::{self, SummaryRow};
+use super::uncertainty::{self, UncertaintyRow};
 use crate::exec::output::write_atomic;
 use crate::kinds::checks::{CheckSet, Results};
 use crate::sinks::stats::{quantile, wilson};
@@ -26,6 +27,10 @@ pub fn write_outputs(dir: &Path, c: &LockInSpec, checks: &[Box<dyn CheckSet>], r
         checked += &check.evaluate(dir, Results::LockIn { spec: c, rows })?;
     }
     write_atomic(&dir.join("summary.csv"), &summary::to_csv(&summary)?)?;
+    let certainty: Vec<UncertaintyRow> = uncertainty::summarise(rows);
+    if !certainty.is_empty() {
+        write_atomic(&dir.join("uncertainty.csv"), &uncertainty::to_csv(&certainty)?)?;
+    }
     let mut sections = String::new();
     let terrains: Vec<String> = {
         let mut seen = BTreeSet::new();
@@ -47,13 +52,16 @@ pub fn write_outputs(dir: &Path, c: &LockInSpec, checks: &[Box<dyn CheckSet>], r
             categories: categories(c),
         };
         let plots_dir = if terrains.len() > 1 { dir.join("plots").join(file_safe(terrain)) } else { dir.join("plots") };
-        let figures = if xy && !grid {
+        let mut figures = if xy && !grid {
             plots::draw_cost_benefit(&mine, &ctx, &plots_dir)?
         } else {
             plots::draw_all(&mine, grid, &ctx, &plots_dir)?
         };
+        let sure: Vec<UncertaintyRow> = certainty.iter().filter(|r| &r.terrain == terrain).cloned().collect();
+        figures.extend(plots::draw_uncertainty(&sure, &ctx, &plots_dir)?);
         let prefix = plots_dir.strip_prefix(dir).unwrap_or(&plots_dir).to_path_buf();
         sections += &terrain_section(terrain, &mine, xy, &ctx);
+        sections += &uncertainty::section(&certainty, terrain);
         for (png, caption) in figures {
             let _ = writeln!(
                 sections,

@@ -2,7 +2,7 @@
 //! [`ScanRow`] per trial, estimator and scan (long format).
 
 use super::sweep::TrialPoint;
-use super::trial::{locked_in, ScanOutcome, TrialOutcome};
+use super::trial::{locked_in, ScanOutcome, TrialOutcome, Uncertainty};
 use serde::{Deserialize, Serialize};
 use terrain_sim::csv_float as fmt;
 
@@ -91,6 +91,31 @@ pub struct TrialRow {
     pub error_first_scan_in: Option<f64>,
     /// Locked in after the first scan.
     pub locked_in_first_scan: Option<bool>,
+    /// The estimate's covariance, xx, square inches (empty where the
+    /// estimator gives none).
+    #[serde(with = "fmt::float::opt")]
+    pub cov_xx_in2: Option<f64>,
+    /// The covariance, xy, square inches.
+    #[serde(with = "fmt::float::opt")]
+    pub cov_xy_in2: Option<f64>,
+    /// The covariance, yy, square inches.
+    #[serde(with = "fmt::float::opt")]
+    pub cov_yy_in2: Option<f64>,
+    /// The Cramer-Rao bound on x at the true pose after the frames so far,
+    /// inches (empty without range noise or where the information is singular).
+    #[serde(with = "fmt::float::opt")]
+    pub crlb_x_in: Option<f64>,
+    /// The Cramer-Rao bound on y, inches.
+    #[serde(with = "fmt::float::opt")]
+    pub crlb_y_in: Option<f64>,
+    /// The normalised estimation error squared under the covariance.
+    #[serde(with = "fmt::float::opt")]
+    pub nees: Option<f64>,
+    /// The estimator flagged the estimate as a possible false fix.
+    pub suspect: bool,
+    /// The estimator flagged the frame as degenerate at the estimate
+    /// (empty where it cannot tell).
+    pub degenerate: Option<bool>,
     /// Wall time of the searches, milliseconds.
     #[serde(with = "fmt::fixed3")]
     pub wall_ms: f64,
@@ -129,6 +154,31 @@ pub struct ScanRow {
     pub locked_in: bool,
     /// Criterion evaluations of this scan's search.
     pub evaluations: u64,
+    /// The estimate's covariance, xx, square inches (empty where the
+    /// estimator gives none).
+    #[serde(with = "fmt::float::opt")]
+    pub cov_xx_in2: Option<f64>,
+    /// The covariance, xy, square inches.
+    #[serde(with = "fmt::float::opt")]
+    pub cov_xy_in2: Option<f64>,
+    /// The covariance, yy, square inches.
+    #[serde(with = "fmt::float::opt")]
+    pub cov_yy_in2: Option<f64>,
+    /// The Cramer-Rao bound on x at the true pose after the frames so far,
+    /// inches (empty without range noise or where the information is singular).
+    #[serde(with = "fmt::float::opt")]
+    pub crlb_x_in: Option<f64>,
+    /// The Cramer-Rao bound on y, inches.
+    #[serde(with = "fmt::float::opt")]
+    pub crlb_y_in: Option<f64>,
+    /// The normalised estimation error squared under the covariance.
+    #[serde(with = "fmt::float::opt")]
+    pub nees: Option<f64>,
+    /// The estimator flagged the estimate as a possible false fix.
+    pub suspect: bool,
+    /// The estimator flagged the frame as degenerate at the estimate
+    /// (empty where it cannot tell).
+    pub degenerate: Option<bool>,
 }
 
 /// What the row needs to know besides the trial and the outcome.
@@ -168,6 +218,7 @@ impl TrialRow {
             Some(o) => (o.estimate, o.evaluations, o.iterations, o.status.name().to_string(), o.wall_s, &o.per_scan),
             None => (ins, 0, 0, "error".to_string(), 0.0, &[]),
         };
+        let u = outcome.map(|o| o.uncertainty).unwrap_or_default();
         let per_scan: Vec<ScanRow> = scans
             .iter()
             .enumerate()
@@ -183,6 +234,14 @@ impl TrialRow {
                 error_norm_in: s.error_in[0].hypot(s.error_in[1]),
                 locked_in: s.locked_in,
                 evaluations: s.evaluations,
+                cov_xx_in2: cov(&s.uncertainty, 0, 0),
+                cov_xy_in2: cov(&s.uncertainty, 0, 1),
+                cov_yy_in2: cov(&s.uncertainty, 1, 1),
+                crlb_x_in: s.uncertainty.crlb_in.map(|c| c[0]),
+                crlb_y_in: s.uncertainty.crlb_in.map(|c| c[1]),
+                nees: s.uncertainty.nees,
+                suspect: s.uncertainty.suspect,
+                degenerate: s.uncertainty.degenerate,
             })
             .collect();
         let first = per_scan.first().map(|s| (s.error_norm_in, s.locked_in));
@@ -220,6 +279,14 @@ impl TrialRow {
             status,
             error_first_scan_in: first.map(|f| f.0),
             locked_in_first_scan: first.map(|f| f.1),
+            cov_xx_in2: cov(&u, 0, 0),
+            cov_xy_in2: cov(&u, 0, 1),
+            cov_yy_in2: cov(&u, 1, 1),
+            crlb_x_in: u.crlb_in.map(|c| c[0]),
+            crlb_y_in: u.crlb_in.map(|c| c[1]),
+            nees: u.nees,
+            suspect: u.suspect,
+            degenerate: u.degenerate,
             wall_ms: wall_s * 1e3,
             per_scan,
         }
@@ -245,4 +312,9 @@ impl TrialRow {
             r.per_scan = by.remove(&(r.trial, r.estimator_index)).unwrap_or_default();
         }
     }
+}
+
+/// Element `(i, j)` of the covariance, where there is one.
+fn cov(u: &Uncertainty, i: usize, j: usize) -> Option<f64> {
+    u.covariance_in2.map(|c| c[i][j])
 }

@@ -32,6 +32,7 @@ pub struct SummaryRow {
     /// Trials.
     pub trials: u64,
     /// Locked-in trials.
+    #[serde(rename = "locked_trials")]
     pub locked_in: u64,
     /// Lock-in rate.
     #[serde(with = "fmt::fixed6")]

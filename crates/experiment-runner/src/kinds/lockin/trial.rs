@@ -5,10 +5,11 @@
 //! comparisons between them are paired.
 
 use crate::seeds::mix_seed;
-use estimators::{CriterionKind, DropoutPolicy, Estimator, FrameInput, Status, TrajectoryPoint};
+use estimators::uncertainty::{fisher_information, nees, Information, NoiseModel};
+use estimators::{CriterionKind, DropoutPolicy, Estimate, Estimator, FrameInput, Status, TrajectoryPoint};
 use serde::Serialize;
 use std::time::Instant;
-use terrain_sim::{Pose, PreparedScan, RangeNoise, Scanner, Terrain};
+use terrain_sim::{NoiseKind, Pose, PreparedScan, RangeNoise, Scanner, Terrain};
 
 /// Whether an error `[dx, dy]` counts as locked in: within `tolerance_in`
 /// on each axis. Every "locked in" in driftlock is decided here.
@@ -49,6 +50,7 @@ pub struct TrialSetup<'a> {
 pub struct TrialFrames {
     prepared: PreparedScan,
     frames: Vec<Vec<Option<f64>>>,
+    information: Option<Information>,
 }
 
 impl TrialFrames {
@@ -62,7 +64,19 @@ impl TrialFrames {
                 r
             })
             .collect();
-        TrialFrames { prepared, frames }
+        let information = Self::information_of(setup, &prepared);
+        TrialFrames { prepared, frames, information }
+    }
+
+    /// The Fisher information of one frame at the true pose on the stored
+    /// map's bilinear surface, under the trial's range noise (`None`
+    /// without noise, where the bound is zero and NEES undefined).
+    fn information_of(setup: &TrialSetup, prepared: &PreparedScan) -> Option<Information> {
+        if setup.noise.kind == NoiseKind::None {
+            return None;
+        }
+        let model = NoiseModel { range: setup.noise.variance, model_variance_in2: 0.0 };
+        Some(fisher_information(setup.map, prepared, setup.true_pose.position(), &model))
     }
 
     /// The frames.
@@ -96,8 +110,49 @@ pub struct TrialOutcome {
     pub status: Status,
     /// Accepted points of all searches, in order.
     pub trajectory: Vec<TrajectoryPoint>,
-    /// Wall time of the searches, seconds.
+    /// Wall time of the corrections, seconds: building each frame's
+    /// criterion from its measured ranges and the search, not the
+    /// simulation of the frames ([`TrialFrames::measure`]).
     pub wall_s: f64,
+    /// How sure the last estimate is.
+    pub uncertainty: Uncertainty,
+}
+
+/// What an estimate says of its own accuracy, and the bound at the truth.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct Uncertainty {
+    /// The estimate's 2 x 2 covariance, square inches (`None` where the
+    /// estimator gives none).
+    pub covariance_in2: Option<[[f64; 2]; 2]>,
+    /// The Cramer-Rao bound at the true pose after the frames so far: the
+    /// square roots of the diagonal of `(k J)^-1`, inches (`None` without
+    /// range noise or where `J` is singular).
+    pub crlb_in: Option<[f64; 2]>,
+    /// The normalised estimation error squared under `covariance_in2`.
+    pub nees: Option<f64>,
+    /// The estimator's false-fix flag (consistency test or multimodality).
+    pub suspect: bool,
+    /// The estimator's degeneracy flag at the estimate (`None` where it
+    /// cannot tell).
+    pub degenerate: Option<bool>,
+}
+
+impl Uncertainty {
+    /// The uncertainty of `est` with error `error` after `frames` frames of
+    /// information `j` per frame.
+    fn of(est: &Estimate, error: [f64; 2], j: Option<&Information>, frames: usize) -> Self {
+        let crlb_in = j.and_then(|j| {
+            let jk = j.times(frames);
+            jk.crlb().map(|_| jk.crlb_std_in()).filter(|s| s.iter().all(|v| v.is_finite()))
+        });
+        Uncertainty {
+            covariance_in2: est.covariance.filter(|c| c.iter().flatten().all(|v| v.is_finite())),
+            crlb_in,
+            nees: est.covariance.and_then(|c| nees(error, c)).filter(|v| v.is_finite()),
+            suspect: est.suspect,
+            degenerate: est.degeneracy.map(|d| d.degenerate),
+        }
+    }
 }
 
 /// The estimate after one scan of a trial.
@@ -111,6 +166,8 @@ pub struct ScanOutcome {
     pub locked_in: bool,
     /// Criterion evaluations of this scan's search.
     pub evaluations: u64,
+    /// How sure this scan's estimate is.
+    pub uncertainty: Uncertainty,
 }
 
 /// Runs one estimator over a trial's frames, as a tracker started at the
@@ -128,6 +185,7 @@ pub fn track(
     let mut status = Status::Converged;
     let mut trajectory = Vec::new();
     let mut per_scan = Vec::with_capacity(frames.frames.len());
+    let mut last = Uncertainty::default();
     for (k, measured) in frames.frames.iter().enumerate() {
         let criterion =
             setup.criterion.build(setup.map, &frames.prepared, measured, setup.true_pose.z_in, setup.dropouts);
@@ -141,14 +199,16 @@ pub fn track(
         iterations += est.iterations;
         status = est.status;
         let scan_evaluations = est.evaluations;
-        trajectory.extend(est.trajectory);
         let p = tracker.position();
         let error = [p[0] - truth[0], p[1] - truth[1]];
+        last = Uncertainty::of(&est, error, frames.information.as_ref(), k + 1);
+        trajectory.extend(est.trajectory);
         per_scan.push(ScanOutcome {
             estimate: p,
             error_in: error,
             locked_in: locked_in(error, setup.tolerance_in),
             evaluations: scan_evaluations,
+            uncertainty: last,
         });
     }
     let estimate = tracker.position();
@@ -166,5 +226,6 @@ pub fn track(
         status,
         trajectory,
         wall_s: started.elapsed().as_secs_f64(),
+        uncertainty: last,
     })
 }
