@@ -17,13 +17,13 @@ use clap::{Parser, Subcommand};
     about = "The driftlock command line: terrain, scan, estimate, map, run, list, plot, merge",
     long_about = None
 )]
-struct Cli {
+pub(crate) struct Cli {
     #[command(subcommand)]
-    command: Option<Command>,
+    pub(crate) command: Option<Command>,
 }
 
 #[derive(Subcommand)]
-enum Command {
+pub(crate) enum Command {
     /// Generate or read a terrain and print its statistics, grid or picture.
     Terrain(commands::terrain::TerrainArgs),
     /// Simulate one scan from a pose and print every beam.

@@ -8,7 +8,8 @@ use crate::kinds::checks::Checks;
 use crate::kinds::Loaded;
 use crate::spec::{Parsed, Syntax};
 use anyhow::{bail, Context, Result};
-use clap::{Parser, Subcommand};
+use crate::cli::{Cli, Command};
+use clap::Parser;
 
 /// Parses and checks experiment text as `driftlock run` does before it
 /// plans (every key, with the extensions `extensions`), shrunk when `quick`.
@@ -21,28 +22,6 @@ pub fn experiment(text: &str, quick: bool, extensions: &[&dyn Checks]) -> Result
 pub fn experiment_plan(text: &str, extensions: &[&dyn Checks]) -> Result<()> {
     let loaded = Loaded::parse(text, "fuzz.toml", extensions, false)?;
     loaded.plan().map(|_| ())
-}
-
-/// The command line as `driftlock` parses it (the same argument types as
-/// `cli.rs`; `cli.rs` is the binary's own list).
-#[derive(Parser)]
-#[command(name = "driftlock")]
-struct FuzzCli {
-    #[command(subcommand)]
-    command: Option<FuzzCommand>,
-}
-
-#[derive(Subcommand)]
-enum FuzzCommand {
-    Terrain(commands::terrain::TerrainArgs),
-    Scan(commands::scan::ScanArgs),
-    Estimate(commands::estimate::EstimateArgs),
-    Map(commands::map::MapArgs),
-    Run(commands::run::RunArgs),
-    List(commands::list::ListArgs),
-    Plot(commands::plot::PlotArgs),
-    Merge(commands::merge::MergeArgs),
-    Slurm(commands::slurm::SlurmArgs),
 }
 
 /// Checks the world options' values (nothing is built).
@@ -62,7 +41,7 @@ fn world(w: &commands::world_args::WorldArgs) -> Result<()> {
 /// the values each command checks before it reads or builds anything.
 pub fn command_line(args: &[String]) -> Result<()> {
     let argv = std::iter::once("driftlock".to_string()).chain(args.iter().cloned());
-    let cli = match FuzzCli::try_parse_from(argv) {
+    let cli = match Cli::try_parse_from(argv) {
         Ok(c) => c,
         Err(e) if matches!(e.kind(), clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion) => {
             return Ok(())
@@ -71,11 +50,11 @@ pub fn command_line(args: &[String]) -> Result<()> {
     };
     let Some(command) = cli.command else { return Ok(()) };
     match command {
-        FuzzCommand::Terrain(a) => {
+        Command::Terrain(a) => {
             terrain_sim::TerrainSpec::parse(&a.terrain)?;
         }
-        FuzzCommand::Scan(a) => world(&a.world)?,
-        FuzzCommand::Estimate(a) => {
+        Command::Scan(a) => world(&a.world)?,
+        Command::Estimate(a) => {
             world(&a.world)?;
             if !(a.sigma.is_finite() && a.sigma > 0.0) {
                 bail!("--sigma");
@@ -89,7 +68,7 @@ pub fn command_line(args: &[String]) -> Result<()> {
             limits::check_estimator_at("--estimator", &config, a.sigma)?;
             estimators::CriterionKind::parse(&a.criterion).map_err(anyhow::Error::msg)?;
         }
-        FuzzCommand::Map(a) => {
+        Command::Map(a) => {
             world(&a.world)?;
             for c in a.cells.split(',').filter(|s| !s.trim().is_empty()) {
                 elevation_map::TrackedCell::parse_text(c).map_err(anyhow::Error::msg)?;
@@ -99,7 +78,7 @@ pub fn command_line(args: &[String]) -> Result<()> {
             }
             elevation_map::VarianceModel::parse(&a.variance).map_err(anyhow::Error::msg)?;
         }
-        FuzzCommand::Run(a) => {
+        Command::Run(a) => {
             if let Some(t) = a.threads {
                 limits::check_threads(t)?;
             }
@@ -107,12 +86,12 @@ pub fn command_line(args: &[String]) -> Result<()> {
                 Shard::parse(s)?;
             }
         }
-        FuzzCommand::Slurm(a) => {
+        Command::Slurm(a) => {
             if a.tasks == 0 || a.tasks > commands::slurm::MAX_TASKS {
                 bail!("--tasks");
             }
         }
-        FuzzCommand::List(_) | FuzzCommand::Plot(_) | FuzzCommand::Merge(_) => {}
+        Command::List(_) | Command::Plot(_) | Command::Merge(_) => {}
     }
     Ok(())
 }
