@@ -1,9 +1,10 @@
 //! Evaluating claims: selecting trials (`trials.csv`) or walker runs
 //! (`runs.csv`), computing each claim's metric with a 95% interval, and the
-//! verdict.
+//! verdict ([`crate::verdict`]).
 
 use crate::results::ClaimResult;
 use crate::schema::{ClaimConfig, ClaimRole, Metric, PoseSelect};
+use crate::verdict::{interval_verdict, pose_bootstrap, Verdict};
 use experiment_runner::kinds::lockin::TrialRow;
 use experiment_runner::kinds::mapping::RunRow;
 use experiment_runner::mix_seed;
@@ -13,11 +14,7 @@ use rand_chacha::ChaCha8Rng;
 use std::collections::BTreeMap;
 
 /// Bootstrap resamples.
-const RESAMPLES: usize = 2000;
-
-fn in_range(v: f64, c: &ClaimConfig) -> bool {
-    !v.is_nan() && c.expect_min.is_none_or(|m| v >= m) && c.expect_max.is_none_or(|m| v <= m)
-}
+pub(crate) const RESAMPLES: usize = 2000;
 
 fn expected_text(c: &ClaimConfig) -> String {
     let f = |v: f64| if c.metric.is_rate() { format!("{:.0}%", 100.0 * v) } else { format!("{v} in") };
@@ -29,18 +26,51 @@ fn expected_text(c: &ClaimConfig) -> String {
     }
 }
 
-fn verdict(c: &ClaimConfig, value: f64, n: u64) -> String {
-    if n == 0 || value.is_nan() {
-        return "no data".into();
+/// What a claim measured: the figure, the interval that decides the
+/// verdict and the intervals shown beside it.
+#[derive(Debug, Clone)]
+pub(crate) struct Figures {
+    /// The figure.
+    pub value: f64,
+    /// The deciding interval (NaN ends: none; the point figure decides).
+    pub ci: (f64, f64),
+    /// Trials (lock-in) or poses (mapping).
+    pub n: u64,
+    /// Distinct poses among the selected trials or runs.
+    pub poses: u64,
+    /// Rates: the trials that count.
+    pub hits: Option<u64>,
+    /// Rates: Wilson's interval.
+    pub wilson: Option<(f64, f64)>,
+    /// Rates: the pose-clustered bootstrap interval.
+    pub clustered: Option<(f64, f64)>,
+    /// Which interval decided the verdict, in words.
+    pub decided_by: String,
+}
+
+impl Figures {
+    fn none() -> Figures {
+        Figures {
+            value: f64::NAN,
+            ci: (f64::NAN, f64::NAN),
+            n: 0,
+            poses: 0,
+            hits: None,
+            wilson: None,
+            clustered: None,
+            decided_by: String::new(),
+        }
     }
-    let holds = in_range(value, c);
-    match (c.role, holds) {
-        (ClaimRole::Thesis, true) => "reproduced".into(),
-        (ClaimRole::Thesis, false) if !c.explanation.is_empty() && !c.explained_by.is_empty() => "explained".into(),
-        (ClaimRole::Thesis, false) => "not reproduced".into(),
-        (ClaimRole::Explanation, true) => "confirmed".into(),
-        (ClaimRole::Explanation, false) => "refuted".into(),
+}
+
+/// The verdict of figures against a claim's range: the interval decides;
+/// without one (a single pose of a mapping experiment) the point figure.
+pub(crate) fn own_verdict(c: &ClaimConfig, f: &Figures) -> Verdict {
+    if f.n == 0 || f.value.is_nan() {
+        return Verdict::NoData;
     }
+    let (lo, hi) = if f.ci.0.is_nan() || f.ci.1.is_nan() { (f.value, f.value) } else { f.ci };
+    interval_verdict(lo, hi, c.expect_min, c.expect_max)
 }
 
 /// Whether a row whose pose belongs to `pose_set` is selected: `reference`
@@ -89,7 +119,8 @@ fn selection_text(c: &ClaimConfig, scans: u32) -> String {
     parts.join(", ")
 }
 
-fn result(c: &ClaimConfig, experiment: &str, scans: u32, value: f64, (lo, hi): (f64, f64), n: u64) -> ClaimResult {
+fn result(c: &ClaimConfig, experiment: &str, scans: u32, f: Figures) -> ClaimResult {
+    let verdict = own_verdict(c, &f).name().to_string();
     ClaimResult {
         id: c.id.clone(),
         experiment: experiment.to_string(),
@@ -102,25 +133,56 @@ fn result(c: &ClaimConfig, experiment: &str, scans: u32, value: f64, (lo, hi): (
         metric: c.metric.name().into(),
         selection: selection_text(c, scans),
         expected: expected_text(c),
-        value,
-        lo,
-        hi,
-        n,
+        expect_min: c.expect_min,
+        expect_max: c.expect_max,
+        value: f.value,
+        lo: f.ci.0,
+        hi: f.ci.1,
+        n: f.n,
+        poses: f.poses,
+        hits: f.hits,
+        wilson_lo: f.wilson.map(|w| w.0),
+        wilson_hi: f.wilson.map(|w| w.1),
+        clustered_lo: f.clustered.map(|w| w.0),
+        clustered_hi: f.clustered.map(|w| w.1),
+        decided_by: f.decided_by,
         rate: c.metric.is_rate(),
-        verdict: verdict(c, value, n),
+        own_verdict: verdict.clone(),
+        verdict,
         explanation: c.explanation.clone(),
         explained_by: c.explained_by.clone(),
     }
 }
 
+/// The rate `hits / n` of trials grouped by pose (`(hits, trials)` per
+/// pose), with Wilson's and the pose-clustered interval; the clustered one
+/// decides, unless there are too few poses for it or it is narrower than
+/// Wilson's (no variation between poses, where resampling poses is
+/// degenerate).
+pub(crate) fn rate_figures(per_pose: &[(u64, u64)], seed: u64) -> Figures {
+    let hits: u64 = per_pose.iter().map(|p| p.0).sum();
+    let n: u64 = per_pose.iter().map(|p| p.1).sum();
+    let poses = per_pose.iter().filter(|p| p.1 > 0).count() as u64;
+    let value = if n == 0 { f64::NAN } else { hits as f64 / n as f64 };
+    let w = wilson(hits, n);
+    let clustered = pose_bootstrap(per_pose, seed, RESAMPLES);
+    let (ci, decided_by) = match clustered {
+        Some(cl) if cl.1 - cl.0 >= w.1 - w.0 => (cl, format!("pose-clustered bootstrap ({poses} poses)")),
+        Some(_) => (w, format!("Wilson (the pose-clustered interval over {poses} poses is narrower)")),
+        None => (w, format!("Wilson ({poses} pose{})", if poses == 1 { "" } else { "s" })),
+    };
+    Figures { value, ci, n, poses, hits: Some(hits), wilson: Some(w), clustered, decided_by }
+}
+
+/// A claim's seed offset, from its id (mixed with the experiment's seed).
 fn seed_of(id: &str) -> u64 {
     id.bytes().fold(0x5eed_u64, |h, b| mix_seed(h, u64::from(b)))
 }
 
 /// Percentile bootstrap 95% interval of `stat` over resamples of `groups`
 /// (each group resampled with replacement within itself).
-fn bootstrap(groups: &[Vec<f64>], id: &str, stat: impl Fn(&[Vec<f64>]) -> f64) -> (f64, f64) {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed_of(id));
+fn bootstrap(groups: &[Vec<f64>], seed: u64, stat: impl Fn(&[Vec<f64>]) -> f64) -> (f64, f64) {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut stats = Vec::with_capacity(RESAMPLES);
     let mut resample: Vec<Vec<f64>> = groups.iter().map(|g| Vec::with_capacity(g.len())).collect();
     for _ in 0..RESAMPLES {
@@ -159,7 +221,15 @@ pub fn radius50(offsets: &[f64], groups: &[Vec<f64>]) -> f64 {
 }
 
 /// Evaluates a lock-in experiment's claims over its trials.
-pub fn evaluate_lockin(claims: &[ClaimConfig], rows: &[TrialRow], experiment: &str, scans: u32) -> Vec<ClaimResult> {
+/// `seed` is the experiment's seed: the pose-clustered bootstrap of each
+/// claim draws from a seed derived from it and the claim id.
+pub fn evaluate_lockin(
+    claims: &[ClaimConfig],
+    rows: &[TrialRow],
+    experiment: &str,
+    scans: u32,
+    seed: u64,
+) -> Vec<ClaimResult> {
     claims
         .iter()
         .map(|c| {
@@ -184,26 +254,40 @@ pub fn evaluate_lockin(claims: &[ClaimConfig], rows: &[TrialRow], experiment: &s
             let locked = |r: &TrialRow| r.locked_after(k);
             let error = |r: &TrialRow| r.error_after(k);
             let n = sel.len() as u64;
-            match c.metric {
+            let claim_seed = mix_seed(seed, seed_of(&c.id));
+            let pose_of = |r: &TrialRow| format!("{}/{}/{}", r.terrain, r.pose_set, r.pose);
+            let poses = sel.iter().map(|r| pose_of(r)).collect::<std::collections::BTreeSet<_>>().len() as u64;
+            let bootstrap_figures = |value: f64, ci: (f64, f64)| Figures {
+                value,
+                ci,
+                n,
+                poses,
+                decided_by: "percentile bootstrap over trials".into(),
+                ..Figures::none()
+            };
+            let figures = match c.metric {
                 Metric::LockRate | Metric::StayRate => {
-                    let hits = sel
-                        .iter()
-                        .filter(|r| match c.metric {
+                    let mut per_pose: BTreeMap<String, (u64, u64)> = BTreeMap::new();
+                    for r in &sel {
+                        let hit = match c.metric {
                             Metric::LockRate => locked(r),
                             _ => (r.est_x_in - r.ins_x_in).abs() < 1e-9 && (r.est_y_in - r.ins_y_in).abs() < 1e-9,
-                        })
-                        .count() as u64;
-                    let v = if n == 0 { f64::NAN } else { hits as f64 / n as f64 };
-                    result(c, experiment, scans, v, wilson(hits, n), n)
+                        };
+                        let e = per_pose.entry(pose_of(r)).or_default();
+                        e.0 += u64::from(hit);
+                        e.1 += 1;
+                    }
+                    let per_pose: Vec<(u64, u64)> = per_pose.into_values().collect();
+                    rate_figures(&per_pose, claim_seed)
                 }
                 Metric::MedianError => {
                     let e: Vec<f64> = sel.iter().map(|r| error(r)).collect();
                     let ci = if e.is_empty() {
                         (f64::NAN, f64::NAN)
                     } else {
-                        bootstrap(std::slice::from_ref(&e), &c.id, |g| quantile(&g[0], 0.5))
+                        bootstrap(std::slice::from_ref(&e), claim_seed, |g| quantile(&g[0], 0.5))
                     };
-                    result(c, experiment, scans, quantile(&e, 0.5), ci, n)
+                    bootstrap_figures(quantile(&e, 0.5), ci)
                 }
                 Metric::Radius50 => {
                     let mut by: BTreeMap<String, (f64, Vec<f64>)> = BTreeMap::new();
@@ -221,12 +305,13 @@ pub fn evaluate_lockin(claims: &[ClaimConfig], rows: &[TrialRow], experiment: &s
                     let ci = if groups.is_empty() {
                         (f64::NAN, f64::NAN)
                     } else {
-                        bootstrap(&groups, &c.id, |g| radius50(&offsets, g))
+                        bootstrap(&groups, claim_seed, |g| radius50(&offsets, g))
                     };
-                    result(c, experiment, scans, v, ci, n)
+                    bootstrap_figures(v, ci)
                 }
-                _ => result(c, experiment, scans, f64::NAN, (f64::NAN, f64::NAN), 0),
-            }
+                _ => Figures::none(),
+            };
+            result(c, experiment, scans, figures)
         })
         .collect()
 }
@@ -291,7 +376,13 @@ pub fn evaluate_mapping(
             }
             let pose_means: Vec<f64> = by_pose.values().map(|v| v.iter().sum::<f64>() / v.len() as f64).collect();
             let (v, ci) = mean_t(&pose_means);
-            result(c, experiment, scans, v, ci, pose_means.len() as u64)
+            let k = pose_means.len() as u64;
+            let decided_by = if ci.0.is_nan() {
+                format!("the point figure ({k} pose{}: no interval)", if k == 1 { "" } else { "s" })
+            } else {
+                format!("Student t over {k} poses")
+            };
+            result(c, experiment, scans, Figures { value: v, ci, n: k, poses: k, decided_by, ..Figures::none() })
         })
         .collect()
 }

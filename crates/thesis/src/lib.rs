@@ -10,21 +10,28 @@
 //! (`runs.csv`), computes its metric with a 95% interval and gives a
 //! verdict:
 //!
-//! - a thesis claim is **reproduced** when the point estimate lies within
-//!   `[expect_min, expect_max]`; otherwise **explained** when it carries an
-//!   `explanation` and names the experiments that show it (`explained_by`),
-//!   else **not reproduced** (an `explanation` without `explained_by` is
-//!   shown as a note: a reading of the data, not a demonstration);
-//! - an explanation (`role = "explanation"`), driftlock's own hypothesis for
-//!   a difference, is **confirmed** or **refuted** by the same rule.
+//! - a claim is **reproduced** when its 95% interval lies inside
+//!   `[expect_min, expect_max]`, **contradicted** when it lies outside,
+//!   **inconclusive** when it straddles an end ([`interval_verdict`]); the
+//!   report names the interval that decided;
+//! - an explanation is itself a claim (`role = "explanation"`: a metric, a
+//!   selection, an expected range and a verdict); a contradicted thesis
+//!   claim is **explained** only when every explanation claim its
+//!   `explained_by` names (ids, in any experiment of the suite) is
+//!   reproduced ([`resolve`]). The `explanation` note is a template whose
+//!   figures come from the results ([`render`]).
 //!
-//! Intervals: Wilson score for rates; a percentile bootstrap (2000
-//! resamples, seeded from the claim id, so reruns are identical) for the
-//! median error and the 50% lock-in radius; Student's t for mapping
-//! claims, over poses: the runs (repeats) at one pose are averaged first,
-//! because they share its terrain, and `n` counts poses. The results go to
-//! `claims.json` of the experiment, and the suite report opens with a table
-//! of them.
+//! Intervals: for lock-in rates a pose-clustered percentile bootstrap
+//! (poses resampled with replacement, [`pose_bootstrap`]) beside Wilson's;
+//! the clustered one decides, Wilson's when there are fewer than
+//! [`MIN_CLUSTERS`] poses or the clustered one is narrower. A percentile
+//! bootstrap over trials for the median error and the 50% lock-in radius;
+//! Student's t for mapping claims, over poses: the runs (repeats) at one
+//! pose are averaged first, because they share its terrain, and `n` counts
+//! poses. Every bootstrap draws from a seed derived from the experiment's
+//! seed and the claim id, so reruns are identical. The results go to
+//! `claims.json` of the experiment (own verdicts), and the suite report
+//! opens with a table of them (final verdicts).
 //!
 //! The runner knows nothing of this crate: [`Claims`] implements its
 //! extension hook ([`experiment_runner::kinds::checks::Checks`]) and the
@@ -32,12 +39,18 @@
 #![warn(missing_docs)]
 
 mod evaluate;
+mod explain;
 mod results;
 mod schema;
+mod suite;
+mod verdict;
 
 pub use evaluate::{evaluate_lockin, evaluate_mapping, radius50};
-pub use results::{explanations, read, section, suite_section, table, write, ClaimResult};
+pub use explain::{references, render, resolve, FIELDS};
+pub use results::{read, section, table, write, ClaimResult};
 pub use schema::{ClaimConfig, ClaimRole, Metric, PoseSelect};
+pub use suite::{explanations, suite_section};
+pub use verdict::{interval_verdict, pose_bootstrap, Verdict, MIN_CLUSTERS};
 
 use anyhow::{bail, Result};
 use experiment_runner::kinds::checks::{CheckSet, Checks, Results};
@@ -128,7 +141,9 @@ impl CheckSet for ClaimSet {
 
     fn evaluate(&self, dir: &Path, results: Results<'_>) -> Result<String> {
         let evaluated = match results {
-            Results::LockIn { spec, rows } => evaluate_lockin(&self.claims, rows, &spec.header.name, spec.scans),
+            Results::LockIn { spec, rows } => {
+                evaluate_lockin(&self.claims, rows, &spec.header.name, spec.scans, spec.header.seed)
+            }
             Results::Mapping { spec, runs } => {
                 let cells: Vec<String> = spec.tracked().iter().map(ToString::to_string).collect();
                 evaluate_mapping(&self.claims, runs, &cells, &spec.header.name, spec.scans)

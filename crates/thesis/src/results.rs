@@ -25,10 +25,15 @@ pub struct ClaimResult {
     pub selection: String,
     /// The expected range, in words.
     pub expected: String,
+    /// The expected range's lower end.
+    pub expect_min: Option<f64>,
+    /// The expected range's upper end.
+    pub expect_max: Option<f64>,
     /// driftlock's figure (NaN, `null` in JSON, when nothing was selected).
     #[serde(deserialize_with = "nan_if_null")]
     pub value: f64,
-    /// Lower end of the 95% interval (NaN when there is none).
+    /// Lower end of the 95% interval that decides the verdict (NaN when
+    /// there is none: the point figure decides).
     #[serde(deserialize_with = "nan_if_null")]
     pub lo: f64,
     /// Upper end of the 95% interval.
@@ -36,17 +41,64 @@ pub struct ClaimResult {
     pub hi: f64,
     /// Trials (lock-in) or poses (mapping).
     pub n: u64,
+    /// Distinct poses selected.
+    pub poses: u64,
+    /// Rates: the trials that count (locked in, or stayed).
+    pub hits: Option<u64>,
+    /// Rates: Wilson's 95% interval, lower end (trials taken as independent).
+    pub wilson_lo: Option<f64>,
+    /// Rates: Wilson's upper end.
+    pub wilson_hi: Option<f64>,
+    /// Rates: the pose-clustered bootstrap interval, lower end (none with
+    /// fewer than [`crate::verdict::MIN_CLUSTERS`] poses).
+    pub clustered_lo: Option<f64>,
+    /// Rates: the pose-clustered upper end.
+    pub clustered_hi: Option<f64>,
+    /// Which interval decided the verdict, in words.
+    pub decided_by: String,
     /// Whether the value is a fraction.
     pub rate: bool,
-    /// `reproduced`, `not reproduced`, `explained`, `confirmed`, `refuted` or `no data`.
+    /// The verdict of the claim's own interval: `reproduced`,
+    /// `contradicted`, `inconclusive` or `no data`.
+    pub own_verdict: String,
+    /// The verdict: [`own_verdict`](Self::own_verdict), or `explained`
+    /// when that is `contradicted` and every claim of
+    /// [`explained_by`](Self::explained_by) is reproduced (set by
+    /// [`crate::resolve`] over the suite; `claims.json` of an experiment
+    /// holds the own verdict).
     pub verdict: String,
-    /// The explanation, if any.
+    /// The explanation note, a template: `{ID.FIELD}` stands for a figure
+    /// of claim `ID` of the suite (see [`crate::render`]).
     pub explanation: String,
-    /// Experiments that show it.
+    /// Ids of the explanation claims (`role = "explanation"`) that must be
+    /// reproduced for a contradicted claim to count as explained.
     pub explained_by: Vec<String>,
 }
 
 impl ClaimResult {
+    /// The figure alone: `62%`, `0.41`.
+    pub fn value_text(&self, v: f64) -> String {
+        if v.is_nan() {
+            "–".into()
+        } else if self.rate {
+            format!("{:.0}%", 100.0 * v)
+        } else {
+            format!("{v:.2}")
+        }
+    }
+
+    /// The interval that did not decide, for the table: Wilson's when the
+    /// clustered one decided and the other way round.
+    pub fn other_interval(&self) -> String {
+        let pct = |v: f64| format!("{:.0}%", 100.0 * v);
+        let clustered = self.decided_by.starts_with("pose-clustered");
+        match (self.wilson_lo.zip(self.wilson_hi), self.clustered_lo.zip(self.clustered_hi)) {
+            (Some((a, b)), _) if clustered => format!("; Wilson [{}, {}]", pct(a), pct(b)),
+            (_, Some((a, b))) => format!("; pose-clustered [{}, {}]", pct(a), pct(b)),
+            _ => String::new(),
+        }
+    }
+
     /// The figure as text: `62% [48%, 74%]`, `0.41 in [0.30, 0.52]`.
     pub fn figure(&self) -> String {
         if self.value.is_nan() {
@@ -85,61 +137,45 @@ pub fn read(dir: &Path) -> Result<Vec<ClaimResult>> {
     }
 }
 
-/// A markdown table of claims: one row each. `link` gives an experiment's
-/// link target (`None`: no link column).
+/// A markdown table of claims: one row each, with the interval that
+/// decided the verdict and (for rates) the other one. `link` gives an
+/// experiment's link target (`None`: no link column).
 pub fn table(results: &[ClaimResult], link: Option<&dyn Fn(&str) -> String>) -> String {
     let mut s = String::new();
-    s += "| # | claim | thesis | driftlock [95% CI] | n | expected | verdict |";
+    s += "| # | claim | thesis | driftlock [95% CI] | decided by | n | expected | verdict | explained by |";
     if link.is_some() {
         s += " experiment |";
     }
-    s += "\n|---|---|---|---|---:|---|---|";
+    s += "\n|---|---|---|---|---|---:|---|---|---|";
     if link.is_some() {
         s += "---|";
     }
     s += "\n";
+    let verdict_of = |id: &str| results.iter().find(|r| r.id == id).map_or("?", |r| r.verdict.as_str());
     for r in results {
         let verdict = match r.verdict.as_str() {
-            "reproduced" | "confirmed" => format!("**{}**", r.verdict),
+            "reproduced" => format!("**{}**", r.verdict),
+            "explained" => format!("**explained** (own interval: {})", r.own_verdict),
             v => format!("*{v}*"),
         };
+        let by = r.explained_by.iter().map(|e| format!("{e} ({})", verdict_of(e))).collect::<Vec<_>>().join(", ");
         let _ = write!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {verdict} |",
+            "| {} | {} | {} | {} | {}{} | {} | {} | {verdict} | {} |",
             r.id,
             cell(&r.text),
             cell(&r.thesis),
             r.figure(),
+            cell(&r.decided_by),
+            r.other_interval(),
             r.n,
-            cell(&r.expected)
+            cell(&r.expected),
+            cell(&by)
         );
         if let Some(link) = link {
-            let mut links = vec![format!("[{}]({})", r.experiment, link(&r.experiment))];
-            for e in &r.explained_by {
-                if e != &r.experiment {
-                    links.push(format!("[{e}]({})", link(e)));
-                }
-            }
-            let _ = write!(s, " {} |", links.join(", "));
+            let _ = write!(s, " [{}]({}) |", r.experiment, link(&r.experiment));
         }
         s += "\n";
-    }
-    s
-}
-
-/// The explanations of the claims that differ, as a list.
-pub fn explanations(results: &[ClaimResult]) -> String {
-    let mut s = String::new();
-    for r in results.iter().filter(|r| !r.explanation.is_empty()) {
-        let by = if r.explained_by.is_empty() {
-            String::new()
-        } else {
-            format!(
-                " (shown by {})",
-                r.explained_by.iter().map(|e| format!("[{e}](#{})", e.to_lowercase())).collect::<Vec<_>>().join(", ")
-            )
-        };
-        let _ = writeln!(s, "- **{}** ({}): {}{by}\n", r.id, r.verdict, r.explanation.trim());
     }
     s
 }
@@ -153,49 +189,6 @@ pub fn section(results: &[ClaimResult]) -> String {
     s += &table(results, None);
     s += "\nSelections: ";
     s += &results.iter().map(|r| format!("{}: {} ({})", r.id, r.selection, r.metric)).collect::<Vec<_>>().join("; ");
-    s += ".\n\n";
-    s += &explanations(results);
+    s += ".\n\nVerdicts here are each claim's own; the suite report resolves explanations (a contradicted claim is *explained* when the explanation claims it names are reproduced) and gives the notes.\n\n";
     s
-}
-
-/// `1a` < `2` < `10b`: digits compare as numbers.
-fn natural_key(id: &str) -> (u64, String) {
-    let digits: String = id.chars().take_while(|c| c.is_ascii_digit()).collect();
-    (digits.parse().unwrap_or(u64::MAX), id[digits.len()..].to_string())
-}
-
-/// The opening of a suite report: the verdict table of every experiment's
-/// claims, the count of verdicts and the explanations (empty when no
-/// experiment of the suite has claims).
-pub fn suite_section(suite_dir: &Path, experiments: &[String]) -> Result<String> {
-    let mut claims = Vec::new();
-    for name in experiments {
-        claims.extend(read(&suite_dir.join(name))?);
-    }
-    let mut out = String::new();
-    if claims.is_empty() {
-        return Ok(out);
-    }
-    claims.sort_by_key(|c| natural_key(&c.id));
-    let anchor = |e: &str| format!("#{}", e.to_lowercase());
-    out += "## Verdicts\n\n";
-    out += &table(&claims, Some(&anchor));
-    let count = |v: &str| claims.iter().filter(|c| c.verdict == v).count();
-    let _ = writeln!(
-        out,
-        "\n{} thesis claims: {} reproduced, {} explained, {} not reproduced; {} explanations: {} confirmed, {} refuted. Rates carry Wilson 95% intervals, medians and radii percentile-bootstrap intervals, means Student-t intervals; *n* counts trials (lock-in) or poses (mapping: the runs at a pose are averaged first, as they share its terrain, and the t interval is over poses). A thesis claim is reproduced when driftlock's point figure lies in the expected range; it is explained when it does not but an experiment (named in the last column) shows why; notes on claims not reproduced are readings of the data, not demonstrations.\n",
-        claims.iter().filter(|c| c.role == "thesis").count(),
-        count("reproduced"),
-        count("explained"),
-        count("not reproduced"),
-        claims.iter().filter(|c| c.role == "explanation").count(),
-        count("confirmed"),
-        count("refuted"),
-    );
-    let ex = explanations(&claims);
-    if !ex.is_empty() {
-        out += "### Why the results differ\n\n";
-        out += &ex;
-    }
-    Ok(out)
 }

@@ -82,8 +82,10 @@ pub enum PoseSelect {
     Reference,
 }
 
-/// A claim's role: a thesis claim (verdict reproduced / not reproduced /
-/// explained) or a driftlock hypothesis that explains one (confirmed / refuted).
+/// A claim's role: a thesis claim, or an explanation (a driftlock
+/// hypothesis for why a thesis claim is contradicted, tested like any
+/// claim). Both get reproduced / contradicted / inconclusive; only a thesis
+/// claim can be explained.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum ClaimRole {
@@ -148,10 +150,14 @@ pub struct ClaimConfig {
     /// The claim holds when the value is at most this.
     #[serde(default)]
     pub expect_max: Option<f64>,
-    /// Why the result differs from the thesis (turns "not reproduced" into "explained").
+    /// A note on the result: a template whose figures are `{ID.FIELD}`
+    /// references to claims of the suite (see [`crate::render`]), never
+    /// typed by hand.
     #[serde(default)]
     pub explanation: String,
-    /// Experiments (names in the same suite) that show the explanation.
+    /// Ids of explanation claims (`role = "explanation"`, in any experiment
+    /// of the suite): a contradicted thesis claim is explained when all of
+    /// them are reproduced.
     #[serde(default)]
     pub explained_by: Vec<String>,
 }
@@ -211,6 +217,13 @@ impl ClaimConfig {
             }
         } else if self.cell.is_some() {
             bail!("`claims` {id}: `cell` applies to mapping experiments");
+        }
+        crate::explain::references(&self.explanation).with_context(|| format!("`claims` {id}: `explanation`"))?;
+        if self.role == ClaimRole::Explanation && !self.explained_by.is_empty() {
+            bail!("`claims` {id}: an explanation claim cannot itself be explained; drop `explained_by`");
+        }
+        if self.explained_by.iter().any(|e| e == id) {
+            bail!("`claims` {id}: `explained_by` names the claim itself");
         }
         if self.metric == Metric::Radius50 && (self.offset_xy_in.is_some()) {
             bail!("`claims` {id}: radius50 needs several offset magnitudes; drop `offset_xy_in`");
