@@ -13,7 +13,7 @@
 //! checks that the committed report opens with the verdict table of the
 //! committed claims.
 
-use driftlock_e2e::ok;
+use driftlock_e2e::{ok, write};
 use std::path::{Path, PathBuf};
 
 fn root() -> PathBuf {
@@ -126,4 +126,60 @@ fn the_listing_grid_search_as_printed_never_leaves_the_ins_position() {
         );
         assert_eq!(v["estimate"], v["ins_position"], "offset {offset}");
     }
+}
+
+/// What was claim 4 of the thesis suite: the listing's grid search as
+/// printed (Phi0 from the true-position ranges, `computematrix` with z
+/// passed as x) never leaves the INS position, over a sweep of offsets,
+/// directions and poses. It cannot fail as a claim about the thesis (the
+/// printed search makes every neighbour's Phi infinite), so it is a
+/// regression check of the `listing-grid` estimator.
+#[test]
+fn the_listing_grid_search_as_printed_never_moves_over_a_sweep() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = write(
+        tmp.path(),
+        "listing.toml",
+        r#"
+kind = "lock-in"
+name = "listing"
+description = "The listing's grid search as printed, offsets 3-30 in, 8 directions, 4 sampled poses and the reference pose."
+seed = 4
+poses = { sample = 4, seed = 4 }
+reference_trials = 4
+criterion = "range"
+dropouts = "plain-sum"
+sigmas_in = [12]
+offsets_in = [3, 10, 20, 30]
+directions = 8
+trials = 32
+scans = 2
+estimators = ["listing-grid"]
+
+[world]
+pattern = "thesis"
+ranging = "march"
+noise = "gaussian"
+"#,
+    );
+    ok(tmp.path(), &["run", file.as_str(), "--out", "out"]);
+    let mut r = csv::Reader::from_path(tmp.path().join("out/listing/trials.csv")).unwrap();
+    let h = r.headers().unwrap().clone();
+    let col = |name: &str| h.iter().position(|c| c == name).unwrap_or_else(|| panic!("no column {name}"));
+    let (ex, ey, ix, iy) = (col("est_x_in"), col("est_y_in"), col("ins_x_in"), col("ins_y_in"));
+    let mut n = 0;
+    for rec in r.records() {
+        let rec = rec.unwrap();
+        let v = |i: usize| rec[i].parse::<f64>().unwrap();
+        assert!(
+            (v(ex) - v(ix)).abs() < 1e-9 && (v(ey) - v(iy)).abs() < 1e-9,
+            "listing-grid moved: estimate ({}, {}), INS ({}, {})",
+            v(ex),
+            v(ey),
+            v(ix),
+            v(iy)
+        );
+        n += 1;
+    }
+    assert!(n >= 32, "only {n} trials");
 }
