@@ -3,7 +3,7 @@
 //! verdict ([`crate::verdict`]).
 
 use crate::results::ClaimResult;
-use crate::schema::{ClaimConfig, ClaimRole, Metric, PoseSelect};
+use crate::schema::{Band, ClaimConfig, ClaimRole, Metric, PoseSelect};
 use crate::verdict::{interval_verdict, pose_bootstrap, Verdict};
 use experiment_runner::kinds::lockin::TrialRow;
 use experiment_runner::kinds::mapping::RunRow;
@@ -101,10 +101,14 @@ fn selection_text(c: &ClaimConfig, scans: u32) -> String {
         (None, Some(b)) => parts.push(format!("|offset| <= {b} in")),
         _ => {}
     }
+    let r = match c.band {
+        Band::Norm => "|offset|/sigma",
+        Band::PerAxis => "max(|dx|, |dy|)/sigma",
+    };
     match (c.ratio_min, c.ratio_max) {
-        (Some(a), Some(b)) => parts.push(format!("|offset|/sigma {a}-{b}")),
-        (Some(a), None) => parts.push(format!("|offset|/sigma >= {a}")),
-        (None, Some(b)) => parts.push(format!("|offset|/sigma <= {b}")),
+        (Some(a), Some(b)) => parts.push(format!("{r} {a}-{b}")),
+        (Some(a), None) => parts.push(format!("{r} >= {a}")),
+        (None, Some(b)) => parts.push(format!("{r} <= {b}")),
         _ => {}
     }
     if let Some(cell) = &c.cell {
@@ -146,6 +150,7 @@ fn result(c: &ClaimConfig, experiment: &str, scans: u32, f: Figures) -> ClaimRes
         clustered_lo: f.clustered.map(|w| w.0),
         clustered_hi: f.clustered.map(|w| w.1),
         decided_by: f.decided_by,
+        within_tolerance: 0,
         rate: c.metric.is_rate(),
         own_verdict: verdict.clone(),
         verdict,
@@ -223,22 +228,29 @@ pub fn radius50(offsets: &[f64], groups: &[Vec<f64>]) -> f64 {
 /// Evaluates a lock-in experiment's claims over its trials.
 /// `seed` is the experiment's seed: the pose-clustered bootstrap of each
 /// claim draws from a seed derived from it and the claim id.
+/// `tolerance_in` is the experiment's lock-in tolerance on each axis: a
+/// lock-rate claim leaves out the trials that start within it (they are
+/// locked in before any search) and reports their count apart.
 pub fn evaluate_lockin(
     claims: &[ClaimConfig],
     rows: &[TrialRow],
     experiment: &str,
     scans: u32,
     seed: u64,
+    tolerance_in: f64,
 ) -> Vec<ClaimResult> {
     claims
         .iter()
         .map(|c| {
             let k = c.scan.unwrap_or(scans) as usize;
-            let sel: Vec<&TrialRow> = rows
+            let mut sel: Vec<&TrialRow> = rows
                 .iter()
                 .filter(|r| {
                     let (off, sigma) = (r.offset_in, r.sigma_in);
-                    let ratio = off / sigma;
+                    let ratio = match c.band {
+                        Band::Norm => off,
+                        Band::PerAxis => r.offset_dx_in.abs().max(r.offset_dy_in.abs()),
+                    } / sigma;
                     c.estimator.as_ref().is_none_or(|e| &r.estimator == e)
                         && c.sigma_in.is_none_or(|s| (sigma - s).abs() < 1e-9)
                         && c.offset_min_in.is_none_or(|m| off >= m - 1e-9)
@@ -251,6 +263,18 @@ pub fn evaluate_lockin(
                         && poses_ok(c.poses, &r.pose_set)
                 })
                 .collect();
+            // Starts already within the tolerance on both axes count as
+            // locked in before any search: lock-in rates leave them out.
+            let at_start = |r: &TrialRow| {
+                r.offset_dx_in.abs() <= tolerance_in + 1e-9 && r.offset_dy_in.abs() <= tolerance_in + 1e-9
+            };
+            let within_tolerance = if c.metric == Metric::LockRate {
+                let k = sel.iter().filter(|r| at_start(r)).count() as u64;
+                sel.retain(|r| !at_start(r));
+                k
+            } else {
+                0
+            };
             let locked = |r: &TrialRow| r.locked_after(k);
             let error = |r: &TrialRow| r.error_after(k);
             let n = sel.len() as u64;
@@ -311,7 +335,9 @@ pub fn evaluate_lockin(
                 }
                 _ => Figures::none(),
             };
-            result(c, experiment, scans, figures)
+            let mut out = result(c, experiment, scans, figures);
+            out.within_tolerance = within_tolerance;
+            out
         })
         .collect()
 }
@@ -390,6 +416,56 @@ pub fn evaluate_mapping(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use experiment_runner::kinds::lockin::ScanRow;
+
+    /// A one-scan trial at sampled pose `pose` from offset `(dx, dy)`.
+    fn trial(pose: usize, (dx, dy): (f64, f64), locked: bool) -> TrialRow {
+        TrialRow {
+            pose,
+            pose_set: "sampled".into(),
+            sigma_in: 12.0,
+            offset_in: dx.hypot(dy),
+            offset_dx_in: dx,
+            offset_dy_in: dy,
+            estimator: "thesis-grid".into(),
+            per_scan: vec![ScanRow { scan: 1, locked_in: locked, ..ScanRow::default() }],
+            ..TrialRow::default()
+        }
+    }
+
+    fn claim(toml: &str) -> ClaimConfig {
+        toml::from_str(&format!("id = \"c\"\ntext = \"t\"\nthesis = \"t\"\nmetric = \"lock-rate\"\n{toml}")).unwrap()
+    }
+
+    #[test]
+    fn starts_within_the_tolerance_are_left_out_of_lock_in_rates() {
+        let mut rows = Vec::new();
+        for p in 0..6 {
+            rows.push(trial(p, (0.0, 0.0), true));
+            rows.push(trial(p, (3.0, -3.0), true));
+            rows.push(trial(p, (10.0, 0.0), p % 2 == 0));
+        }
+        let c = claim("expect_min = 0.8");
+        let r = &evaluate_lockin(&[c], &rows, "e", 1, 1, 3.0)[0];
+        assert_eq!((r.n, r.within_tolerance, r.hits), (6, 12, Some(3)));
+        assert_eq!(r.value, 0.5);
+        assert_eq!(r.poses, 6);
+        assert!(r.decided_by.starts_with("pose-clustered"), "{}", r.decided_by);
+        // With a tolerance of 1 in only the zero offsets are left out.
+        let r = &evaluate_lockin(&[claim("expect_min = 0.8")], &rows, "e", 1, 1, 1.0)[0];
+        assert_eq!((r.n, r.within_tolerance), (12, 6));
+    }
+
+    #[test]
+    fn per_axis_bands_follow_the_thesis() {
+        // (21, 19) at sigma 12: 2.36 sigma by the norm, 1.75 per axis.
+        let rows = vec![trial(0, (21.0, 19.0), false)];
+        let norm = claim("ratio_max = 2\nexpect_min = 0.8");
+        let axis = claim("ratio_max = 2\nband = \"per-axis\"\nexpect_min = 0.8");
+        let r = evaluate_lockin(&[norm, axis], &rows, "e", 1, 1, 3.0);
+        assert_eq!((r[0].n, r[1].n), (0, 1));
+        assert!(r[1].selection.contains("max(|dx|, |dy|)/sigma <= 2"), "{}", r[1].selection);
+    }
 
     #[test]
     fn radius_interpolates_the_first_crossing() {

@@ -174,6 +174,7 @@ mod tests {
             clustered_lo: Some(lo),
             clustered_hi: Some(hi),
             decided_by: "pose-clustered bootstrap (16 poses)".into(),
+            within_tolerance: 0,
             rate: true,
             own_verdict: interval_verdict(lo, hi, min, max).name().into(),
             verdict: String::new(),

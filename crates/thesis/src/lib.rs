@@ -40,6 +40,7 @@
 
 mod evaluate;
 mod explain;
+pub mod observability;
 mod results;
 mod schema;
 mod suite;
@@ -48,7 +49,7 @@ mod verdict;
 pub use evaluate::{evaluate_lockin, evaluate_mapping, radius50};
 pub use explain::{references, render, resolve, FIELDS};
 pub use results::{read, section, table, write, ClaimResult};
-pub use schema::{ClaimConfig, ClaimRole, Metric, PoseSelect};
+pub use schema::{Band, ClaimConfig, ClaimRole, Metric, PoseSelect};
 pub use suite::{explanations, suite_section};
 pub use verdict::{interval_verdict, pose_bootstrap, Verdict, MIN_CLUSTERS};
 
@@ -142,7 +143,7 @@ impl CheckSet for ClaimSet {
     fn evaluate(&self, dir: &Path, results: Results<'_>) -> Result<String> {
         let evaluated = match results {
             Results::LockIn { spec, rows } => {
-                evaluate_lockin(&self.claims, rows, &spec.header.name, spec.scans, spec.header.seed)
+                evaluate_lockin(&self.claims, rows, &spec.header.name, spec.scans, spec.header.seed, spec.tolerance_in)
             }
             Results::Mapping { spec, runs } => {
                 let cells: Vec<String> = spec.tracked().iter().map(ToString::to_string).collect();

@@ -56,6 +56,10 @@ pub struct ClaimResult {
     pub clustered_hi: Option<f64>,
     /// Which interval decided the verdict, in words.
     pub decided_by: String,
+    /// Lock-in rates: selected trials that started within the lock-in
+    /// tolerance (locked in before any search), left out of `n` and the rate.
+    #[serde(default)]
+    pub within_tolerance: u64,
     /// Whether the value is a fraction.
     pub rate: bool,
     /// The verdict of the claim's own interval: `reproduced`,
@@ -168,7 +172,7 @@ pub fn table(results: &[ClaimResult], link: Option<&dyn Fn(&str) -> String>) -> 
             r.figure(),
             cell(&r.decided_by),
             r.other_interval(),
-            r.n,
+            if r.within_tolerance > 0 { format!("{} (+{})", r.n, r.within_tolerance) } else { r.n.to_string() },
             cell(&r.expected),
             cell(&by)
         );

@@ -82,6 +82,19 @@ pub enum PoseSelect {
     Reference,
 }
 
+/// How a claim's `ratio_min` / `ratio_max` band a start's offset against
+/// sigma.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Band {
+    /// The offset's norm over sigma.
+    #[default]
+    Norm,
+    /// The larger axis component over sigma, as the thesis banded offsets
+    /// ((21, 19) is below 2 sigma at sigma 12).
+    PerAxis,
+}
+
 /// A claim's role: a thesis claim, or an explanation (a driftlock
 /// hypothesis for why a thesis claim is contradicted, tested like any
 /// claim). Both get reproduced / contradicted / inconclusive; only a thesis
@@ -132,6 +145,10 @@ pub struct ClaimConfig {
     /// Lock-in: largest offset / sigma.
     #[serde(default)]
     pub ratio_max: Option<f64>,
+    /// Lock-in: how `ratio_min` / `ratio_max` measure the offset: `norm`
+    /// (default) or `per-axis` (the thesis's bands).
+    #[serde(default)]
+    pub band: Band,
     /// Lock-in: exactly this offset `[dx, dy]`, inches.
     #[serde(default)]
     pub offset_xy_in: Option<[f64; 2]>,
@@ -198,6 +215,7 @@ impl ClaimConfig {
                 ("offset_max_in", self.offset_max_in.is_some()),
                 ("ratio_min", self.ratio_min.is_some()),
                 ("ratio_max", self.ratio_max.is_some()),
+                ("band", self.band != Band::Norm),
                 ("offset_xy_in", self.offset_xy_in.is_some()),
             ] {
                 if set {

@@ -55,7 +55,7 @@ pub fn suite_section(suite_dir: &Path, experiments: &[String]) -> Result<String>
     };
     let _ = writeln!(
         out,
-        "\n{} thesis claims: {} reproduced, {} contradicted, {} inconclusive, {} explained{}; {} explanation claims: {} reproduced, {} contradicted, {} inconclusive{}.\n\nA claim is *reproduced* when its 95% interval lies inside the expected range, *contradicted* when it lies outside, *inconclusive* when it straddles an end; a contradicted thesis claim is *explained* only when every explanation claim it names (each a tested statement with its own row) is reproduced. The interval that decides is named in the table: for lock-in rates the pose-clustered bootstrap (poses resampled with replacement, {} resamples, seeded from the experiment's seed and the claim id), because trials at one pose share its terrain, with Wilson's interval beside it (Wilson decides when there are fewer than {} poses, or when the clustered interval is narrower); percentile bootstrap over trials for medians and radii; Student t over poses for mapping means (the runs at a pose averaged first), and the point figure when there is only one pose. *n* counts trials (lock-in) or poses (mapping).\n",
+        "\n{} thesis claims: {} reproduced, {} contradicted, {} inconclusive, {} explained{}; {} explanation claims: {} reproduced, {} contradicted, {} inconclusive{}.\n\nA claim is *reproduced* when its 95% interval lies inside the expected range, *contradicted* when it lies outside, *inconclusive* when it straddles an end; a contradicted thesis claim is *explained* only when every explanation claim it names (each a tested statement with its own row) is reproduced. The interval that decides is named in the table: for lock-in rates the pose-clustered bootstrap (poses resampled with replacement, {} resamples, seeded from the experiment's seed and the claim id), because trials at one pose share its terrain, with Wilson's interval beside it (Wilson decides when there are fewer than {} poses, or when the clustered interval is narrower); percentile bootstrap over trials for medians and radii; Student t over poses for mapping means (the runs at a pose averaged first), and the point figure when there is only one pose. *n* counts trials (lock-in) or poses (mapping); *n (+k)*: k more selected trials started within the lock-in tolerance on both axes (locked in before any search) and are left out of the rate. Offset bands against sigma are per axis (the larger of |dx| and |dy|, as the thesis banded them) where the selection says max(|dx|, |dy|)/sigma.\n",
         total("thesis"),
         count("thesis", "reproduced"),
         count("thesis", "contradicted"),
@@ -75,5 +75,6 @@ pub fn suite_section(suite_dir: &Path, experiments: &[String]) -> Result<String>
         out += "### Notes and explanations\n\n";
         out += &ex;
     }
+    out += &crate::observability::section()?;
     Ok(out)
 }
