@@ -1001,6 +1001,31 @@ fn run_lockin_cases() -> Vec<Case> {
             &["claims", "expct", "expect_min", "expect_max", "metric"],
         ),
         e(
+            "claims-explanation-unknown-field",
+            claims("metric = \"lock-rate\"\nexpect_min = 0.5\nexplanation = \"{c1.speed} of it\""),
+            &["claims", "c1", "explanation", "speed", "value", "hits"],
+        ),
+        e(
+            "claims-explanation-unclosed",
+            claims("metric = \"lock-rate\"\nexpect_min = 0.5\nexplanation = \"{c1.value of it\""),
+            &["claims", "c1", "explanation", "closing"],
+        ),
+        e(
+            "claims-explanation-explained",
+            claims("metric = \"lock-rate\"\nexpect_min = 0.5\nrole = \"explanation\"\nexplained_by = [\"c2\"]"),
+            &["claims", "c1", "explanation claim", "explained_by"],
+        ),
+        e(
+            "claims-explained-by-itself",
+            claims("metric = \"lock-rate\"\nexpect_min = 0.5\nexplained_by = [\"c1\"]"),
+            &["claims", "c1", "explained_by", "itself"],
+        ),
+        e(
+            "claims-band-unknown",
+            claims("metric = \"lock-rate\"\nexpect_min = 0.5\nband = \"diagonal\""),
+            &["claims", "diagonal", "norm", "per-axis"],
+        ),
+        e(
             "claims-poses-unknown",
             claims("metric = \"lock-rate\"\nexpect_min = 0.5\nposes = \"some\""),
             &["claims", "some", "all", "sampled", "reference"],
