@@ -457,6 +457,23 @@ mod tests {
     }
 
     #[test]
+    fn an_explanation_whose_check_fails_turns_its_claim_from_explained_to_contradicted() {
+        let rows: Vec<TrialRow> = (0..24).map(|i| trial(i % 6, (10.0, 0.0), true)).collect();
+        let thesis = claim("expect_max = 0.2\nexplained_by = [\"x\"]");
+        let run = |explanation: &str| {
+            let x: ClaimConfig = toml::from_str(&format!(
+                "id = \"x\"\nrole = \"explanation\"\ntext = \"t\"\nthesis = \"t\"\nmetric = \"lock-rate\"\n{explanation}"
+            ))
+            .unwrap();
+            let mut r = evaluate_lockin(&[thesis.clone(), x], &rows, "e", 1, 1, 3.0);
+            crate::explain::resolve(&mut r).unwrap();
+            (r[0].verdict.clone(), r[1].verdict.clone())
+        };
+        assert_eq!(run("expect_min = 0.8"), ("explained".to_string(), "reproduced".to_string()));
+        assert_eq!(run("expect_max = 0.5"), ("contradicted".to_string(), "contradicted".to_string()));
+    }
+
+    #[test]
     fn per_axis_bands_follow_the_thesis() {
         // (21, 19) at sigma 12: 2.36 sigma by the norm, 1.75 per axis.
         let rows = vec![trial(0, (21.0, 19.0), false)];
