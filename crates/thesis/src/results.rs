@@ -155,7 +155,10 @@ pub fn table(results: &[ClaimResult], link: Option<&dyn Fn(&str) -> String>) -> 
         s += "---|";
     }
     s += "\n";
-    let verdict_of = |id: &str| results.iter().find(|r| r.id == id).map_or("?", |r| r.verdict.as_str());
+    // An explanation claim of another experiment is not in an experiment's
+    // own table: its verdict is in the suite's.
+    let verdict_of =
+        |id: &str| results.iter().find(|r| r.id == id).map_or("see the suite's table", |r| r.verdict.as_str());
     for r in results {
         let verdict = match r.verdict.as_str() {
             "reproduced" => format!("**{}**", r.verdict),
