@@ -1,9 +1,10 @@
 //! Evaluating claims: selecting trials (`trials.csv`) or walker runs
 //! (`runs.csv`), computing each claim's metric with a 95% interval, and the
-//! verdict.
+//! verdict ([`crate::verdict`]).
 
 use crate::results::ClaimResult;
-use crate::schema::{ClaimConfig, ClaimRole, Metric, PoseSelect};
+use crate::schema::{Band, ClaimConfig, ClaimRole, Metric, PoseSelect};
+use crate::verdict::{interval_verdict, pose_bootstrap, Verdict};
 use experiment_runner::kinds::lockin::TrialRow;
 use experiment_runner::kinds::mapping::RunRow;
 use experiment_runner::mix_seed;
@@ -13,11 +14,7 @@ use rand_chacha::ChaCha8Rng;
 use std::collections::BTreeMap;
 
 /// Bootstrap resamples.
-const RESAMPLES: usize = 2000;
-
-fn in_range(v: f64, c: &ClaimConfig) -> bool {
-    !v.is_nan() && c.expect_min.is_none_or(|m| v >= m) && c.expect_max.is_none_or(|m| v <= m)
-}
+pub(crate) const RESAMPLES: usize = 2000;
 
 fn expected_text(c: &ClaimConfig) -> String {
     let f = |v: f64| if c.metric.is_rate() { format!("{:.0}%", 100.0 * v) } else { format!("{v} in") };
@@ -29,18 +26,51 @@ fn expected_text(c: &ClaimConfig) -> String {
     }
 }
 
-fn verdict(c: &ClaimConfig, value: f64, n: u64) -> String {
-    if n == 0 || value.is_nan() {
-        return "no data".into();
+/// What a claim measured: the figure, the interval that decides the
+/// verdict and the intervals shown beside it.
+#[derive(Debug, Clone)]
+pub(crate) struct Figures {
+    /// The figure.
+    pub value: f64,
+    /// The deciding interval (NaN ends: none; the point figure decides).
+    pub ci: (f64, f64),
+    /// Trials (lock-in) or poses (mapping).
+    pub n: u64,
+    /// Distinct poses among the selected trials or runs.
+    pub poses: u64,
+    /// Rates: the trials that count.
+    pub hits: Option<u64>,
+    /// Rates: Wilson's interval.
+    pub wilson: Option<(f64, f64)>,
+    /// Rates: the pose-clustered bootstrap interval.
+    pub clustered: Option<(f64, f64)>,
+    /// Which interval decided the verdict, in words.
+    pub decided_by: String,
+}
+
+impl Figures {
+    fn none() -> Figures {
+        Figures {
+            value: f64::NAN,
+            ci: (f64::NAN, f64::NAN),
+            n: 0,
+            poses: 0,
+            hits: None,
+            wilson: None,
+            clustered: None,
+            decided_by: String::new(),
+        }
     }
-    let holds = in_range(value, c);
-    match (c.role, holds) {
-        (ClaimRole::Thesis, true) => "reproduced".into(),
-        (ClaimRole::Thesis, false) if !c.explanation.is_empty() && !c.explained_by.is_empty() => "explained".into(),
-        (ClaimRole::Thesis, false) => "not reproduced".into(),
-        (ClaimRole::Explanation, true) => "confirmed".into(),
-        (ClaimRole::Explanation, false) => "refuted".into(),
+}
+
+/// The verdict of figures against a claim's range: the interval decides;
+/// without one (a single pose of a mapping experiment) the point figure.
+pub(crate) fn own_verdict(c: &ClaimConfig, f: &Figures) -> Verdict {
+    if f.n == 0 || f.value.is_nan() {
+        return Verdict::NoData;
     }
+    let (lo, hi) = if f.ci.0.is_nan() || f.ci.1.is_nan() { (f.value, f.value) } else { f.ci };
+    interval_verdict(lo, hi, c.expect_min, c.expect_max)
 }
 
 /// Whether a row whose pose belongs to `pose_set` is selected: `reference`
@@ -71,10 +101,14 @@ fn selection_text(c: &ClaimConfig, scans: u32) -> String {
         (None, Some(b)) => parts.push(format!("|offset| <= {b} in")),
         _ => {}
     }
+    let r = match c.band {
+        Band::Norm => "|offset|/sigma",
+        Band::PerAxis => "max(|dx|, |dy|)/sigma",
+    };
     match (c.ratio_min, c.ratio_max) {
-        (Some(a), Some(b)) => parts.push(format!("|offset|/sigma {a}-{b}")),
-        (Some(a), None) => parts.push(format!("|offset|/sigma >= {a}")),
-        (None, Some(b)) => parts.push(format!("|offset|/sigma <= {b}")),
+        (Some(a), Some(b)) => parts.push(format!("{r} {a}-{b}")),
+        (Some(a), None) => parts.push(format!("{r} >= {a}")),
+        (None, Some(b)) => parts.push(format!("{r} <= {b}")),
         _ => {}
     }
     if let Some(cell) = &c.cell {
@@ -89,7 +123,8 @@ fn selection_text(c: &ClaimConfig, scans: u32) -> String {
     parts.join(", ")
 }
 
-fn result(c: &ClaimConfig, experiment: &str, scans: u32, value: f64, (lo, hi): (f64, f64), n: u64) -> ClaimResult {
+fn result(c: &ClaimConfig, experiment: &str, scans: u32, f: Figures) -> ClaimResult {
+    let verdict = own_verdict(c, &f).name().to_string();
     ClaimResult {
         id: c.id.clone(),
         experiment: experiment.to_string(),
@@ -102,25 +137,57 @@ fn result(c: &ClaimConfig, experiment: &str, scans: u32, value: f64, (lo, hi): (
         metric: c.metric.name().into(),
         selection: selection_text(c, scans),
         expected: expected_text(c),
-        value,
-        lo,
-        hi,
-        n,
+        expect_min: c.expect_min,
+        expect_max: c.expect_max,
+        value: f.value,
+        lo: f.ci.0,
+        hi: f.ci.1,
+        n: f.n,
+        poses: f.poses,
+        hits: f.hits,
+        wilson_lo: f.wilson.map(|w| w.0),
+        wilson_hi: f.wilson.map(|w| w.1),
+        clustered_lo: f.clustered.map(|w| w.0),
+        clustered_hi: f.clustered.map(|w| w.1),
+        decided_by: f.decided_by,
+        within_tolerance: 0,
         rate: c.metric.is_rate(),
-        verdict: verdict(c, value, n),
+        own_verdict: verdict.clone(),
+        verdict,
         explanation: c.explanation.clone(),
         explained_by: c.explained_by.clone(),
     }
 }
 
+/// The rate `hits / n` of trials grouped by pose (`(hits, trials)` per
+/// pose), with Wilson's and the pose-clustered interval; the clustered one
+/// decides, unless there are too few poses for it or it is narrower than
+/// Wilson's (no variation between poses, where resampling poses is
+/// degenerate).
+pub(crate) fn rate_figures(per_pose: &[(u64, u64)], seed: u64) -> Figures {
+    let hits: u64 = per_pose.iter().map(|p| p.0).sum();
+    let n: u64 = per_pose.iter().map(|p| p.1).sum();
+    let poses = per_pose.iter().filter(|p| p.1 > 0).count() as u64;
+    let value = if n == 0 { f64::NAN } else { hits as f64 / n as f64 };
+    let w = wilson(hits, n);
+    let clustered = pose_bootstrap(per_pose, seed, RESAMPLES);
+    let (ci, decided_by) = match clustered {
+        Some(cl) if cl.1 - cl.0 >= w.1 - w.0 => (cl, format!("pose-clustered bootstrap ({poses} poses)")),
+        Some(_) => (w, format!("Wilson (the pose-clustered interval over {poses} poses is narrower)")),
+        None => (w, format!("Wilson ({poses} pose{})", if poses == 1 { "" } else { "s" })),
+    };
+    Figures { value, ci, n, poses, hits: Some(hits), wilson: Some(w), clustered, decided_by }
+}
+
+/// A claim's seed offset, from its id (mixed with the experiment's seed).
 fn seed_of(id: &str) -> u64 {
     id.bytes().fold(0x5eed_u64, |h, b| mix_seed(h, u64::from(b)))
 }
 
 /// Percentile bootstrap 95% interval of `stat` over resamples of `groups`
 /// (each group resampled with replacement within itself).
-fn bootstrap(groups: &[Vec<f64>], id: &str, stat: impl Fn(&[Vec<f64>]) -> f64) -> (f64, f64) {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed_of(id));
+fn bootstrap(groups: &[Vec<f64>], seed: u64, stat: impl Fn(&[Vec<f64>]) -> f64) -> (f64, f64) {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut stats = Vec::with_capacity(RESAMPLES);
     let mut resample: Vec<Vec<f64>> = groups.iter().map(|g| Vec::with_capacity(g.len())).collect();
     for _ in 0..RESAMPLES {
@@ -159,16 +226,31 @@ pub fn radius50(offsets: &[f64], groups: &[Vec<f64>]) -> f64 {
 }
 
 /// Evaluates a lock-in experiment's claims over its trials.
-pub fn evaluate_lockin(claims: &[ClaimConfig], rows: &[TrialRow], experiment: &str, scans: u32) -> Vec<ClaimResult> {
+/// `seed` is the experiment's seed: the pose-clustered bootstrap of each
+/// claim draws from a seed derived from it and the claim id.
+/// `tolerance_in` is the experiment's lock-in tolerance on each axis: a
+/// lock-rate claim leaves out the trials that start within it (they are
+/// locked in before any search) and reports their count apart.
+pub fn evaluate_lockin(
+    claims: &[ClaimConfig],
+    rows: &[TrialRow],
+    experiment: &str,
+    scans: u32,
+    seed: u64,
+    tolerance_in: f64,
+) -> Vec<ClaimResult> {
     claims
         .iter()
         .map(|c| {
             let k = c.scan.unwrap_or(scans) as usize;
-            let sel: Vec<&TrialRow> = rows
+            let mut sel: Vec<&TrialRow> = rows
                 .iter()
                 .filter(|r| {
                     let (off, sigma) = (r.offset_in, r.sigma_in);
-                    let ratio = off / sigma;
+                    let ratio = match c.band {
+                        Band::Norm => off,
+                        Band::PerAxis => r.offset_dx_in.abs().max(r.offset_dy_in.abs()),
+                    } / sigma;
                     c.estimator.as_ref().is_none_or(|e| &r.estimator == e)
                         && c.sigma_in.is_none_or(|s| (sigma - s).abs() < 1e-9)
                         && c.offset_min_in.is_none_or(|m| off >= m - 1e-9)
@@ -181,29 +263,55 @@ pub fn evaluate_lockin(claims: &[ClaimConfig], rows: &[TrialRow], experiment: &s
                         && poses_ok(c.poses, &r.pose_set)
                 })
                 .collect();
+            // Starts already within the tolerance on both axes count as
+            // locked in before any search: lock-in rates leave them out.
+            let at_start = |r: &TrialRow| {
+                r.offset_dx_in.abs() <= tolerance_in + 1e-9 && r.offset_dy_in.abs() <= tolerance_in + 1e-9
+            };
+            let within_tolerance = if c.metric == Metric::LockRate {
+                let k = sel.iter().filter(|r| at_start(r)).count() as u64;
+                sel.retain(|r| !at_start(r));
+                k
+            } else {
+                0
+            };
             let locked = |r: &TrialRow| r.locked_after(k);
             let error = |r: &TrialRow| r.error_after(k);
             let n = sel.len() as u64;
-            match c.metric {
+            let claim_seed = mix_seed(seed, seed_of(&c.id));
+            let pose_of = |r: &TrialRow| format!("{}/{}/{}", r.terrain, r.pose_set, r.pose);
+            let poses = sel.iter().map(|r| pose_of(r)).collect::<std::collections::BTreeSet<_>>().len() as u64;
+            let bootstrap_figures = |value: f64, ci: (f64, f64)| Figures {
+                value,
+                ci,
+                n,
+                poses,
+                decided_by: "percentile bootstrap over trials".into(),
+                ..Figures::none()
+            };
+            let figures = match c.metric {
                 Metric::LockRate | Metric::StayRate => {
-                    let hits = sel
-                        .iter()
-                        .filter(|r| match c.metric {
+                    let mut per_pose: BTreeMap<String, (u64, u64)> = BTreeMap::new();
+                    for r in &sel {
+                        let hit = match c.metric {
                             Metric::LockRate => locked(r),
                             _ => (r.est_x_in - r.ins_x_in).abs() < 1e-9 && (r.est_y_in - r.ins_y_in).abs() < 1e-9,
-                        })
-                        .count() as u64;
-                    let v = if n == 0 { f64::NAN } else { hits as f64 / n as f64 };
-                    result(c, experiment, scans, v, wilson(hits, n), n)
+                        };
+                        let e = per_pose.entry(pose_of(r)).or_default();
+                        e.0 += u64::from(hit);
+                        e.1 += 1;
+                    }
+                    let per_pose: Vec<(u64, u64)> = per_pose.into_values().collect();
+                    rate_figures(&per_pose, claim_seed)
                 }
                 Metric::MedianError => {
                     let e: Vec<f64> = sel.iter().map(|r| error(r)).collect();
                     let ci = if e.is_empty() {
                         (f64::NAN, f64::NAN)
                     } else {
-                        bootstrap(std::slice::from_ref(&e), &c.id, |g| quantile(&g[0], 0.5))
+                        bootstrap(std::slice::from_ref(&e), claim_seed, |g| quantile(&g[0], 0.5))
                     };
-                    result(c, experiment, scans, quantile(&e, 0.5), ci, n)
+                    bootstrap_figures(quantile(&e, 0.5), ci)
                 }
                 Metric::Radius50 => {
                     let mut by: BTreeMap<String, (f64, Vec<f64>)> = BTreeMap::new();
@@ -221,12 +329,15 @@ pub fn evaluate_lockin(claims: &[ClaimConfig], rows: &[TrialRow], experiment: &s
                     let ci = if groups.is_empty() {
                         (f64::NAN, f64::NAN)
                     } else {
-                        bootstrap(&groups, &c.id, |g| radius50(&offsets, g))
+                        bootstrap(&groups, claim_seed, |g| radius50(&offsets, g))
                     };
-                    result(c, experiment, scans, v, ci, n)
+                    bootstrap_figures(v, ci)
                 }
-                _ => result(c, experiment, scans, f64::NAN, (f64::NAN, f64::NAN), 0),
-            }
+                _ => Figures::none(),
+            };
+            let mut out = result(c, experiment, scans, figures);
+            out.within_tolerance = within_tolerance;
+            out
         })
         .collect()
 }
@@ -291,7 +402,13 @@ pub fn evaluate_mapping(
             }
             let pose_means: Vec<f64> = by_pose.values().map(|v| v.iter().sum::<f64>() / v.len() as f64).collect();
             let (v, ci) = mean_t(&pose_means);
-            result(c, experiment, scans, v, ci, pose_means.len() as u64)
+            let k = pose_means.len() as u64;
+            let decided_by = if ci.0.is_nan() {
+                format!("the point figure ({k} pose{}: no interval)", if k == 1 { "" } else { "s" })
+            } else {
+                format!("Student t over {k} poses")
+            };
+            result(c, experiment, scans, Figures { value: v, ci, n: k, poses: k, decided_by, ..Figures::none() })
         })
         .collect()
 }
@@ -299,6 +416,73 @@ pub fn evaluate_mapping(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use experiment_runner::kinds::lockin::ScanRow;
+
+    /// A one-scan trial at sampled pose `pose` from offset `(dx, dy)`.
+    fn trial(pose: usize, (dx, dy): (f64, f64), locked: bool) -> TrialRow {
+        TrialRow {
+            pose,
+            pose_set: "sampled".into(),
+            sigma_in: 12.0,
+            offset_in: dx.hypot(dy),
+            offset_dx_in: dx,
+            offset_dy_in: dy,
+            estimator: "thesis-grid".into(),
+            per_scan: vec![ScanRow { scan: 1, locked_in: locked, ..ScanRow::default() }],
+            ..TrialRow::default()
+        }
+    }
+
+    fn claim(toml: &str) -> ClaimConfig {
+        toml::from_str(&format!("id = \"c\"\ntext = \"t\"\nthesis = \"t\"\nmetric = \"lock-rate\"\n{toml}")).unwrap()
+    }
+
+    #[test]
+    fn starts_within_the_tolerance_are_left_out_of_lock_in_rates() {
+        let mut rows = Vec::new();
+        for p in 0..6 {
+            rows.push(trial(p, (0.0, 0.0), true));
+            rows.push(trial(p, (3.0, -3.0), true));
+            rows.push(trial(p, (10.0, 0.0), p % 2 == 0));
+        }
+        let c = claim("expect_min = 0.8");
+        let r = &evaluate_lockin(&[c], &rows, "e", 1, 1, 3.0)[0];
+        assert_eq!((r.n, r.within_tolerance, r.hits), (6, 12, Some(3)));
+        assert_eq!(r.value, 0.5);
+        assert_eq!(r.poses, 6);
+        assert!(r.decided_by.starts_with("pose-clustered"), "{}", r.decided_by);
+        // With a tolerance of 1 in only the zero offsets are left out.
+        let r = &evaluate_lockin(&[claim("expect_min = 0.8")], &rows, "e", 1, 1, 1.0)[0];
+        assert_eq!((r.n, r.within_tolerance), (12, 6));
+    }
+
+    #[test]
+    fn an_explanation_whose_check_fails_turns_its_claim_from_explained_to_contradicted() {
+        let rows: Vec<TrialRow> = (0..24).map(|i| trial(i % 6, (10.0, 0.0), true)).collect();
+        let thesis = claim("expect_max = 0.2\nexplained_by = [\"x\"]");
+        let run = |explanation: &str| {
+            let x: ClaimConfig = toml::from_str(&format!(
+                "id = \"x\"\nrole = \"explanation\"\ntext = \"t\"\nthesis = \"t\"\nmetric = \"lock-rate\"\n{explanation}"
+            ))
+            .unwrap();
+            let mut r = evaluate_lockin(&[thesis.clone(), x], &rows, "e", 1, 1, 3.0);
+            crate::explain::resolve(&mut r).unwrap();
+            (r[0].verdict.clone(), r[1].verdict.clone())
+        };
+        assert_eq!(run("expect_min = 0.8"), ("explained".to_string(), "reproduced".to_string()));
+        assert_eq!(run("expect_max = 0.5"), ("contradicted".to_string(), "contradicted".to_string()));
+    }
+
+    #[test]
+    fn per_axis_bands_follow_the_thesis() {
+        // (21, 19) at sigma 12: 2.36 sigma by the norm, 1.75 per axis.
+        let rows = vec![trial(0, (21.0, 19.0), false)];
+        let norm = claim("ratio_max = 2\nexpect_min = 0.8");
+        let axis = claim("ratio_max = 2\nband = \"per-axis\"\nexpect_min = 0.8");
+        let r = evaluate_lockin(&[norm, axis], &rows, "e", 1, 1, 3.0);
+        assert_eq!((r[0].n, r[1].n), (0, 1));
+        assert!(r[1].selection.contains("max(|dx|, |dy|)/sigma <= 2"), "{}", r[1].selection);
+    }
 
     #[test]
     fn radius_interpolates_the_first_crossing() {

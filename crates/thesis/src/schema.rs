@@ -82,8 +82,23 @@ pub enum PoseSelect {
     Reference,
 }
 
-/// A claim's role: a thesis claim (verdict reproduced / not reproduced /
-/// explained) or a driftlock hypothesis that explains one (confirmed / refuted).
+/// How a claim's `ratio_min` / `ratio_max` band a start's offset against
+/// sigma.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Band {
+    /// The offset's norm over sigma.
+    #[default]
+    Norm,
+    /// The larger axis component over sigma, as the thesis banded offsets
+    /// ((21, 19) is below 2 sigma at sigma 12).
+    PerAxis,
+}
+
+/// A claim's role: a thesis claim, or an explanation (a driftlock
+/// hypothesis for why a thesis claim is contradicted, tested like any
+/// claim). Both get reproduced / contradicted / inconclusive; only a thesis
+/// claim can be explained.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum ClaimRole {
@@ -130,6 +145,10 @@ pub struct ClaimConfig {
     /// Lock-in: largest offset / sigma.
     #[serde(default)]
     pub ratio_max: Option<f64>,
+    /// Lock-in: how `ratio_min` / `ratio_max` measure the offset: `norm`
+    /// (default) or `per-axis` (the thesis's bands).
+    #[serde(default)]
+    pub band: Band,
     /// Lock-in: exactly this offset `[dx, dy]`, inches.
     #[serde(default)]
     pub offset_xy_in: Option<[f64; 2]>,
@@ -148,10 +167,14 @@ pub struct ClaimConfig {
     /// The claim holds when the value is at most this.
     #[serde(default)]
     pub expect_max: Option<f64>,
-    /// Why the result differs from the thesis (turns "not reproduced" into "explained").
+    /// A note on the result: a template whose figures are `{ID.FIELD}`
+    /// references to claims of the suite (see [`crate::render`]), never
+    /// typed by hand.
     #[serde(default)]
     pub explanation: String,
-    /// Experiments (names in the same suite) that show the explanation.
+    /// Ids of explanation claims (`role = "explanation"`, in any experiment
+    /// of the suite): a contradicted thesis claim is explained when all of
+    /// them are reproduced.
     #[serde(default)]
     pub explained_by: Vec<String>,
 }
@@ -192,6 +215,7 @@ impl ClaimConfig {
                 ("offset_max_in", self.offset_max_in.is_some()),
                 ("ratio_min", self.ratio_min.is_some()),
                 ("ratio_max", self.ratio_max.is_some()),
+                ("band", self.band != Band::Norm),
                 ("offset_xy_in", self.offset_xy_in.is_some()),
             ] {
                 if set {
@@ -211,6 +235,13 @@ impl ClaimConfig {
             }
         } else if self.cell.is_some() {
             bail!("`claims` {id}: `cell` applies to mapping experiments");
+        }
+        crate::explain::references(&self.explanation).with_context(|| format!("`claims` {id}: `explanation`"))?;
+        if self.role == ClaimRole::Explanation && !self.explained_by.is_empty() {
+            bail!("`claims` {id}: an explanation claim cannot itself be explained; drop `explained_by`");
+        }
+        if self.explained_by.iter().any(|e| e == id) {
+            bail!("`claims` {id}: `explained_by` names the claim itself");
         }
         if self.metric == Metric::Radius50 && (self.offset_xy_in.is_some()) {
             bail!("`claims` {id}: radius50 needs several offset magnitudes; drop `offset_xy_in`");
