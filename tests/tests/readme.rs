@@ -67,7 +67,8 @@ fn translate(line: &str, bin: &Path) -> Option<String> {
     }
     let bin = format!("'{}'", bin.display());
     let mut l = line.replace("cargo run --release --", &bin).replace("cargo run --release", &bin);
-    if l.contains("experiments/estimators-all.toml") && !l.contains("--quick") {
+    let long = ["experiments/estimators-all.toml", "experiments/global-bayesian/"];
+    if long.iter().any(|s| l.contains(s)) && !l.contains("--quick") {
         l += " --quick";
     }
     Some(l)

@@ -2,13 +2,13 @@
 //! the parsers an experiment file and a command line go through, run
 //! without touching the file system. Not a stable API.
 
+use crate::cli::{Cli, Command};
 use crate::commands;
 use crate::exec::{limits, Shard};
 use crate::kinds::checks::Checks;
 use crate::kinds::Loaded;
 use crate::spec::{Parsed, Syntax};
 use anyhow::{bail, Context, Result};
-use crate::cli::{Cli, Command};
 use clap::Parser;
 
 /// Parses and checks experiment text as `driftlock run` does before it

@@ -61,7 +61,7 @@ pub fn write_outputs(dir: &Path, c: &LockInSpec, checks: &[Box<dyn CheckSet>], r
         figures.extend(plots::draw_uncertainty(&sure, &ctx, &plots_dir)?);
         let prefix = plots_dir.strip_prefix(dir).unwrap_or(&plots_dir).to_path_buf();
         sections += &terrain_section(terrain, &mine, xy, &ctx);
-        sections += &uncertainty::section(&certainty, terrain);
+        sections += &uncertainty::section(&certainty, terrain, c.world.ranging.name());
         for (png, caption) in figures {
             let _ = writeln!(
                 sections,

@@ -54,6 +54,9 @@ pub struct UncertaintyRow {
     /// `rmse_locked_in / crlb_rms_in` (1 is the bound).
     #[serde(with = "fmt::float::opt")]
     pub efficiency: Option<f64>,
+    /// Locked-in estimates with no error at all (a criterion that is
+    /// piecewise constant lets a search land exactly on the truth).
+    pub zero_error_trials: u64,
     /// Locked-in trials with a covariance (the NEES sample).
     pub nees_trials: u64,
     /// Mean NEES over them.
@@ -128,6 +131,8 @@ pub fn summarise(rows: &[TrialRow]) -> Vec<UncertaintyRow> {
                     (Some(m), Some(c)) if c > 0.0 => Some((m / c).sqrt()),
                     _ => None,
                 },
+                zero_error_trials: locked.iter().filter(|s| s.error_dx_in == 0.0 && s.error_dy_in == 0.0).count()
+                    as u64,
                 nees_trials: nees.len() as u64,
                 mean_nees: mean(nees.iter().copied()),
                 nees_band_lo: band.map(|b| b.0),
@@ -186,8 +191,10 @@ pub fn to_csv(rows: &[UncertaintyRow]) -> anyhow::Result<Vec<u8>> {
 
 /// The report's table for one terrain: per estimator and sigma, after the
 /// last scan, the lock-in count, efficiency, mean NEES against its band
-/// and the false-fix rate.
-pub fn section(rows: &[UncertaintyRow], terrain: &str) -> String {
+/// and the false-fix rate. `ranging` is the world's ranging method: the
+/// bound is computed on the bilinear surface, so with another method the
+/// report says that it does not bound that criterion.
+pub fn section(rows: &[UncertaintyRow], terrain: &str, ranging: &str) -> String {
     let last = rows.iter().filter(|r| r.terrain == terrain).map(|r| r.scan).max().unwrap_or(0);
     let mine: Vec<&UncertaintyRow> = rows.iter().filter(|r| r.terrain == terrain && r.scan == last).collect();
     if mine.is_empty() {
@@ -199,9 +206,18 @@ pub fn section(rows: &[UncertaintyRow], terrain: &str) -> String {
          Efficiency = RMSE of the locked-in estimates / RMS Cramér-Rao bound at their true poses (1 is the bound). \
          NEES over the locked-in estimates with a covariance, against the 95% band of a consistent estimator. \
          A false fix is an estimate that is not locked in and not flagged suspect (Wilson 95% interval). \
-         Per-scan values are in `uncertainty.csv`.\n\n\
+         Per-scan values are in `uncertainty.csv`.{}\n\n\
          | estimator | sigma (in) | locked | RMSE (in) | CRLB (in) | efficiency | mean NEES [95% band] | suspect | false fixes | degenerate |\n\
-         |---|---|---|---|---|---|---|---|---|---|\n"
+         |---|---|---|---|---|---|---|---|---|---|\n",
+        if ranging == "exact-bilinear" {
+            String::new()
+        } else {
+            let zero: u64 = mine.iter().map(|r| r.zero_error_trials).sum();
+            let locked: u64 = mine.iter().map(|r| r.locked_in).sum();
+            format!(
+                " The bound is that of the bilinear surface; these frames are measured and predicted with `{ranging}` ranging, whose criterion is piecewise constant between cell crossings, so an efficiency below 1 says nothing against the bound (here {zero} of the {locked} locked-in estimates have no error at all): run with `exact-bilinear` ranging to compare with it."
+            )
+        }
     );
     for r in mine {
         let nees = match (r.mean_nees, r.nees_band_lo, r.nees_band_hi) {
