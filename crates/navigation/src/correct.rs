@@ -1,0 +1,212 @@
+//! Per-frame correction while walking.
+//!
+//! Every frame is measured once from its true pose (frame k's range noise
+//! is `noise.apply(noise_seed, k)`), then handed to every estimator in
+//! turn, so comparisons between estimators are paired. Each estimator keeps
+//! its own [`Tracker`], started at the INS position of frame 0 with the
+//! assumed INS sigma; frame k's `motion_in` is the dead-reckoned
+//! displacement, so the search starts at the last corrected position plus
+//! that displacement (this frame's INS position) and its estimate is fed
+//! back. "No estimator" (`None`) is the INS-only baseline: the running sum
+//! of the displacements.
+//!
+//! The scan is prepared with the true attitude (the vehicle knows its
+//! attitude; the heading error acts on the dead reckoning only), and the
+//! criterion is built with the true altitude, as in a lock-in trial.
+//! A search that fails (no map data under the start, say) keeps the
+//! frame's INS position and restarts the tracker there.
+
+use crate::ins::DeadReckoning;
+use estimators::{CriterionKind, DropoutPolicy, Estimator, FrameInput, Tracker};
+use rand::{RngCore, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+use std::time::Instant;
+use terrain_sim::{Pose, PreparedScan, RangeNoise, Scanner, Terrain};
+
+/// Everything a walk's correction needs besides the estimators.
+#[derive(Debug, Clone)]
+pub struct WalkSetup<'a> {
+    /// The terrain the scanner sees.
+    pub truth: &'a Terrain,
+    /// The stored map the estimators match against.
+    pub map: &'a Terrain,
+    /// Pattern, ranging and maximum range.
+    pub scanner: &'a Scanner,
+    /// Range noise of the measured frames.
+    pub noise: RangeNoise,
+    /// Which criterion the estimators minimise.
+    pub criterion: CriterionKind,
+    /// How the range criterion counts dropouts.
+    pub dropouts: DropoutPolicy,
+    /// The true pose of every frame.
+    pub poses: &'a [Pose],
+    /// The INS: frame 0's position and each frame's dead-reckoned displacement.
+    pub dead_reckoning: &'a DeadReckoning,
+    /// Assumed INS sigma, inches (each tracker's start).
+    pub sigma_in: f64,
+    /// Seed of the range noise.
+    pub noise_seed: u64,
+    /// Seed of the searches: frame k's is [`frame_seed`]`(search_seed, k)`.
+    pub search_seed: u64,
+}
+
+/// What one estimator did at one frame.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FrameOutcome {
+    /// The frame's INS position: the last corrected position plus the dead-reckoned displacement.
+    pub ins: [f64; 2],
+    /// The corrected position after the frame (the INS position for INS only or a failed search).
+    pub estimate: [f64; 2],
+    /// Criterion evaluations of this frame's update.
+    pub evaluations: u64,
+    /// Whether the search failed (the INS position was kept).
+    pub failed: bool,
+    /// Wall time of the update, seconds.
+    pub wall_s: f64,
+}
+
+/// Frame `k`'s search seed: the first word of ChaCha8 stream `k` of `seed`.
+pub fn frame_seed(seed: u64, k: u64) -> u64 {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(k);
+    rng.next_u64()
+}
+
+/// Measures frame `k` from the true pose through `prepared` (the beams for that pose's attitude).
+pub fn measure(setup: &WalkSetup, prepared: &PreparedScan, k: usize) -> Vec<Option<f64>> {
+    let pose = &setup.poses[k];
+    let mut r = prepared.ranges(setup.truth, pose.position());
+    setup.noise.apply(&mut r, setup.noise_seed, k as u64);
+    r
+}
+
+/// Whether two poses share an attitude (so one prepared scan serves both).
+fn same_attitude(a: &Pose, b: &Pose) -> bool {
+    a.azimuth_deg == b.azimuth_deg && a.elevation_deg == b.elevation_deg && a.roll_deg == b.roll_deg
+}
+
+/// Walks every estimator (`None`: INS only) over the frames; returns one
+/// outcome per estimator and frame (`out[i][k]`).
+pub fn run(setup: &WalkSetup, estimators: &[Option<&dyn Estimator>]) -> Vec<Vec<FrameOutcome>> {
+    let dr = setup.dead_reckoning;
+    assert_eq!(dr.motions.len(), setup.poses.len(), "one displacement per frame");
+    let mut trackers: Vec<Option<Box<dyn Tracker + '_>>> =
+        estimators.iter().map(|e| e.map(|e| e.tracker(dr.start, setup.sigma_in))).collect();
+    let mut positions = vec![dr.start; estimators.len()];
+    let mut out: Vec<Vec<FrameOutcome>> = estimators.iter().map(|_| Vec::with_capacity(setup.poses.len())).collect();
+    let mut prepared: Option<(Pose, PreparedScan)> = None;
+    for (k, pose) in setup.poses.iter().enumerate() {
+        if !prepared.as_ref().is_some_and(|(p, _)| same_attitude(p, pose)) {
+            prepared = Some((*pose, setup.scanner.prepare(pose)));
+        }
+        let scan = &prepared.as_ref().expect("prepared above").1;
+        let measured = measure(setup, scan, k);
+        let motion = dr.motions[k];
+        let seed = frame_seed(setup.search_seed, k as u64);
+        for (i, estimator) in estimators.iter().enumerate() {
+            let ins = [positions[i][0] + motion[0], positions[i][1] + motion[1]];
+            let started = Instant::now();
+            let (estimate, evaluations, failed) = match (estimator, trackers[i].as_mut()) {
+                (Some(estimator), Some(tracker)) => {
+                    let criterion = setup.criterion.build(setup.map, scan, &measured, pose.z_in, setup.dropouts);
+                    let frame = FrameInput { criterion: criterion.as_ref(), motion_in: motion, seed };
+                    match tracker.update(&frame) {
+                        Ok(e) => (tracker.position(), e.evaluations, false),
+                        Err(_) => {
+                            trackers[i] = Some(estimator.tracker(ins, setup.sigma_in));
+                            (ins, criterion.evaluations(), true)
+                        }
+                    }
+                }
+                _ => (ins, 0, false),
+            };
+            positions[i] = estimate;
+            out[i].push(FrameOutcome { ins, estimate, evaluations, failed, wall_s: started.elapsed().as_secs_f64() });
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ins::InsModel;
+    use crate::trajectory::{Trajectory, Walk};
+    use estimators::EstimatorConfig;
+    use terrain_sim::generators::FbmTerrain;
+    use terrain_sim::{NoiseKind, ScanPattern};
+
+    fn world() -> (Terrain, Scanner, Walk) {
+        let terrain = FbmTerrain { rows: 256, cols: 256, ..Default::default() }.generate().unwrap();
+        let scanner = Scanner::new(ScanPattern::thesis(), terrain_sim::Ranging::March);
+        let t = Trajectory::Line { start_in: [300.0, -700.0], heading_deg: 20.0, length_in: 400.0 };
+        let walk = Walk::new(&t, 12.0, 2.0, 30, Pose::level(0.0, 0.0, -120.0)).unwrap();
+        (terrain, scanner, walk)
+    }
+
+    fn setup<'a>(t: &'a Terrain, s: &'a Scanner, poses: &'a [Pose], dr: &'a DeadReckoning) -> WalkSetup<'a> {
+        WalkSetup {
+            truth: t,
+            map: t,
+            scanner: s,
+            noise: RangeNoise::of_kind(NoiseKind::None),
+            criterion: CriterionKind::Range,
+            dropouts: DropoutPolicy::MeanScaled,
+            poses,
+            dead_reckoning: dr,
+            sigma_in: 12.0,
+            noise_seed: 1,
+            search_seed: 2,
+        }
+    }
+
+    #[test]
+    fn zero_drift_with_a_stored_map_gives_the_true_path() {
+        let (terrain, scanner, walk) = world();
+        let poses = walk.poses();
+        let xy: Vec<[f64; 2]> = poses.iter().map(|p| [p.x_in, p.y_in]).collect();
+        let times: Vec<f64> = (0..poses.len()).map(|k| walk.time_s(k)).collect();
+        let dr = InsModel::default().dead_reckon(&xy, &times, 3);
+        let grid = EstimatorConfig::parse("thesis-grid").unwrap().build().unwrap();
+        let out = run(&setup(&terrain, &scanner, &poses, &dr), &[None, Some(grid.as_ref())]);
+        for (i, frames) in out.iter().enumerate() {
+            assert_eq!(frames.len(), poses.len());
+            for (k, f) in frames.iter().enumerate() {
+                assert!(!f.failed, "estimator {i} frame {k}");
+                let e = (f.estimate[0] - xy[k][0]).hypot(f.estimate[1] - xy[k][1]);
+                assert!(e < 1e-6, "estimator {i} frame {k}: error {e}");
+            }
+        }
+        assert!(out[1].iter().all(|f| f.evaluations > 0), "the grid searched every frame");
+    }
+
+    #[test]
+    fn correction_is_fed_back_and_ins_only_drifts() {
+        let (terrain, scanner, walk) = world();
+        let poses = walk.poses();
+        let xy: Vec<[f64; 2]> = poses.iter().map(|p| [p.x_in, p.y_in]).collect();
+        let times: Vec<f64> = (0..poses.len()).map(|k| walk.time_s(k)).collect();
+        let model = InsModel { velocity_bias_in_s: [0.8, -0.6], ..Default::default() };
+        let dr = model.dead_reckon(&xy, &times, 3);
+        let grid = EstimatorConfig::parse("thesis-grid").unwrap().build().unwrap();
+        let out = run(&setup(&terrain, &scanner, &poses, &dr), &[None, Some(grid.as_ref())]);
+        let last = poses.len() - 1;
+        let err = |f: &FrameOutcome, k: usize| (f.estimate[0] - xy[k][0]).hypot(f.estimate[1] - xy[k][1]);
+        // INS only: the bias times the time, 1 in/s for 14.5 s.
+        assert!((err(&out[0][last], last) - times[last]).abs() < 1e-6);
+        // Corrected: each frame's INS position is the last estimate plus the displacement.
+        for k in 1..poses.len() {
+            let (prev, f) = (out[1][k - 1], out[1][k]);
+            assert_eq!(f.ins, [prev.estimate[0] + dr.motions[k][0], prev.estimate[1] + dr.motions[k][1]]);
+        }
+        assert!(err(&out[1][last], last) < 3.0, "corrected error {}", err(&out[1][last], last));
+    }
+
+    #[test]
+    fn frame_seeds_differ_by_frame_and_repeat() {
+        assert_eq!(frame_seed(5, 1), frame_seed(5, 1));
+        assert_ne!(frame_seed(5, 1), frame_seed(5, 2));
+        assert_ne!(frame_seed(5, 1), frame_seed(6, 1));
+    }
+}

@@ -1,0 +1,37 @@
+//! Walking with a drifting INS over a terrain.
+//!
+//! - [`trajectory`]: paths over the terrain (straight line, closed loop,
+//!   lawnmower, waypoints from a CSV) walked at a speed and sampled at the
+//!   scanner's frame rate into true poses ([`Walk::poses`]).
+//! - [`ins`]: the INS error model ([`InsModel`]): initial offset, velocity
+//!   random walk, velocity bias, and a heading error (initial and drifting)
+//!   that rotates each dead-reckoned displacement; seeded.
+//! - [`correct`]: per-frame correction ([`correct::run`]): every frame is
+//!   measured once from the true pose, then each estimator's
+//!   [`estimators::Tracker`] corrects its own INS position from it against
+//!   the stored map, fed back so the next frame starts from the corrected
+//!   position plus the next dead-reckoned displacement. "No estimator" is
+//!   the INS-only baseline.
+//!
+//! Lengths are inches, times seconds, angles degrees.
+
+#![warn(missing_docs)]
+
+pub mod correct;
+pub mod ins;
+pub mod trajectory;
+
+pub use correct::{FrameOutcome, WalkSetup};
+pub use ins::{DeadReckoning, InsModel};
+pub use trajectory::{read_waypoints, Trajectory, Walk, DEFAULT_SCAN_RATE_HZ};
+
+/// Why a walk cannot be set up: the one-line message says which value and what is allowed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct NavigationError(pub String);
+
+/// `Err(NavigationError(format!(...)))`.
+macro_rules! nav_bail {
+    ($($t:tt)*) => { return Err($crate::NavigationError(format!($($t)*))) };
+}
+pub(crate) use nav_bail;

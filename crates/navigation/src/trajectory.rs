@@ -1,0 +1,348 @@
+//! Paths over the terrain and the true poses of a walk along one.
+//!
+//! Every path is a polyline in the terrain's x-y plane (a closed loop is a
+//! circle drawn with [`CIRCLE_SEGMENTS`] chords). A [`Walk`] moves along it
+//! at a constant speed and samples a pose per frame at the scan rate: the
+//! position on the path, the fixed altitude and attitude, and the heading
+//! along the current segment (azimuth `atan2(dy, dx)`, positive toward +y).
+
+use crate::nav_bail;
+use crate::NavigationError;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+use terrain_sim::Pose;
+
+/// The ERIM scanner's frame rate, frames per second (the default scan rate).
+pub const DEFAULT_SCAN_RATE_HZ: f64 = 2.0;
+
+/// Chords of a closed loop.
+pub const CIRCLE_SEGMENTS: usize = 720;
+
+/// The most waypoints a path may have.
+pub const MAX_WAYPOINTS: usize = 100_000;
+
+/// A path over the terrain, inches.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum Trajectory {
+    /// A straight line from `start_in` with heading `heading_deg` (0 = +x, 90 = +y), `length_in` long.
+    Line {
+        /// Start `[x, y]`.
+        start_in: [f64; 2],
+        /// Heading, degrees from +x toward +y.
+        heading_deg: f64,
+        /// Length, inches.
+        length_in: f64,
+    },
+    /// A closed loop: a circle about `center_in`, walked counter-clockwise
+    /// (from +x toward +y) from the point at `start_deg`; a walk longer
+    /// than the circumference goes round again.
+    Circle {
+        /// Centre `[x, y]`.
+        center_in: [f64; 2],
+        /// Radius, inches.
+        radius_in: f64,
+        /// Where the walk starts, degrees about the centre from +x toward +y.
+        #[serde(default)]
+        start_deg: f64,
+    },
+    /// A lawnmower: `legs` parallel legs of `leg_in` along `heading_deg`,
+    /// `spacing_in` apart (each next leg to the left of the first's
+    /// direction, at +90 degrees), joined by straight cross-overs.
+    Lawnmower {
+        /// Start of the first leg `[x, y]`.
+        start_in: [f64; 2],
+        /// Direction of the first leg, degrees from +x toward +y.
+        #[serde(default)]
+        heading_deg: f64,
+        /// Length of a leg, inches.
+        leg_in: f64,
+        /// Distance between legs, inches.
+        spacing_in: f64,
+        /// Number of legs.
+        legs: usize,
+    },
+    /// Waypoints joined by straight segments (read from a CSV with [`read_waypoints`]).
+    Waypoints {
+        /// The points `[x, y]`, at least two.
+        points_in: Vec<[f64; 2]>,
+    },
+}
+
+impl Trajectory {
+    /// The path's vertices and whether it is closed (a closed path wraps around).
+    pub fn vertices(&self) -> Result<(Vec<[f64; 2]>, bool), NavigationError> {
+        let finite = |what: &str, v: &[f64]| -> Result<(), NavigationError> {
+            if v.iter().all(|x| x.is_finite() && x.abs() <= terrain_sim::MAX_LENGTH_IN) {
+                Ok(())
+            } else {
+                nav_bail!(
+                    "trajectory `{what}` = {v:?}: must be finite and within +-{:e} in",
+                    terrain_sim::MAX_LENGTH_IN
+                )
+            }
+        };
+        let positive = |what: &str, v: f64| -> Result<(), NavigationError> {
+            finite(what, &[v])?;
+            if v > 0.0 {
+                Ok(())
+            } else {
+                nav_bail!("trajectory `{what}` = {v}: must be a positive number of inches")
+            }
+        };
+        match self {
+            Trajectory::Line { start_in, heading_deg, length_in } => {
+                finite("start_in", start_in)?;
+                finite("heading_deg", &[*heading_deg])?;
+                positive("length_in", *length_in)?;
+                let (s, c) = heading_deg.to_radians().sin_cos();
+                Ok((vec![*start_in, [start_in[0] + length_in * c, start_in[1] + length_in * s]], false))
+            }
+            Trajectory::Circle { center_in, radius_in, start_deg } => {
+                finite("center_in", center_in)?;
+                positive("radius_in", *radius_in)?;
+                finite("start_deg", &[*start_deg])?;
+                let points = (0..=CIRCLE_SEGMENTS)
+                    .map(|i| {
+                        let a = start_deg.to_radians() + std::f64::consts::TAU * i as f64 / CIRCLE_SEGMENTS as f64;
+                        [center_in[0] + radius_in * a.cos(), center_in[1] + radius_in * a.sin()]
+                    })
+                    .collect();
+                Ok((points, true))
+            }
+            Trajectory::Lawnmower { start_in, heading_deg, leg_in, spacing_in, legs } => {
+                finite("start_in", start_in)?;
+                finite("heading_deg", &[*heading_deg])?;
+                positive("leg_in", *leg_in)?;
+                positive("spacing_in", *spacing_in)?;
+                if *legs == 0 || *legs > 1000 {
+                    nav_bail!("trajectory `legs` = {legs}: must be in 1..=1000");
+                }
+                let (s, c) = heading_deg.to_radians().sin_cos();
+                let (along, across) = ([c, s], [-s, c]);
+                let at = |a: f64, b: f64| {
+                    [start_in[0] + a * along[0] + b * across[0], start_in[1] + a * along[1] + b * across[1]]
+                };
+                let mut points = Vec::with_capacity(2 * legs);
+                for leg in 0..*legs {
+                    let b = leg as f64 * spacing_in;
+                    let (a0, a1) = if leg % 2 == 0 { (0.0, *leg_in) } else { (*leg_in, 0.0) };
+                    points.push(at(a0, b));
+                    points.push(at(a1, b));
+                }
+                Ok((points, false))
+            }
+            Trajectory::Waypoints { points_in } => {
+                if points_in.len() < 2 || points_in.len() > MAX_WAYPOINTS {
+                    nav_bail!("trajectory waypoints: {} points; need 2..={MAX_WAYPOINTS}", points_in.len());
+                }
+                for p in points_in {
+                    finite("points_in", p)?;
+                }
+                if points_in.windows(2).all(|w| w[0] == w[1]) {
+                    nav_bail!("trajectory waypoints: all points are the same; the path has no length");
+                }
+                Ok((points_in.clone(), false))
+            }
+        }
+    }
+}
+
+/// One row of a waypoints CSV: `x_in,y_in`.
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct WaypointRow {
+    x_in: f64,
+    y_in: f64,
+}
+
+/// Reads waypoints from a CSV with the header `x_in,y_in` (inches).
+pub fn read_waypoints(path: &Path) -> Result<Trajectory, NavigationError> {
+    let mut reader = csv::Reader::from_path(path)
+        .map_err(|e| NavigationError(format!("waypoints {}: cannot read: {e}", path.display())))?;
+    let headers = reader.headers().map_err(|e| NavigationError(format!("waypoints {}: {e}", path.display())))?.clone();
+    if headers.iter().collect::<Vec<_>>() != ["x_in", "y_in"] {
+        nav_bail!(
+            "waypoints {}: header must be `x_in,y_in`, found `{}`",
+            path.display(),
+            headers.iter().collect::<Vec<_>>().join(",")
+        );
+    }
+    let mut points_in = Vec::new();
+    for (i, row) in reader.deserialize::<WaypointRow>().enumerate() {
+        let row = row.map_err(|e| NavigationError(format!("waypoints {} line {}: {e}", path.display(), i + 2)))?;
+        if points_in.len() == MAX_WAYPOINTS {
+            nav_bail!("waypoints {}: more than {MAX_WAYPOINTS} points", path.display());
+        }
+        points_in.push([row.x_in, row.y_in]);
+    }
+    let t = Trajectory::Waypoints { points_in };
+    t.vertices().map_err(|e| NavigationError(format!("waypoints {}: {e}", path.display())))?;
+    Ok(t)
+}
+
+/// A walk: a path, a speed, a frame rate, a number of frames and the
+/// vehicle's fixed altitude and attitude.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Walk {
+    /// The path's vertices.
+    vertices: Vec<[f64; 2]>,
+    /// Cumulative arc length at each vertex.
+    arc: Vec<f64>,
+    closed: bool,
+    /// Speed along the path, inches per second.
+    pub speed_in_s: f64,
+    /// Frames per second.
+    pub rate_hz: f64,
+    /// Number of frames (frame 0 at time 0 at the path's start).
+    pub frames: usize,
+    /// Altitude and attitude (`x_in`, `y_in` and `azimuth_deg` are ignored: they follow the path).
+    pub attitude: Pose,
+}
+
+impl Walk {
+    /// Checks the walk: the speed and rate positive, the walk no longer than an open path.
+    pub fn new(
+        trajectory: &Trajectory,
+        speed_in_s: f64,
+        rate_hz: f64,
+        frames: usize,
+        attitude: Pose,
+    ) -> Result<Walk, NavigationError> {
+        let (vertices, closed) = trajectory.vertices()?;
+        if !((0.0..=1e4).contains(&speed_in_s)) {
+            nav_bail!("`speed_in_s` = {speed_in_s}: must be in 0..=10000 inches per second");
+        }
+        if !(rate_hz.is_finite() && rate_hz > 0.0 && rate_hz <= 1000.0) {
+            nav_bail!("`scan_rate_hz` = {rate_hz}: must be in (0, 1000] frames per second");
+        }
+        if frames == 0 {
+            nav_bail!("`frames` = 0: must be at least 1");
+        }
+        let mut arc = vec![0.0];
+        for w in vertices.windows(2) {
+            arc.push(arc.last().unwrap() + (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]));
+        }
+        let walk = Walk { vertices, arc, closed, speed_in_s, rate_hz, frames, attitude };
+        let needed = walk.distance_in(frames - 1);
+        if !closed && needed > walk.length_in() * (1.0 + 1e-12) {
+            nav_bail!(
+                "the walk covers {needed} in ({frames} frames at {speed_in_s} in/s and {rate_hz} Hz) but the path is only {} in long",
+                walk.length_in()
+            );
+        }
+        Ok(walk)
+    }
+
+    /// The path's length, inches.
+    pub fn length_in(&self) -> f64 {
+        *self.arc.last().expect("at least two vertices")
+    }
+
+    /// The time of frame `k`, seconds.
+    pub fn time_s(&self, k: usize) -> f64 {
+        k as f64 / self.rate_hz
+    }
+
+    /// Distance along the path at frame `k`, inches.
+    pub fn distance_in(&self, k: usize) -> f64 {
+        self.speed_in_s * self.time_s(k)
+    }
+
+    /// Position and heading (degrees) at arc length `s`.
+    pub fn at(&self, s: f64) -> ([f64; 2], f64) {
+        let len = self.length_in();
+        let s = if self.closed && len > 0.0 { s.rem_euclid(len) } else { s.clamp(0.0, len) };
+        // The segment holding s (the first of zero length skipped).
+        let i = match self.arc.partition_point(|&a| a <= s) {
+            0 => 0,
+            n => (n - 1).min(self.vertices.len() - 2),
+        };
+        let mut j = i;
+        while j + 1 < self.vertices.len() - 1 && self.arc[j + 1] - self.arc[j] <= 0.0 {
+            j += 1;
+        }
+        let (a, b) = (self.vertices[j], self.vertices[j + 1]);
+        let seg = self.arc[j + 1] - self.arc[j];
+        let t = if seg > 0.0 { ((s - self.arc[j]) / seg).clamp(0.0, 1.0) } else { 0.0 };
+        let p = [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
+        (p, (b[1] - a[1]).atan2(b[0] - a[0]).to_degrees())
+    }
+
+    /// The true pose of every frame: on the path, heading along it, at the fixed altitude and attitude.
+    pub fn poses(&self) -> Vec<Pose> {
+        (0..self.frames)
+            .map(|k| {
+                let (p, heading) = self.at(self.distance_in(k));
+                Pose { x_in: p[0], y_in: p[1], azimuth_deg: heading, ..self.attitude }
+            })
+            .collect()
+    }
+
+    /// The path's vertices (for drawing it).
+    pub fn vertices(&self) -> &[[f64; 2]] {
+        &self.vertices
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn walk(t: &Trajectory, speed: f64, frames: usize) -> Walk {
+        Walk::new(t, speed, 2.0, frames, Pose::level(0.0, 0.0, -120.0)).unwrap()
+    }
+
+    #[test]
+    fn a_line_is_walked_at_the_speed_with_its_heading() {
+        let t = Trajectory::Line { start_in: [10.0, -20.0], heading_deg: 90.0, length_in: 100.0 };
+        let poses = walk(&t, 12.0, 9).poses();
+        assert_eq!(poses.len(), 9);
+        let last = poses[8];
+        assert!((last.x_in - 10.0).abs() < 1e-9 && (last.y_in - 28.0).abs() < 1e-9, "{last:?}");
+        assert!((last.azimuth_deg - 90.0).abs() < 1e-9);
+        assert_eq!(last.z_in, -120.0);
+    }
+
+    #[test]
+    fn a_walk_longer_than_an_open_path_is_refused_and_a_loop_wraps() {
+        let t = Trajectory::Line { start_in: [0.0, 0.0], heading_deg: 0.0, length_in: 10.0 };
+        let e = Walk::new(&t, 12.0, 2.0, 3, Pose::level(0.0, 0.0, -120.0)).unwrap_err();
+        assert!(e.0.contains("only 10 in long"), "{e}");
+        let c = Trajectory::Circle { center_in: [0.0, 0.0], radius_in: 100.0, start_deg: 0.0 };
+        let w = walk(&c, 10.0, 3);
+        let around = w.length_in();
+        let (p0, _) = w.at(0.0);
+        let (p1, h1) = w.at(around + 1e-6);
+        assert!((p0[0] - p1[0]).abs() < 1e-3 && (p0[1] - p1[1]).abs() < 1e-3);
+        assert!((h1 - 90.0).abs() < 1.0, "counter-clockwise from +x heads toward +y: {h1}");
+    }
+
+    #[test]
+    fn a_lawnmower_turns_at_the_end_of_each_leg() {
+        let t =
+            Trajectory::Lawnmower { start_in: [0.0, 0.0], heading_deg: 0.0, leg_in: 100.0, spacing_in: 20.0, legs: 3 };
+        let w = walk(&t, 10.0, 1);
+        assert_eq!(w.length_in(), 340.0);
+        assert_eq!(w.at(110.0), ([100.0, 10.0], 90.0));
+        let (p, h) = w.at(170.0);
+        assert_eq!((p, h), ([50.0, 20.0], 180.0));
+    }
+
+    #[test]
+    fn waypoints_are_read_from_a_csv_with_one_line_errors() {
+        let dir = std::env::temp_dir().join(format!("navigation-waypoints-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let good = dir.join("good.csv");
+        std::fs::write(&good, "x_in,y_in\n0,0\n30,40\n").unwrap();
+        let t = read_waypoints(&good).unwrap();
+        assert_eq!(walk(&t, 1.0, 1).length_in(), 50.0);
+        let bad = dir.join("bad.csv");
+        std::fs::write(&bad, "x_in,y_in\n0,0\n30,oops\n").unwrap();
+        let e = read_waypoints(&bad).unwrap_err().0;
+        assert!(e.contains("bad.csv line 3"), "{e}");
+        std::fs::write(&bad, "x,y\n0,0\n1,1\n").unwrap();
+        assert!(read_waypoints(&bad).unwrap_err().0.contains("header must be `x_in,y_in`"));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
