@@ -75,6 +75,7 @@ impl Checks for Claims {
         let (lockin, scans) = match experiment {
             Experiment::LockIn(s) => (true, s.scans),
             Experiment::Mapping(s) => (false, s.scans),
+            Experiment::Walk(_) => bail!("`claims` apply to lock-in and mapping experiments, not to kind \"walk\""),
         };
         let mut seen = std::collections::BTreeSet::new();
         for c in &claims {
@@ -112,6 +113,7 @@ impl Checks for Claims {
                     }
                 }
             }
+            Experiment::Walk(_) => unreachable!("refused above"),
         }
         Ok(Box::new(ClaimSet { claims }))
     }

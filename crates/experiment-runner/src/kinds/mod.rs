@@ -9,6 +9,7 @@
 pub mod checks;
 pub mod lockin;
 pub mod mapping;
+pub mod walk;
 
 use crate::exec::{execute, output, ExperimentKind, RunHead, RunOptions};
 use crate::spec::{self, Header};
@@ -99,6 +100,7 @@ macro_rules! kinds {
 kinds! {
     LockIn(lockin, lockin::LockInFile => lockin::LockInSpec, LockInPlan) = "lock-in";
     Mapping(mapping, mapping::MappingFile => mapping::MappingSpec, MappingPlan) = "mapping";
+    Walk(walk, walk::WalkFile => walk::WalkSpec, WalkPlan) = "walk";
 }
 
 /// A plan the executor can run, whatever its kind.

@@ -11,7 +11,7 @@ mod sweep;
 mod trial;
 
 pub use row::{ScanRow, TrialRow};
-pub(crate) use spec::LockInFile;
+pub(crate) use spec::{estimator_choices, EstimatorsFile, LockInFile};
 pub use spec::{Directions, EstimatorChoice, LockInSpec, OffsetGrid, Offsets};
 pub use summary::SummaryRow;
 pub(crate) use sweep::TrialPoint;

@@ -309,7 +309,7 @@ impl LockInFile {
 
 /// The estimators with their labels (a table may carry `label = "..."` to
 /// tell two configurations of one kind apart). Labels must be unique.
-fn estimator_choices(e: &EstimatorsFile) -> Result<Vec<EstimatorChoice>> {
+pub(crate) fn estimator_choices(e: &EstimatorsFile) -> Result<Vec<EstimatorChoice>> {
     let choice = |label: String, config: EstimatorConfig| EstimatorChoice { label, config };
     let out: Vec<EstimatorChoice> = match e {
         EstimatorsFile::One(s) if s == "all" => {

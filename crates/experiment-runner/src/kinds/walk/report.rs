@@ -1,0 +1,218 @@
+//! `summary.csv`, plots and `report.md` of a walk directory, all derived
+//! from its rows, so `driftlock plot DIR` redraws them.
+
+use super::plots;
+use super::row::{FrameRow, WalkRow};
+use super::spec::WalkSpec;
+use crate::exec::output::write_atomic;
+use crate::exec::table;
+use crate::sinks::pct;
+use crate::sinks::stats::quantile;
+use anyhow::Result;
+use navigation::Walk;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::Path;
+use terrain_sim::csv_float as fmt;
+use terrain_sim::Terrain;
+
+/// Which share of the frames is "early" and "late" for the boundedness columns.
+pub const WINDOW_FRACTION: f64 = 0.1;
+
+/// One row of `summary.csv`: one estimator over every run.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct SummaryRow {
+    /// Estimator index (0: INS only).
+    pub estimator_index: usize,
+    /// Estimator label.
+    pub estimator: String,
+    /// Runs.
+    pub runs: usize,
+    /// Median over runs of the final error, inches.
+    #[serde(with = "fmt::float")]
+    pub median_final_error_in: f64,
+    /// Median over runs of the largest error, inches.
+    #[serde(with = "fmt::float")]
+    pub median_max_error_in: f64,
+    /// Fraction of runs that diverged (final error above the threshold).
+    #[serde(with = "fmt::float")]
+    pub divergence_rate: f64,
+    /// Fraction of all frames locked in.
+    #[serde(with = "fmt::float")]
+    pub locked_fraction: f64,
+    /// Median over the runs that locked of the time to the first lock, seconds (empty: none locked).
+    #[serde(with = "fmt::float::opt")]
+    pub median_first_lock_s: Option<f64>,
+    /// 95th percentile of the error over runs and the first tenth of the frames, inches.
+    #[serde(with = "fmt::float")]
+    pub p95_error_early_in: f64,
+    /// 95th percentile of the error over runs and the last tenth of the frames, inches.
+    #[serde(with = "fmt::float")]
+    pub p95_error_late_in: f64,
+    /// Criterion evaluations per frame.
+    #[serde(with = "fmt::float")]
+    pub evaluations_per_frame: f64,
+}
+
+/// The summary, one row per estimator in experiment order.
+pub fn summarise(rows: &[WalkRow], frames: &[FrameRow]) -> Vec<SummaryRow> {
+    let mut by_est: BTreeMap<usize, Vec<&WalkRow>> = BTreeMap::new();
+    for r in rows {
+        by_est.entry(r.estimator_index).or_default().push(r);
+    }
+    let n_frames = frames.iter().map(|f| f.frame + 1).max().unwrap_or(0);
+    let window = ((n_frames as f64 * WINDOW_FRACTION).ceil() as usize).max(1);
+    by_est
+        .into_iter()
+        .map(|(i, runs)| {
+            let mine: Vec<&FrameRow> = frames.iter().filter(|f| f.estimator_index == i).collect();
+            let errors_in = |keep: &dyn Fn(usize) -> bool| -> Vec<f64> {
+                mine.iter().filter(|f| keep(f.frame)).map(|f| f.error_in).collect()
+            };
+            let early = errors_in(&|k| k < window);
+            let late = errors_in(&|k| k + window >= n_frames);
+            let med = |v: Vec<f64>| quantile(&v, 0.5);
+            let total_frames: usize = runs.iter().map(|r| r.frames).sum();
+            let locked: f64 = runs.iter().map(|r| r.locked_fraction * r.frames as f64).sum();
+            let first: Vec<f64> = runs.iter().filter_map(|r| r.first_lock_s).collect();
+            SummaryRow {
+                estimator_index: i,
+                estimator: runs[0].estimator.clone(),
+                runs: runs.len(),
+                median_final_error_in: med(runs.iter().map(|r| r.final_error_in).collect()),
+                median_max_error_in: med(runs.iter().map(|r| r.max_error_in).collect()),
+                divergence_rate: runs.iter().filter(|r| r.diverged).count() as f64 / runs.len() as f64,
+                locked_fraction: if total_frames > 0 { locked / total_frames as f64 } else { 0.0 },
+                median_first_lock_s: (!first.is_empty()).then(|| quantile(&first, 0.5)),
+                p95_error_early_in: if early.is_empty() { 0.0 } else { quantile(&early, 0.95) },
+                p95_error_late_in: if late.is_empty() { 0.0 } else { quantile(&late, 0.95) },
+                evaluations_per_frame: if total_frames > 0 {
+                    runs.iter().map(|r| r.evaluations as f64).sum::<f64>() / total_frames as f64
+                } else {
+                    0.0
+                },
+            }
+        })
+        .collect()
+}
+
+/// Writes `summary.csv`, `plots/` and `report.md` from the complete tables.
+pub fn write_outputs(
+    dir: &Path,
+    spec: &WalkSpec,
+    terrain: &Terrain,
+    walk: &Walk,
+    rows: &[WalkRow],
+    frames: &[FrameRow],
+) -> Result<()> {
+    let summary = summarise(rows, frames);
+    table::write_all(&dir.join("summary.csv"), &table::struct_header::<SummaryRow>(), &summary)?;
+    let subtitle = format!(
+        "{} terrain, {} path at {} in/s, {} frames at {} Hz, sigma {} in, {} run(s)",
+        spec.terrain.text,
+        spec.trajectory_label,
+        spec.speed_in_s,
+        spec.frames,
+        spec.scan_rate_hz,
+        spec.sigma_in,
+        spec.runs
+    );
+    let figures = plots::draw_all(dir, terrain, walk, &summary, frames, &subtitle)?;
+    let mut report = format!("# {}\n\n{}\n\n", spec.header.name, spec.header.description);
+    let ins = &spec.ins;
+    let _ = writeln!(
+        report,
+        "Walk: `{}` terrain, `{}` path, {} in/s, {} frames at {} Hz ({:.0} s, {:.0} in walked), z = {} in; {} pattern, {} ranging, {} noise, {} criterion; INS sigma {} in. \
+         INS errors: initial offset {:?} in, velocity random walk {} in/sqrt(s), velocity bias {:?} in/s, heading error {} deg drifting {} deg/h. \
+         {} run(s), seed {}. Locked = error within {} in on each axis; diverged = final error above {} in.\n",
+        spec.terrain.text,
+        spec.trajectory_label,
+        spec.speed_in_s,
+        spec.frames,
+        spec.scan_rate_hz,
+        walk.time_s(spec.frames - 1),
+        walk.distance_in(spec.frames - 1),
+        spec.z_in,
+        spec.world.pattern.text,
+        spec.world.ranging.name(),
+        spec.world.noise.name(),
+        spec.criterion.name(),
+        spec.sigma_in,
+        ins.initial_offset_in,
+        ins.random_walk_in_per_sqrt_s,
+        ins.velocity_bias_in_s,
+        ins.heading_error_deg,
+        ins.heading_drift_deg_per_h,
+        spec.runs,
+        spec.header.seed,
+        spec.tolerance_in,
+        spec.divergence_in
+    );
+    report += &summary_table(&summary, rows);
+    report += &bounded_section(&summary);
+    for (png, caption) in figures {
+        let _ = writeln!(
+            report,
+            "\n![{caption}]({})\n\n*{caption}.* ([SVG]({}))",
+            png.display(),
+            png.with_extension("svg").display()
+        );
+    }
+    write_atomic(&dir.join("report.md"), report.as_bytes())
+}
+
+/// The per-estimator table (the wall time per frame from `walks.csv`).
+pub fn summary_table(summary: &[SummaryRow], rows: &[WalkRow]) -> String {
+    let mut s = String::from(
+        "| estimator | runs | median final error (in) | median max error (in) | divergence rate | frames locked | median first lock (s) | p95 error, first 10% (in) | p95 error, last 10% (in) | evaluations per frame | ms per frame |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+    );
+    for r in summary {
+        let ms: Vec<f64> = rows
+            .iter()
+            .filter(|w| w.estimator_index == r.estimator_index && w.frames > 0)
+            .map(|w| w.wall_ms / w.frames as f64)
+            .collect();
+        let _ = writeln!(
+            s,
+            "| {} | {} | {:.2} | {:.2} | {} | {} | {} | {:.2} | {:.2} | {:.0} | {:.3} |",
+            r.estimator,
+            r.runs,
+            r.median_final_error_in,
+            r.median_max_error_in,
+            pct(r.divergence_rate),
+            pct(r.locked_fraction),
+            r.median_first_lock_s.map_or("-".to_string(), |v| format!("{v:.1}")),
+            r.p95_error_early_in,
+            r.p95_error_late_in,
+            r.evaluations_per_frame,
+            quantile(&ms, 0.5)
+        );
+    }
+    s
+}
+
+/// Which estimators keep the error bounded: the late 95th percentile no
+/// more than twice the early one plus the lock tolerance, while the
+/// INS-only error grows.
+fn bounded_section(summary: &[SummaryRow]) -> String {
+    let Some(ins) = summary.iter().find(|r| r.estimator_index == 0) else { return String::new() };
+    let mut s = format!(
+        "\nINS only: the 95th percentile of the error goes from {:.2} in (first 10% of frames) to {:.2} in (last 10%).\n\n",
+        ins.p95_error_early_in, ins.p95_error_late_in
+    );
+    for r in summary.iter().filter(|r| r.estimator_index != 0) {
+        let bounded =
+            r.p95_error_late_in <= 2.0 * r.p95_error_early_in.max(1.0) && r.p95_error_late_in < ins.p95_error_late_in;
+        let _ = writeln!(
+            s,
+            "- `{}`: {} (95th percentile {:.2} in early, {:.2} in late; divergence rate {}).",
+            r.estimator,
+            if bounded { "bounded" } else { "not bounded" },
+            r.p95_error_early_in,
+            r.p95_error_late_in,
+            pct(r.divergence_rate)
+        );
+    }
+    s + "\n(Bounded: the late 95th percentile at most twice the early one, or 2 in, and below the INS-only one.)\n"
+}

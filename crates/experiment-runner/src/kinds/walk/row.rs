@@ -1,0 +1,211 @@
+//! `walks.csv`: one [`WalkRow`] per run and estimator; `frames.csv`: one
+//! [`FrameRow`] per run, estimator and frame (long format).
+
+use crate::kinds::lockin::locked_in;
+use navigation::FrameOutcome;
+use serde::{Deserialize, Serialize};
+use terrain_sim::csv_float as fmt;
+
+/// One row of `frames.csv`: one estimator at one frame of one run.
+/// `wall_ms` is the only column that differs between runs of one seed.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct FrameRow {
+    /// Run index.
+    pub run: u64,
+    /// Estimator index (0: the INS-only baseline `none`).
+    pub estimator_index: usize,
+    /// Estimator label.
+    pub estimator: String,
+    /// Frame index, 0-based.
+    pub frame: usize,
+    /// Time since the start, seconds.
+    #[serde(with = "fmt::float")]
+    pub time_s: f64,
+    /// Distance walked, inches.
+    #[serde(with = "fmt::float")]
+    pub distance_in: f64,
+    /// True x, inches.
+    #[serde(with = "fmt::float")]
+    pub true_x_in: f64,
+    /// True y, inches.
+    #[serde(with = "fmt::float")]
+    pub true_y_in: f64,
+    /// The frame's INS x: last corrected position plus the dead-reckoned displacement, inches.
+    #[serde(with = "fmt::float")]
+    pub ins_x_in: f64,
+    /// The frame's INS y, inches.
+    #[serde(with = "fmt::float")]
+    pub ins_y_in: f64,
+    /// Corrected x after the frame, inches.
+    #[serde(with = "fmt::float")]
+    pub est_x_in: f64,
+    /// Corrected y after the frame, inches.
+    #[serde(with = "fmt::float")]
+    pub est_y_in: f64,
+    /// Norm of the corrected position's error, inches.
+    #[serde(with = "fmt::float")]
+    pub error_in: f64,
+    /// Within the tolerance on each axis.
+    pub locked_in: bool,
+    /// The search failed and the INS position was kept.
+    pub failed: bool,
+    /// Criterion evaluations of this frame.
+    pub evaluations: u64,
+    /// Wall time of this frame's update, milliseconds.
+    #[serde(with = "fmt::fixed3")]
+    pub wall_ms: f64,
+}
+
+/// One row of `walks.csv`: one estimator over one run.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct WalkRow {
+    /// Run index.
+    pub run: u64,
+    /// The run's seed (INS errors, range noise and searches derive from it).
+    pub seed: u64,
+    /// Estimator index (0: the INS-only baseline `none`).
+    pub estimator_index: usize,
+    /// Estimator label.
+    pub estimator: String,
+    /// Frames.
+    pub frames: usize,
+    /// Error after the last frame, inches.
+    #[serde(with = "fmt::float")]
+    pub final_error_in: f64,
+    /// Largest error over the frames, inches.
+    #[serde(with = "fmt::float")]
+    pub max_error_in: f64,
+    /// Mean error over the frames, inches.
+    #[serde(with = "fmt::float")]
+    pub mean_error_in: f64,
+    /// Fraction of frames locked in.
+    #[serde(with = "fmt::float")]
+    pub locked_fraction: f64,
+    /// Time of the first locked frame, seconds (empty: never locked).
+    #[serde(with = "fmt::float::opt")]
+    pub first_lock_s: Option<f64>,
+    /// Final error above the divergence threshold.
+    pub diverged: bool,
+    /// Frames whose search failed.
+    pub failed_frames: usize,
+    /// Criterion evaluations over the frames.
+    pub evaluations: u64,
+    /// Wall time of the updates, milliseconds.
+    #[serde(with = "fmt::fixed3")]
+    pub wall_ms: f64,
+}
+
+/// Where a run's frames are: the true positions, times and distances per frame.
+pub struct RunFrames<'a> {
+    /// Run index.
+    pub run: u64,
+    /// Run seed.
+    pub seed: u64,
+    /// True `[x, y]` per frame.
+    pub truth: &'a [[f64; 2]],
+    /// Time per frame, seconds.
+    pub times_s: &'a [f64],
+    /// Distance per frame, inches.
+    pub distances_in: &'a [f64],
+    /// Lock tolerance, inches.
+    pub tolerance_in: f64,
+    /// Divergence threshold, inches.
+    pub divergence_in: f64,
+}
+
+impl RunFrames<'_> {
+    /// The frame rows of one estimator.
+    pub fn frame_rows(&self, estimator_index: usize, label: &str, outcomes: &[FrameOutcome]) -> Vec<FrameRow> {
+        outcomes
+            .iter()
+            .enumerate()
+            .map(|(k, o)| {
+                let t = self.truth[k];
+                let e = [o.estimate[0] - t[0], o.estimate[1] - t[1]];
+                FrameRow {
+                    run: self.run,
+                    estimator_index,
+                    estimator: label.to_string(),
+                    frame: k,
+                    time_s: self.times_s[k],
+                    distance_in: self.distances_in[k],
+                    true_x_in: t[0],
+                    true_y_in: t[1],
+                    ins_x_in: o.ins[0],
+                    ins_y_in: o.ins[1],
+                    est_x_in: o.estimate[0],
+                    est_y_in: o.estimate[1],
+                    error_in: e[0].hypot(e[1]),
+                    locked_in: locked_in(e, self.tolerance_in),
+                    failed: o.failed,
+                    evaluations: o.evaluations,
+                    wall_ms: o.wall_s * 1e3,
+                }
+            })
+            .collect()
+    }
+
+    /// The run's row for one estimator, from its frame rows.
+    pub fn walk_row(&self, frames: &[FrameRow]) -> WalkRow {
+        walk_row(self.run, self.seed, frames, self.divergence_in)
+    }
+}
+
+/// A run's row from its frame rows (one estimator, in frame order).
+pub fn walk_row(run: u64, seed: u64, frames: &[FrameRow], divergence_in: f64) -> WalkRow {
+    let n = frames.len();
+    let errors: Vec<f64> = frames.iter().map(|f| f.error_in).collect();
+    let final_error_in = errors.last().copied().unwrap_or(0.0);
+    WalkRow {
+        run,
+        seed,
+        estimator_index: frames.first().map_or(0, |f| f.estimator_index),
+        estimator: frames.first().map_or_else(String::new, |f| f.estimator.clone()),
+        frames: n,
+        final_error_in,
+        max_error_in: errors.iter().copied().fold(0.0, f64::max),
+        mean_error_in: if n > 0 { errors.iter().sum::<f64>() / n as f64 } else { 0.0 },
+        locked_fraction: if n > 0 { frames.iter().filter(|f| f.locked_in).count() as f64 / n as f64 } else { 0.0 },
+        first_lock_s: frames.iter().find(|f| f.locked_in).map(|f| f.time_s),
+        diverged: final_error_in > divergence_in,
+        failed_frames: frames.iter().filter(|f| f.failed).count(),
+        evaluations: frames.iter().map(|f| f.evaluations).sum(),
+        wall_ms: frames.iter().map(|f| f.wall_ms).sum(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::exec::table;
+
+    #[test]
+    fn rows_round_trip_through_their_tables() {
+        let f = FrameRow { run: 1, estimator: "grid".into(), time_s: 0.5, wall_ms: 1.25, ..Default::default() };
+        let w = WalkRow { run: 1, estimator: "grid".into(), first_lock_s: None, ..Default::default() };
+        let dir = tempfile::tempdir().unwrap();
+        let (fp, wp) = (dir.path().join("frames.csv"), dir.path().join("walks.csv"));
+        table::write_all(&fp, &table::struct_header::<FrameRow>(), std::slice::from_ref(&f)).unwrap();
+        table::write_all(&wp, &table::struct_header::<WalkRow>(), std::slice::from_ref(&w)).unwrap();
+        let back: Vec<FrameRow> = table::read_rows(&fp, &table::struct_header::<FrameRow>()).unwrap();
+        let wback: Vec<WalkRow> = table::read_rows(&wp, &table::struct_header::<WalkRow>()).unwrap();
+        assert_eq!((back, wback), (vec![f], vec![w]));
+    }
+
+    #[test]
+    fn a_walk_row_summarises_its_frames() {
+        let frame = |k: usize, e: f64, locked: bool| FrameRow {
+            frame: k,
+            time_s: k as f64 / 2.0,
+            error_in: e,
+            locked_in: locked,
+            evaluations: 10,
+            ..Default::default()
+        };
+        let frames = [frame(0, 8.0, false), frame(1, 2.0, true), frame(2, 40.0, false)];
+        let w = walk_row(0, 9, &frames, 36.0);
+        assert_eq!((w.final_error_in, w.max_error_in, w.mean_error_in), (40.0, 40.0, 50.0 / 3.0));
+        assert_eq!((w.first_lock_s, w.diverged, w.evaluations), (Some(0.5), true, 30));
+        assert!((w.locked_fraction - 1.0 / 3.0).abs() < 1e-12);
+    }
+}
