@@ -419,6 +419,21 @@ mod tests {
     use super::*;
 
     #[test]
+    fn fbm_ripples_and_ridges_make_terrains_larger_than_a_walk() {
+        // 1024 x 1024 cells of 6 in: 512 ft square, room for a walk of a few hundred feet.
+        let fbm = FbmTerrain { rows: 1024, cols: 1024, ..Default::default() }.generate().unwrap();
+        let ripples = RipplesTerrain { rows: 1024, cols: 1024, ..Default::default() }.generate().unwrap();
+        let ridges = RidgesTerrain { rows: 1024, cols: 1024, ..Default::default() }.generate().unwrap();
+        for t in [&fbm, &ripples, &ridges] {
+            assert_eq!((t.rows(), t.cols()), (1024, 1024), "{}", t.name());
+            assert_eq!(t.extent_in(), (0.0, 6144.0, -6144.0, 0.0), "{}", t.name());
+            let s = t.stats();
+            assert!(s.max_in > s.min_in, "{} is not flat", t.name());
+            assert!(t.altitudes().iter().all(|v| v.is_finite()), "{}", t.name());
+        }
+    }
+
+    #[test]
     fn flat_is_flat() {
         let s = FlatTerrain { altitude_in: 4.0, ..Default::default() }.generate().unwrap().stats();
         assert_eq!((s.min_in, s.max_in, s.cells), (4.0, 4.0, 128 * 128));

@@ -1,0 +1,125 @@
+//! `kind = "walk"`: correction while walking. Rows identical for 1 and 2
+//! threads and for shards merged; zero drift with a stored map gives the
+//! true path; bad walks are refused with one line.
+
+use driftlock_e2e::{csv_without, fails, ok, write};
+use std::path::{Path, PathBuf};
+
+/// A small walk: 3 runs of 24 frames along a line over a 256 x 256 fBm,
+/// a drifting INS, two estimators after the baseline.
+const SMALL_WALK: &str = r#"
+kind = "walk"
+name = "small-walk"
+description = "End-to-end test walk."
+seed = 5
+terrain = "fbm:rows=256,cols=256"
+trajectory = { kind = "line", start_in = [300.0, -700.0], heading_deg = 20.0, length_in = 400.0 }
+frames = 24
+estimators = ["thesis-grid", "particle-swarm"]
+runs = 3
+
+[ins]
+initial_offset_in = [3.0, -2.0]
+random_walk_in_per_sqrt_s = 0.5
+velocity_bias_in_s = [0.2, 0.1]
+heading_error_deg = 1.0
+heading_drift_deg_per_h = 30.0
+"#;
+
+fn run_walk(dir: &Path, text: &str, out: &str, extra: &[&str]) -> PathBuf {
+    let file = write(dir, "walk.toml", text);
+    let mut args = vec!["run", file.as_str(), "--out", out];
+    args.extend_from_slice(extra);
+    ok(dir, &args);
+    dir.join(out).join("small-walk")
+}
+
+/// Both tables of a walk directory without their timing column.
+fn tables(dir: &Path) -> (String, String) {
+    (csv_without(&dir.join("walks.csv"), &["wall_ms"]), csv_without(&dir.join("frames.csv"), &["wall_ms"]))
+}
+
+#[test]
+fn one_and_two_threads_give_identical_rows() {
+    let tmp = tempfile::tempdir().unwrap();
+    let a = run_walk(tmp.path(), SMALL_WALK, "t1", &["--threads", "1"]);
+    let b = run_walk(tmp.path(), SMALL_WALK, "t2", &["--threads", "2"]);
+    let (wa, fa) = tables(&a);
+    assert_eq!(wa.lines().count(), 1 + 3 * 3, "3 runs x (baseline + 2 estimators)");
+    assert_eq!(fa.lines().count(), 1 + 3 * 3 * 24, "and 24 frames each");
+    assert_eq!((wa, fa), tables(&b));
+    for f in [
+        "summary.csv",
+        "report.md",
+        "plots/error_vs_time.png",
+        "plots/error_vs_time.svg",
+        "plots/trajectory_thesis-grid.png",
+    ] {
+        assert!(a.join(f).is_file(), "{f} missing");
+    }
+    assert_eq!(std::fs::read(a.join("summary.csv")).unwrap(), std::fs::read(b.join("summary.csv")).unwrap());
+    // The runs differ from each other (their seeds do).
+    let frames = csv_without(&a.join("frames.csv"), &["wall_ms", "run"]);
+    let rows: Vec<&str> = frames.lines().skip(1).collect();
+    assert_ne!(rows[24 * 3 + 23], rows[23], "run 1's last baseline frame equals run 0's");
+}
+
+#[test]
+fn shards_merged_equal_the_unsharded_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let whole = run_walk(tmp.path(), SMALL_WALK, "whole", &[]);
+    let s1 = run_walk(tmp.path(), SMALL_WALK, "s1", &["--shard", "1/2"]);
+    let s2 = run_walk(tmp.path(), SMALL_WALK, "s2", &["--shard", "2/2"]);
+    assert!(tables(&s1).1.lines().count() < tables(&whole).1.lines().count());
+    let merged = tmp.path().join("merged");
+    ok(tmp.path(), &["merge", s1.to_str().unwrap(), s2.to_str().unwrap(), "--out", merged.to_str().unwrap()]);
+    assert_eq!(tables(&merged), tables(&whole));
+    assert_eq!(std::fs::read(merged.join("summary.csv")).unwrap(), std::fs::read(whole.join("summary.csv")).unwrap());
+}
+
+#[test]
+fn zero_drift_with_a_stored_map_gives_the_true_path() {
+    let tmp = tempfile::tempdir().unwrap();
+    // No [ins] table (no drift), noise-free ranges, the terrain as the stored map.
+    let text = SMALL_WALK
+        .split("[ins]")
+        .next()
+        .unwrap()
+        .replace("runs = 3", "runs = 1")
+        .replace("estimators = [\"thesis-grid\", \"particle-swarm\"]", "estimators = [\"thesis-grid\"]")
+        + "\n[world]\nnoise = \"none\"\n";
+    let dir = run_walk(tmp.path(), &text, "zero", &[]);
+    let mut reader = csv::Reader::from_path(dir.join("frames.csv")).unwrap();
+    let headers = reader.headers().unwrap().clone();
+    let col = |name: &str| headers.iter().position(|h| h == name).unwrap();
+    let (tx, ty, ex, ey, ix, iy) =
+        (col("true_x_in"), col("true_y_in"), col("est_x_in"), col("est_y_in"), col("ins_x_in"), col("ins_y_in"));
+    let mut n = 0;
+    for r in reader.records() {
+        let r = r.unwrap();
+        let v = |i: usize| r[i].parse::<f64>().unwrap();
+        assert!((v(ex) - v(tx)).abs() < 1e-6 && (v(ey) - v(ty)).abs() < 1e-6, "corrected off the true path: {r:?}");
+        assert!((v(ix) - v(tx)).abs() < 1e-6 && (v(iy) - v(ty)).abs() < 1e-6, "INS off the true path: {r:?}");
+        n += 1;
+    }
+    assert_eq!(n, 2 * 24, "baseline and thesis-grid, 24 frames");
+}
+
+#[test]
+fn bad_walks_are_refused_with_one_line() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let off = SMALL_WALK.replace("length_in = 400.0", "length_in = 4000.0").replace("frames = 24", "frames = 600");
+    let f = write(d, "off.toml", &off);
+    fails(d, &["run", &f, "--out", "o"], &["off.toml", "leaves the terrain at frame", "rows/cols"]);
+    let long = SMALL_WALK.replace("frames = 24", "frames = 100");
+    let f = write(d, "long.toml", &long);
+    fails(d, &["run", &f, "--out", "o"], &["long.toml", "the path is only 400 in long"]);
+    let bad = SMALL_WALK.replace("random_walk_in_per_sqrt_s = 0.5", "random_walk_in_per_sqrt_s = -1");
+    let f = write(d, "bad.toml", &bad);
+    fails(d, &["run", &f, "--out", "o"], &["bad.toml", "ins.random_walk_in_per_sqrt_s", "-1"]);
+    let kind = SMALL_WALK.replace("kind = \"line\"", "kind = \"spiral\"");
+    let f = write(d, "kind.toml", &kind);
+    fails(d, &["run", &f, "--out", "o"], &["kind.toml", "trajectory", "spiral"]);
+    assert!(!d.join("o").exists(), "nothing is written for a bad file");
+}
