@@ -6,8 +6,8 @@
 //! were built with, and `cargo run --release` alone by the bare binary.
 //! Exceptions, said here as the brief asks: `cargo test`, `cargo bench` and
 //! `cargo build` lines are not run (this test is part of the first, and CI
-//! runs it); the estimators-all suite (about 25 minutes on 2 cores) runs
-//! with `--quick`. A line that exits non-zero fails the test with its
+//! runs it); the estimators-all suite (about 25 minutes on 2 cores) and the
+//! walk suite (several minutes) run with `--quick`. A line that exits non-zero fails the test with its
 //! output.
 
 use std::path::Path;
@@ -67,7 +67,8 @@ fn translate(line: &str, bin: &Path) -> Option<String> {
     }
     let bin = format!("'{}'", bin.display());
     let mut l = line.replace("cargo run --release --", &bin).replace("cargo run --release", &bin);
-    if l.contains("experiments/estimators-all.toml") && !l.contains("--quick") {
+    let slow = ["experiments/estimators-all.toml", "experiments/walk/"];
+    if slow.iter().any(|s| l.contains(s)) && !l.contains("--quick") {
         l += " --quick";
     }
     Some(l)
