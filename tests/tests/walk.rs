@@ -106,6 +106,33 @@ fn zero_drift_with_a_stored_map_gives_the_true_path() {
 }
 
 #[test]
+fn a_walk_building_its_map_reports_the_map_error_for_each_corrector() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = SMALL_WALK.replace("runs = 3", "runs = 2\nmap = \"built\"");
+    let a = run_walk(tmp.path(), &text, "b1", &["--threads", "1"]);
+    let b = run_walk(tmp.path(), &text, "b2", &["--threads", "2"]);
+    assert_eq!(tables(&a), tables(&b));
+    let mut reader = csv::Reader::from_path(a.join("walks.csv")).unwrap();
+    let headers = reader.headers().unwrap().clone();
+    let col = |name: &str| headers.iter().position(|h| h == name).unwrap();
+    let (est, rms, cells) = (col("estimator"), col("map_rms_error_in"), col("map_cells"));
+    let mut built = 0;
+    for r in reader.records() {
+        let r = r.unwrap();
+        if &r[est] == "none" {
+            assert!(r[rms].is_empty() && r[cells].is_empty(), "the baseline builds no map: {r:?}");
+        } else {
+            let (e, n): (f64, usize) = (r[rms].parse().unwrap(), r[cells].parse().unwrap());
+            assert!(n > 100 && e.is_finite() && e >= 0.0, "{r:?}");
+            built += 1;
+        }
+    }
+    assert_eq!(built, 2 * 2, "2 runs x 2 correctors");
+    let report = std::fs::read_to_string(a.join("report.md")).unwrap();
+    assert!(report.contains("built while walking") && report.contains("map RMS error (in)"), "{report}");
+}
+
+#[test]
 fn bad_walks_are_refused_with_one_line() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
@@ -121,5 +148,8 @@ fn bad_walks_are_refused_with_one_line() {
     let kind = SMALL_WALK.replace("kind = \"line\"", "kind = \"spiral\"");
     let f = write(d, "kind.toml", &kind);
     fails(d, &["run", &f, "--out", "o"], &["kind.toml", "trajectory", "spiral"]);
+    let map = SMALL_WALK.replace("runs = 3", "runs = 3\nmap = \"guessed\"");
+    let f = write(d, "map.toml", &map);
+    fails(d, &["run", &f, "--out", "o"], &["map.toml", "map", "guessed"]);
     assert!(!d.join("o").exists(), "nothing is written for a bad file");
 }

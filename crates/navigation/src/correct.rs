@@ -15,8 +15,17 @@
 //! criterion is built with the true altitude, as in a lock-in trial.
 //! A search that fails (no map data under the start, say) keeps the
 //! frame's INS position and restarts the tracker there.
+//!
+//! Without a stored map ([`run_building`]) each estimator builds its own
+//! map while walking: frame 0 is fused at the INS position (nothing to
+//! match yet), every later frame is matched against a window of the map
+//! built so far around the frame's INS position (unobserved cells are
+//! holes, so only observed cells count) and then fused at the corrected
+//! position. How far the built map is from the truth at the end is
+//! [`MapError`].
 
 use crate::ins::DeadReckoning;
+use elevation_map::{ElevationMap, ElevationMapParams};
 use estimators::{CriterionKind, DropoutPolicy, Estimator, FrameInput, Tracker};
 use rand::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -86,13 +95,102 @@ fn same_attitude(a: &Pose, b: &Pose) -> bool {
     a.azimuth_deg == b.azimuth_deg && a.elevation_deg == b.elevation_deg && a.roll_deg == b.roll_deg
 }
 
-/// Walks every estimator (`None`: INS only) over the frames; returns one
-/// outcome per estimator and frame (`out[i][k]`).
+/// Walks every estimator (`None`: INS only) over the frames against the
+/// stored map; returns one outcome per estimator and frame (`out[i][k]`).
 pub fn run(setup: &WalkSetup, estimators: &[Option<&dyn Estimator>]) -> Vec<Vec<FrameOutcome>> {
+    walk(setup, estimators, None).0
+}
+
+/// How a map is built while walking.
+#[derive(Debug, Clone, Copy)]
+pub struct BuiltMap<'a> {
+    /// The per-cell Kalman filter's parameters (the map takes the truth's grid: its rows, columns and cell size).
+    pub params: &'a ElevationMapParams,
+    /// Half the side of the window matched against, cells (the window follows the vehicle, so cost per frame does not grow with the map).
+    pub window_cells: usize,
+}
+
+/// How far a built map is from the truth over its observed cells.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MapError {
+    /// Observed cells.
+    pub cells: usize,
+    /// Mean of map minus truth, inches (a vertical drift).
+    pub mean_in: f64,
+    /// Root mean square of map minus truth, inches.
+    pub rms_in: f64,
+}
+
+impl MapError {
+    /// The error of `map` against `truth` (on the same grid).
+    pub fn of(map: &ElevationMap, truth: &Terrain) -> MapError {
+        let (mut n, mut sum, mut sum_sq) = (0usize, 0.0, 0.0);
+        for r in 0..map.rows() {
+            for c in 0..map.cols() {
+                if let (Some(a), Some(t)) = (map.altitude(r, c), truth.cell_altitude(r, c)) {
+                    n += 1;
+                    sum += a - t;
+                    sum_sq += (a - t) * (a - t);
+                }
+            }
+        }
+        let d = n.max(1) as f64;
+        MapError { cells: n, mean_in: sum / d, rms_in: (sum_sq / d).sqrt() }
+    }
+}
+
+/// A walk that built its maps: the outcomes per estimator and frame, and each estimator's map error.
+pub type BuiltWalk = (Vec<Vec<FrameOutcome>>, Vec<Option<MapError>>);
+
+/// As [`run`], but without a stored map: each estimator builds its own
+/// map while walking ([`BuiltMap`]); also returns each estimator's map
+/// error at the end (`None` for the INS-only baseline, which builds none).
+pub fn run_building(
+    setup: &WalkSetup,
+    estimators: &[Option<&dyn Estimator>],
+    built: BuiltMap,
+) -> Result<BuiltWalk, elevation_map::ElevationMapError> {
+    // Fail on bad parameters before walking.
+    built.params.build(setup.truth)?;
+    let (frames, maps) = walk(setup, estimators, Some(built));
+    Ok((frames, maps.iter().map(|m| m.as_ref().map(|m| MapError::of(m, setup.truth))).collect()))
+}
+
+/// The window of `map` within `half` cells of `at`, as a terrain (unobserved cells are holes).
+fn window(map: &ElevationMap, truth: &Terrain, at: [f64; 2], half: usize) -> Terrain {
+    let cell = truth.cell_in();
+    let (fr, fc) = ((truth.y0_in() - at[1]) / cell, (at[0] - truth.x0_in()) / cell);
+    let clamp = |v: f64, n: usize| (v.floor().max(0.0) as usize).min(n);
+    let (r0, r1) = (clamp(fr - half as f64, map.rows()), clamp(fr + half as f64 + 1.0, map.rows()));
+    let (c0, c1) = (clamp(fc - half as f64, map.cols()), clamp(fc + half as f64 + 1.0, map.cols()));
+    let (r1, c1) = (r1.max(r0 + 1).min(map.rows()), c1.max(c0 + 1).min(map.cols()));
+    let mut alt = Vec::with_capacity((r1 - r0) * (c1 - c0));
+    for r in r0..r1 {
+        for c in c0..c1 {
+            alt.push(map.altitude(r, c).unwrap_or(f64::NAN));
+        }
+    }
+    let (x0, y0) = (truth.x0_in() + c0 as f64 * cell, truth.y0_in() - r0 as f64 * cell);
+    Terrain::from_rows(r1 - r0, c1 - c0, cell, x0, y0, alt)
+}
+
+/// The walk, against the stored map or building one per estimator.
+fn walk(
+    setup: &WalkSetup,
+    estimators: &[Option<&dyn Estimator>],
+    built: Option<BuiltMap>,
+) -> (Vec<Vec<FrameOutcome>>, Vec<Option<ElevationMap>>) {
     let dr = setup.dead_reckoning;
     assert_eq!(dr.motions.len(), setup.poses.len(), "one displacement per frame");
     let mut trackers: Vec<Option<Box<dyn Tracker + '_>>> =
         estimators.iter().map(|e| e.map(|e| e.tracker(dr.start, setup.sigma_in))).collect();
+    let mut maps: Vec<Option<ElevationMap>> = estimators
+        .iter()
+        .map(|e| match (e, built) {
+            (Some(_), Some(b)) => Some(b.params.build(setup.truth).expect("checked by run_building")),
+            _ => None,
+        })
+        .collect();
     let mut positions = vec![dr.start; estimators.len()];
     let mut out: Vec<Vec<FrameOutcome>> = estimators.iter().map(|_| Vec::with_capacity(setup.poses.len())).collect();
     let mut prepared: Option<(Pose, PreparedScan)> = None;
@@ -107,9 +205,20 @@ pub fn run(setup: &WalkSetup, estimators: &[Option<&dyn Estimator>]) -> Vec<Vec<
         for (i, estimator) in estimators.iter().enumerate() {
             let ins = [positions[i][0] + motion[0], positions[i][1] + motion[1]];
             let started = Instant::now();
-            let (estimate, evaluations, failed) = match (estimator, trackers[i].as_mut()) {
-                (Some(estimator), Some(tracker)) => {
-                    let criterion = setup.criterion.build(setup.map, scan, &measured, pose.z_in, setup.dropouts);
+            let window_map = match (&maps[i], built) {
+                // Nothing built yet: frame 0 is only fused.
+                (Some(_), Some(_)) if k == 0 => None,
+                (Some(m), Some(b)) => Some(window(m, setup.truth, ins, b.window_cells)),
+                _ => None,
+            };
+            let map = match (&window_map, built) {
+                (Some(w), _) => Some(w),
+                (None, None) => Some(setup.map),
+                (None, Some(_)) => None,
+            };
+            let (estimate, evaluations, failed) = match (estimator, trackers[i].as_mut(), map) {
+                (Some(estimator), Some(tracker), Some(map)) => {
+                    let criterion = setup.criterion.build(map, scan, &measured, pose.z_in, setup.dropouts);
                     let frame = FrameInput { criterion: criterion.as_ref(), motion_in: motion, seed };
                     match tracker.update(&frame) {
                         Ok(e) => (tracker.position(), e.evaluations, false),
@@ -121,11 +230,16 @@ pub fn run(setup: &WalkSetup, estimators: &[Option<&dyn Estimator>]) -> Vec<Vec<
                 }
                 _ => (ins, 0, false),
             };
+            if let Some(m) = maps[i].as_mut() {
+                let believed = Pose { x_in: estimate[0], y_in: estimate[1], ..*pose };
+                // A frame whose beams all miss the grid fuses nothing; that is not a failure of the walk.
+                let _ = m.fuse_scan(setup.scanner, &believed, &measured);
+            }
             positions[i] = estimate;
             out[i].push(FrameOutcome { ins, estimate, evaluations, failed, wall_s: started.elapsed().as_secs_f64() });
         }
     }
-    out
+    (out, maps)
 }
 
 #[cfg(test)]
@@ -133,6 +247,7 @@ mod tests {
     use super::*;
     use crate::ins::InsModel;
     use crate::trajectory::{Trajectory, Walk};
+    use elevation_map::ElevationMapParams;
     use estimators::EstimatorConfig;
     use terrain_sim::generators::FbmTerrain;
     use terrain_sim::{NoiseKind, ScanPattern};
@@ -201,6 +316,28 @@ mod tests {
             assert_eq!(f.ins, [prev.estimate[0] + dr.motions[k][0], prev.estimate[1] + dr.motions[k][1]]);
         }
         assert!(err(&out[1][last], last) < 3.0, "corrected error {}", err(&out[1][last], last));
+    }
+
+    #[test]
+    fn a_map_built_while_walking_without_drift_matches_the_truth() {
+        let (terrain, scanner, walk) = world();
+        let poses = walk.poses();
+        let xy: Vec<[f64; 2]> = poses.iter().map(|p| [p.x_in, p.y_in]).collect();
+        let times: Vec<f64> = (0..poses.len()).map(|k| walk.time_s(k)).collect();
+        let dr = InsModel::default().dead_reckon(&xy, &times, 3);
+        let grid = EstimatorConfig::parse("thesis-grid").unwrap().build().unwrap();
+        let params = ElevationMapParams::listing();
+        let built = BuiltMap { params: &params, window_cells: 80 };
+        let (out, errors) =
+            run_building(&setup(&terrain, &scanner, &poses, &dr), &[None, Some(grid.as_ref())], built).unwrap();
+        assert!(errors[0].is_none(), "the baseline builds no map");
+        let e = errors[1].unwrap();
+        // Noise-free ranges fused at the true positions: the map is the terrain up to the march's 1-in steps.
+        assert!(e.cells > 300 && e.rms_in < 1.5, "{e:?}");
+        assert_eq!(out[1][0].evaluations, 0, "frame 0 has no map to match");
+        let last = poses.len() - 1;
+        let err = (out[1][last].estimate[0] - xy[last][0]).hypot(out[1][last].estimate[1] - xy[last][1]);
+        assert!(err < 3.0, "corrected against the built map: error {err}");
     }
 
     #[test]

@@ -21,7 +21,7 @@ pub mod correct;
 pub mod ins;
 pub mod trajectory;
 
-pub use correct::{FrameOutcome, WalkSetup};
+pub use correct::{BuiltMap, FrameOutcome, MapError, WalkSetup};
 pub use ins::{DeadReckoning, InsModel};
 pub use trajectory::{read_waypoints, Trajectory, Walk, DEFAULT_SCAN_RATE_HZ};
 

@@ -21,9 +21,11 @@ use super::checks::CheckSet;
 use crate::exec::{table, ExperimentKind, UnitRows};
 use crate::seeds::mix_seed;
 use anyhow::{bail, Context, Result};
+use elevation_map::{ElevationMapParams, VarianceModel};
 use estimators::Estimator;
-use navigation::{InsModel, Walk, WalkSetup};
+use navigation::{BuiltMap, InsModel, Walk, WalkSetup};
 use row::RunFrames;
+use spec::MapMode;
 use std::path::Path;
 use terrain_sim::{Pose, RangeNoise, Scanner, Terrain};
 
@@ -40,6 +42,8 @@ pub(crate) struct WalkPlan<'a> {
     scanner: Scanner,
     noise: RangeNoise,
     estimators: Vec<Box<dyn Estimator>>,
+    /// The filter of a built map (the listing's).
+    map_params: ElevationMapParams,
 }
 
 /// Checks that every pose of the walk is over the terrain; names the first that is not.
@@ -83,6 +87,7 @@ impl<'a> WalkPlan<'a> {
             scanner: spec.world.scanner(),
             noise: spec.world.noise(),
             estimators,
+            map_params: crate::world::map_params(VarianceModel::Listing, None)?,
         })
     }
 
@@ -160,7 +165,13 @@ impl ExperimentKind for WalkPlan<'_> {
         };
         let correctors: Vec<Option<&dyn Estimator>> =
             std::iter::once(None).chain(self.estimators.iter().map(|e| Some(e.as_ref()))).collect();
-        let outcomes = navigation::correct::run(&setup, &correctors);
+        let (outcomes, maps) = match self.spec.map {
+            MapMode::Stored => (navigation::correct::run(&setup, &correctors), vec![None; correctors.len()]),
+            MapMode::Built => {
+                let built = BuiltMap { params: &self.map_params, window_cells: self.spec.map_window_cells };
+                navigation::correct::run_building(&setup, &correctors, built).map_err(|e| anyhow::anyhow!("{e}"))?
+            }
+        };
         let frames = RunFrames {
             run: index,
             seed,
@@ -175,7 +186,7 @@ impl ExperimentKind for WalkPlan<'_> {
         let mut details = Vec::with_capacity(outcomes.len() * self.spec.frames);
         for (i, o) in outcomes.iter().enumerate() {
             let f = frames.frame_rows(i, labels[i], o);
-            rows.push(frames.walk_row(&f));
+            rows.push(frames.walk_row(&f, maps[i]));
             details.extend(f);
         }
         Ok(UnitRows { rows, details })

@@ -53,6 +53,12 @@ pub struct SummaryRow {
     /// Criterion evaluations per frame.
     #[serde(with = "fmt::float")]
     pub evaluations_per_frame: f64,
+    /// Built map: median over runs of the map's RMS error against the truth at the end, inches (empty: stored map).
+    #[serde(with = "fmt::float::opt")]
+    pub median_map_rms_error_in: Option<f64>,
+    /// Built map: median over runs of the map's mean error (vertical drift) at the end, inches.
+    #[serde(with = "fmt::float::opt")]
+    pub median_map_mean_error_in: Option<f64>,
 }
 
 /// The summary, one row per estimator in experiment order.
@@ -76,6 +82,9 @@ pub fn summarise(rows: &[WalkRow], frames: &[FrameRow]) -> Vec<SummaryRow> {
             let total_frames: usize = runs.iter().map(|r| r.frames).sum();
             let locked: f64 = runs.iter().map(|r| r.locked_fraction * r.frames as f64).sum();
             let first: Vec<f64> = runs.iter().filter_map(|r| r.first_lock_s).collect();
+            let opt_median = |v: Vec<f64>| (!v.is_empty()).then(|| quantile(&v, 0.5));
+            let map_rms = opt_median(runs.iter().filter_map(|r| r.map_rms_error_in).collect());
+            let map_mean = opt_median(runs.iter().filter_map(|r| r.map_mean_error_in).collect());
             SummaryRow {
                 estimator_index: i,
                 estimator: runs[0].estimator.clone(),
@@ -92,6 +101,8 @@ pub fn summarise(rows: &[WalkRow], frames: &[FrameRow]) -> Vec<SummaryRow> {
                 } else {
                     0.0
                 },
+                median_map_rms_error_in: map_rms,
+                median_map_mean_error_in: map_mean,
             }
         })
         .collect()
@@ -109,8 +120,9 @@ pub fn write_outputs(
     let summary = summarise(rows, frames);
     table::write_all(&dir.join("summary.csv"), &table::struct_header::<SummaryRow>(), &summary)?;
     let subtitle = format!(
-        "{} terrain, {} path at {} in/s, {} frames at {} Hz, sigma {} in, {} run(s)",
+        "{} terrain ({} map), {} path at {} in/s, {} frames at {} Hz, sigma {} in, {} run(s)",
         spec.terrain.text,
+        spec.map.name(),
         spec.trajectory_label,
         spec.speed_in_s,
         spec.frames,
@@ -123,10 +135,17 @@ pub fn write_outputs(
     let ins = &spec.ins;
     let _ = writeln!(
         report,
-        "Walk: `{}` terrain, `{}` path, {} in/s, {} frames at {} Hz ({:.0} s, {:.0} in walked), z = {} in; {} pattern, {} ranging, {} noise, {} criterion; INS sigma {} in. \
+        "Walk: `{}` terrain, {} map, `{}` path, {} in/s, {} frames at {} Hz ({:.0} s, {:.0} in walked), z = {} in; {} pattern, {} ranging, {} noise, {} criterion; INS sigma {} in. \
          INS errors: initial offset {:?} in, velocity random walk {} in/sqrt(s), velocity bias {:?} in/s, heading error {} deg drifting {} deg/h. \
          {} run(s), seed {}. Locked = error within {} in on each axis; diverged = final error above {} in.\n",
         spec.terrain.text,
+        match spec.map {
+            super::spec::MapMode::Stored => "the terrain as stored".to_string(),
+            super::spec::MapMode::Built => format!(
+                "built while walking by each estimator (the listing's filter, fused at its corrected positions, matched within {} cells)",
+                spec.map_window_cells
+            ),
+        },
         spec.trajectory_label,
         spec.speed_in_s,
         spec.frames,
@@ -151,6 +170,7 @@ pub fn write_outputs(
     );
     report += &summary_table(&summary, rows);
     report += &bounded_section(&summary);
+    report += &map_section(&summary);
     for (png, caption) in figures {
         let _ = writeln!(
             report,
@@ -187,6 +207,27 @@ pub fn summary_table(summary: &[SummaryRow], rows: &[WalkRow]) -> String {
             r.p95_error_late_in,
             r.evaluations_per_frame,
             quantile(&ms, 0.5)
+        );
+    }
+    s
+}
+
+/// The built maps' error against the truth (nothing with a stored map).
+fn map_section(summary: &[SummaryRow]) -> String {
+    let built: Vec<&SummaryRow> = summary.iter().filter(|r| r.median_map_rms_error_in.is_some()).collect();
+    if built.is_empty() {
+        return String::new();
+    }
+    let mut s = String::from(
+        "\nThe maps built while walking against the truth at the end (medians over runs; observed cells only):\n\n| estimator | map RMS error (in) | map mean error (in) |\n|---|---:|---:|\n",
+    );
+    for r in built {
+        let _ = writeln!(
+            s,
+            "| {} | {:.2} | {:.2} |",
+            r.estimator,
+            r.median_map_rms_error_in.unwrap_or(0.0),
+            r.median_map_mean_error_in.unwrap_or(0.0)
         );
     }
     s

@@ -90,6 +90,14 @@ pub struct WalkRow {
     pub failed_frames: usize,
     /// Criterion evaluations over the frames.
     pub evaluations: u64,
+    /// Built map: observed cells at the end (empty with a stored map).
+    pub map_cells: Option<usize>,
+    /// Built map: mean of map minus truth over its observed cells at the end, inches.
+    #[serde(with = "fmt::float::opt")]
+    pub map_mean_error_in: Option<f64>,
+    /// Built map: RMS of map minus truth over its observed cells at the end, inches.
+    #[serde(with = "fmt::float::opt")]
+    pub map_rms_error_in: Option<f64>,
     /// Wall time of the updates, milliseconds.
     #[serde(with = "fmt::fixed3")]
     pub wall_ms: f64,
@@ -145,9 +153,15 @@ impl RunFrames<'_> {
             .collect()
     }
 
-    /// The run's row for one estimator, from its frame rows.
-    pub fn walk_row(&self, frames: &[FrameRow]) -> WalkRow {
-        walk_row(self.run, self.seed, frames, self.divergence_in)
+    /// The run's row for one estimator, from its frame rows and its built map's error.
+    pub fn walk_row(&self, frames: &[FrameRow], map: Option<navigation::MapError>) -> WalkRow {
+        let mut row = walk_row(self.run, self.seed, frames, self.divergence_in);
+        if let Some(m) = map {
+            row.map_cells = Some(m.cells);
+            row.map_mean_error_in = (m.cells > 0).then_some(m.mean_in);
+            row.map_rms_error_in = (m.cells > 0).then_some(m.rms_in);
+        }
+        row
     }
 }
 
@@ -170,6 +184,9 @@ pub fn walk_row(run: u64, seed: u64, frames: &[FrameRow], divergence_in: f64) ->
         diverged: final_error_in > divergence_in,
         failed_frames: frames.iter().filter(|f| f.failed).count(),
         evaluations: frames.iter().map(|f| f.evaluations).sum(),
+        map_cells: None,
+        map_mean_error_in: None,
+        map_rms_error_in: None,
         wall_ms: frames.iter().map(|f| f.wall_ms).sum(),
     }
 }
@@ -182,7 +199,14 @@ mod tests {
     #[test]
     fn rows_round_trip_through_their_tables() {
         let f = FrameRow { run: 1, estimator: "grid".into(), time_s: 0.5, wall_ms: 1.25, ..Default::default() };
-        let w = WalkRow { run: 1, estimator: "grid".into(), first_lock_s: None, ..Default::default() };
+        let w = WalkRow {
+            run: 1,
+            estimator: "grid".into(),
+            first_lock_s: None,
+            map_cells: Some(12),
+            map_rms_error_in: Some(0.5),
+            ..Default::default()
+        };
         let dir = tempfile::tempdir().unwrap();
         let (fp, wp) = (dir.path().join("frames.csv"), dir.path().join("walks.csv"));
         table::write_all(&fp, &table::struct_header::<FrameRow>(), std::slice::from_ref(&f)).unwrap();

@@ -18,8 +18,15 @@ pub const INS_ONLY: &str = "none";
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WalkFile {
-    /// The terrain (as `--terrain` names it); it is also the stored map.
+    /// The terrain (as `--terrain` names it); with `map = "stored"` also the stored map.
     pub terrain: Parsed<TerrainSpec>,
+    /// `stored` (match against the terrain, the default) or `built` (each
+    /// estimator builds its map while walking with the listing's filter).
+    #[serde(default)]
+    pub map: MapMode,
+    /// Half the side of the built map's window matched against, cells (default 80).
+    #[serde(default = "eighty")]
+    pub map_window_cells: usize,
     /// The path: a table with `kind` = `line`, `circle`, `lawnmower`,
     /// `waypoints` (with `points_in`) or `csv` (with `path`, a CSV of
     /// `x_in,y_in`, relative to the working directory as `dem:` paths are).
@@ -62,6 +69,31 @@ pub struct WalkFile {
     pub divergence_in: f64,
 }
 
+fn eighty() -> usize {
+    80
+}
+
+/// Where the map matched against comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MapMode {
+    /// The terrain itself: the thesis's pre-stored map.
+    #[default]
+    Stored,
+    /// Built while walking, each estimator its own, fused at its corrected positions.
+    Built,
+}
+
+impl MapMode {
+    /// The name in files and reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            MapMode::Stored => "stored",
+            MapMode::Built => "built",
+        }
+    }
+}
+
 fn twelve() -> f64 {
     12.0
 }
@@ -85,6 +117,10 @@ pub struct WalkSpec {
     pub header: Header,
     /// The terrain, with the text it was named by.
     pub terrain: Parsed<TerrainSpec>,
+    /// Stored or built map.
+    pub map: MapMode,
+    /// Half the side of the built map's window, cells.
+    pub map_window_cells: usize,
     /// The path.
     pub trajectory: Trajectory,
     /// What the trajectory key said (`line`, `csv:FILE`, ...), for the report.
@@ -121,6 +157,9 @@ impl WalkFile {
     /// Checks every value; returns the checked experiment.
     pub fn check(self, header: Header) -> Result<WalkSpec> {
         let (trajectory, trajectory_label) = trajectory(&self.trajectory)?;
+        if self.map_window_cells == 0 || self.map_window_cells > 4096 {
+            bail!("`map_window_cells` = {}: must be in 1..=4096", self.map_window_cells);
+        }
         positive("sigma_in", self.sigma_in)?;
         limits::check_length("sigma_in", self.sigma_in)?;
         if !self.z_in.is_finite() {
@@ -177,6 +216,8 @@ impl WalkFile {
         Ok(WalkSpec {
             header,
             terrain: self.terrain,
+            map: self.map,
+            map_window_cells: self.map_window_cells,
             trajectory,
             trajectory_label,
             speed_in_s: self.speed_in_s,
