@@ -135,12 +135,12 @@ pub fn write_outputs(
     let ins = &spec.ins;
     let _ = writeln!(
         report,
-        "Walk: `{}` terrain, {} map, `{}` path, {} in/s, {} frames at {} Hz ({:.0} s, {:.0} in walked), z = {} in; {} pattern, {} ranging, {} noise, {} criterion; INS sigma {} in. \
+        "Walk: `{}` terrain; map {}; `{}` path, {} in/s, {} frames at {} Hz ({:.0} s, {:.0} in walked), z = {} in; {} pattern, {} ranging, {} noise, {} criterion; INS sigma {} in. \
          INS errors: initial offset {:?} in, velocity random walk {} in/sqrt(s), velocity bias {:?} in/s, heading error {} deg drifting {} deg/h. \
          {} run(s), seed {}. Locked = error within {} in on each axis; diverged = final error above {} in.\n",
         spec.terrain.text,
         match spec.map {
-            super::spec::MapMode::Stored => "the terrain as stored".to_string(),
+            super::spec::MapMode::Stored => "stored (the terrain itself)".to_string(),
             super::spec::MapMode::Built => format!(
                 "built while walking by each estimator (the listing's filter, fused at its corrected positions, matched within {} cells)",
                 spec.map_window_cells
