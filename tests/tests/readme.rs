@@ -6,8 +6,9 @@
 //! were built with, and `cargo run --release` alone by the bare binary.
 //! Exceptions, said here as the brief asks: `cargo test`, `cargo bench` and
 //! `cargo build` lines are not run (this test is part of the first, and CI
-//! runs it); the estimators-all suite (about 25 minutes on 2 cores) runs
-//! with `--quick`. A line that exits non-zero fails the test with its
+//! runs it); the estimators-all suite (about 25 minutes on 2 cores), the
+//! global-bayesian suite (about 15) and the walk suite (several minutes)
+//! run with `--quick`. A line that exits non-zero fails the test with its
 //! output.
 
 use std::path::Path;
@@ -67,7 +68,7 @@ fn translate(line: &str, bin: &Path) -> Option<String> {
     }
     let bin = format!("'{}'", bin.display());
     let mut l = line.replace("cargo run --release --", &bin).replace("cargo run --release", &bin);
-    let long = ["experiments/estimators-all.toml", "experiments/global-bayesian/"];
+    let long = ["experiments/estimators-all.toml", "experiments/global-bayesian/", "experiments/walk/"];
     if long.iter().any(|s| l.contains(s)) && !l.contains("--quick") {
         l += " --quick";
     }

@@ -89,6 +89,7 @@ impl Checks for Claims {
         let (lockin, scans) = match experiment {
             Experiment::LockIn(s) => (true, s.scans),
             Experiment::Mapping(s) => (false, s.scans),
+            Experiment::Walk(_) => bail!("`claims` apply to lock-in and mapping experiments, not to kind \"walk\""),
         };
         let mut seen = std::collections::BTreeSet::new();
         for c in &claims {
@@ -126,6 +127,7 @@ impl Checks for Claims {
                     }
                 }
             }
+            Experiment::Walk(_) => unreachable!("refused above"),
         }
         Ok(Box::new(ClaimSet { claims }))
     }
