@@ -133,6 +133,31 @@ fn a_walk_building_its_map_reports_the_map_error_for_each_corrector() {
 }
 
 #[test]
+fn a_walk_follows_waypoints_read_from_a_csv() {
+    let tmp = tempfile::tempdir().unwrap();
+    let csv = write(tmp.path(), "path.csv", "x_in,y_in\n300,-700\n360,-700\n360,-760\n");
+    let line = "trajectory = { kind = \"line\", start_in = [300.0, -700.0], heading_deg = 20.0, length_in = 400.0 }";
+    let text = SMALL_WALK
+        .replace(line, &format!("trajectory = {{ kind = \"csv\", path = {csv:?} }}"))
+        .replace("frames = 24", "frames = 20")
+        .replace("runs = 3", "runs = 1");
+    let dir = run_walk(tmp.path(), &text, "csv", &[]);
+    let mut reader = csv::Reader::from_path(dir.join("frames.csv")).unwrap();
+    let headers = reader.headers().unwrap().clone();
+    let col = |name: &str| headers.iter().position(|h| h == name).unwrap();
+    let (k, x, y) = (col("frame"), col("true_x_in"), col("true_y_in"));
+    let rows: Vec<csv::StringRecord> = reader.records().map(|r| r.unwrap()).take(20).collect();
+    let at =
+        |frame: usize, c: usize| rows.iter().find(|r| r[k] == *frame.to_string()).unwrap()[c].parse::<f64>().unwrap();
+    // 6 in per frame: frame 10 at the corner (360, -700), frame 15 half way down the second leg.
+    assert_eq!((at(10, x), at(10, y)), (360.0, -700.0));
+    assert_eq!((at(15, x), at(15, y)), (360.0, -730.0));
+    let bad = text.replace(&format!("path = {csv:?}"), &format!("path = {csv:?}, speed = 3"));
+    let f = write(tmp.path(), "bad.toml", &bad);
+    fails(tmp.path(), &["run", &f, "--out", "o"], &["bad.toml", "trajectory.speed", "kind, path"]);
+}
+
+#[test]
 fn bad_walks_are_refused_with_one_line() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
