@@ -2007,8 +2007,8 @@ fn known_violations() -> Vec<Case> {
     .collect()
 }
 
+/// The cases that once broke the contract (the thesis claims' value checks).
 #[test]
-#[ignore = "known contract violations of the pre-refactor binary; run with -- --ignored known"]
 fn known_violations_are_fixed() {
     check_all(known_violations());
 }

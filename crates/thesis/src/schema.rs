@@ -197,9 +197,39 @@ impl ClaimConfig {
         if self.expect_min.is_none() && self.expect_max.is_none() {
             bail!("`claims` {id}: give `expect_min`, `expect_max` or both");
         }
+        for (k, v) in [("expect_min", self.expect_min), ("expect_max", self.expect_max)] {
+            if v.is_some_and(|v| !v.is_finite()) {
+                bail!("`claims` {id}: `{k}` = {}: must be a finite number", v.unwrap_or_default());
+            }
+        }
         if let (Some(a), Some(b)) = (self.expect_min, self.expect_max) {
             if a > b {
                 bail!("`claims` {id}: expect_min {a} > expect_max {b}");
+            }
+        }
+        if let Some(v) = self.sigma_in {
+            if !(v.is_finite() && v > 0.0) {
+                bail!("`claims` {id}: `sigma_in` = {v}: must be a positive number of inches (one of the experiment's sigmas)");
+            }
+        }
+        for (k, v) in [
+            ("offset_min_in", self.offset_min_in),
+            ("offset_max_in", self.offset_max_in),
+            ("ratio_min", self.ratio_min),
+            ("ratio_max", self.ratio_max),
+        ] {
+            if v.is_some_and(|v| !(v.is_finite() && v >= 0.0)) {
+                bail!("`claims` {id}: `{k}` = {}: must be a finite number >= 0", v.unwrap_or_default());
+            }
+        }
+        for (lo, hi, a, b) in [
+            ("offset_min_in", "offset_max_in", self.offset_min_in, self.offset_max_in),
+            ("ratio_min", "ratio_max", self.ratio_min, self.ratio_max),
+        ] {
+            if let (Some(a), Some(b)) = (a, b) {
+                if a > b {
+                    bail!("`claims` {id}: `{lo}` = {a} > `{hi}` = {b}: the range is empty");
+                }
             }
         }
         if let Some(k) = self.scan {
