@@ -2,7 +2,9 @@
 """Reads every CSV under the given folders (default: results/) with pandas and
 polars defaults and checks the intended types: a column whose name carries a
 float unit (_in, _in2, _deg, _ms) or is a rate, NEES or efficiency is a float
-column, the flags (`locked_in`, `suspect`, `degenerate`, `hit`) are booleans, and no column an integer where floats were meant.
+column, the flags (`locked_in`, `suspect`, `degenerate`, `hit`) are booleans
+(pandas reads a flag with empty fields as object; its values must be bools),
+and no column an integer where floats were meant.
 Prints one line per file; exits 1 on the first wrong type."""
 import glob, sys
 import pandas as pd
@@ -30,6 +32,11 @@ for f in files:
         if want is None or p[col].isna().all():
             continue
         pd_kind = "float" if pd.api.types.is_float_dtype(p[col]) else "bool" if pd.api.types.is_bool_dtype(p[col]) else str(p[col].dtype)
+        # A flag with missing values (an empty field where the estimator cannot
+        # tell): pandas has no nullable bool by default and reads it as object
+        # holding True, False and NaN; polars reads it as a nullable Boolean.
+        if want == "bool" and pd_kind == "object" and p[col].dropna().map(lambda v: isinstance(v, bool)).all():
+            pd_kind = "bool"
         pl_kind = "float" if q[col].dtype.is_float() else "bool" if q[col].dtype == pl.Boolean else str(q[col].dtype)
         if pd_kind != want or pl_kind != want:
             print(f"{f}: column {col}: pandas {pd_kind}, polars {pl_kind}, want {want}")

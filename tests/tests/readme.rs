@@ -7,8 +7,11 @@
 //! Exceptions, said here as the brief asks: `cargo test`, `cargo bench` and
 //! `cargo build` lines are not run (this test is part of the first, and CI
 //! runs it); the estimators-all suite (about 25 minutes on 2 cores), the
-//! global-bayesian suite (about 15) and the walk suite (several minutes)
-//! run with `--quick`. A line that exits non-zero fails the test with its
+//! global-bayesian suite (about 15), the walk suite (several minutes) and
+//! the thesis suite (3-4; `tests/reference.rs` runs it whole and checks its
+//! results byte for byte) run with `--quick`. The bare `cargo run
+//! --release` runs the default suite whole, into the committed
+//! `results/default/`, which it must accept as it is. A line that exits non-zero fails the test with its
 //! output.
 
 use std::path::Path;
@@ -68,7 +71,8 @@ fn translate(line: &str, bin: &Path) -> Option<String> {
     }
     let bin = format!("'{}'", bin.display());
     let mut l = line.replace("cargo run --release --", &bin).replace("cargo run --release", &bin);
-    let long = ["experiments/estimators-all.toml", "experiments/global-bayesian/", "experiments/walk/"];
+    let long =
+        ["experiments/estimators-all.toml", "experiments/global-bayesian/", "experiments/walk/", "experiments/thesis/"];
     if long.iter().any(|s| l.contains(s)) && !l.contains("--quick") {
         l += " --quick";
     }
