@@ -252,6 +252,14 @@ mod tests {
     use terrain_sim::generators::FbmTerrain;
     use terrain_sim::{NoiseKind, ScanPattern};
 
+    /// The walk's true poses, their horizontal positions and frame times.
+    fn path(walk: &Walk) -> (Vec<Pose>, Vec<[f64; 2]>, Vec<f64>) {
+        let poses = walk.poses();
+        let xy = poses.iter().map(|p| [p.x_in, p.y_in]).collect();
+        let times = (0..poses.len()).map(|k| walk.time_s(k)).collect();
+        (poses, xy, times)
+    }
+
     fn world() -> (Terrain, Scanner, Walk) {
         let terrain = FbmTerrain { rows: 256, cols: 256, ..Default::default() }.generate().unwrap();
         let scanner = Scanner::new(ScanPattern::thesis(), terrain_sim::Ranging::March);
@@ -279,9 +287,7 @@ mod tests {
     #[test]
     fn zero_drift_with_a_stored_map_gives_the_true_path() {
         let (terrain, scanner, walk) = world();
-        let poses = walk.poses();
-        let xy: Vec<[f64; 2]> = poses.iter().map(|p| [p.x_in, p.y_in]).collect();
-        let times: Vec<f64> = (0..poses.len()).map(|k| walk.time_s(k)).collect();
+        let (poses, xy, times) = path(&walk);
         let dr = InsModel::default().dead_reckon(&xy, &times, 3);
         let grid = EstimatorConfig::parse("thesis-grid").unwrap().build().unwrap();
         let out = run(&setup(&terrain, &scanner, &poses, &dr), &[None, Some(grid.as_ref())]);
@@ -299,9 +305,7 @@ mod tests {
     #[test]
     fn correction_is_fed_back_and_ins_only_drifts() {
         let (terrain, scanner, walk) = world();
-        let poses = walk.poses();
-        let xy: Vec<[f64; 2]> = poses.iter().map(|p| [p.x_in, p.y_in]).collect();
-        let times: Vec<f64> = (0..poses.len()).map(|k| walk.time_s(k)).collect();
+        let (poses, xy, times) = path(&walk);
         let model = InsModel { velocity_bias_in_s: [0.8, -0.6], ..Default::default() };
         let dr = model.dead_reckon(&xy, &times, 3);
         let grid = EstimatorConfig::parse("thesis-grid").unwrap().build().unwrap();
@@ -321,9 +325,7 @@ mod tests {
     #[test]
     fn a_map_built_while_walking_without_drift_matches_the_truth() {
         let (terrain, scanner, walk) = world();
-        let poses = walk.poses();
-        let xy: Vec<[f64; 2]> = poses.iter().map(|p| [p.x_in, p.y_in]).collect();
-        let times: Vec<f64> = (0..poses.len()).map(|k| walk.time_s(k)).collect();
+        let (poses, xy, times) = path(&walk);
         let dr = InsModel::default().dead_reckon(&xy, &times, 3);
         let grid = EstimatorConfig::parse("thesis-grid").unwrap().build().unwrap();
         let params = ElevationMapParams::listing();
