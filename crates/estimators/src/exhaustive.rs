@@ -129,7 +129,8 @@ fn scan_square(
             if p == best.0 {
                 continue;
             }
-            let g = search.phi(p);
+            // Above the best it loses whatever its exact value.
+            let g = search.phi_at_most(p, best.1);
             if g < best.1 || (g == best.1 && distance(p) < distance(best.0)) {
                 best = (p, g);
             }

@@ -40,6 +40,16 @@ impl<'a> Search<'a> {
         self.criterion.value(xy).phi
     }
 
+    /// Phi at `xy` where it may be at most `bound`, and `+inf` where the
+    /// criterion finds early that it is above (one evaluation either way):
+    /// for searches that only compare a candidate with their best so far,
+    /// taking it when strictly smaller, or smaller or equal; an infinite
+    /// answer then loses exactly as the full value would have.
+    #[inline]
+    pub(crate) fn phi_at_most(&self, xy: [f64; 2], bound: f64) -> f64 {
+        self.criterion.value_at_most(xy, bound).map_or(f64::INFINITY, |e| e.phi)
+    }
+
     /// The criterion being minimised.
     pub(crate) fn criterion(&self) -> &'a dyn Criterion {
         self.criterion

@@ -162,10 +162,44 @@ impl PreparedScan {
     /// Noise-free ranges from `position` into `out` (length = number of beams).
     pub fn ranges_into(&self, terrain: &Terrain, position: Vector3<f64>, out: &mut [Option<f64>]) {
         assert_eq!(out.len(), self.rays.len(), "output length must equal the number of beams");
+        self.range_beams(terrain, position, 0, out);
+    }
+
+    /// Beams per row of the pattern: the march's warm start never crosses a
+    /// row, so rows can be ranged one at a time (see [`range_rows`](Self::range_rows)).
+    pub fn row_len(&self) -> usize {
+        self.row_len
+    }
+
+    /// Number of rows of the pattern (the last may be short).
+    pub fn row_count(&self) -> usize {
+        self.rays.len().div_ceil(self.row_len)
+    }
+
+    /// Noise-free ranges of the beams of rows `rows` from `position`, into
+    /// those beams' slots of `out` (length = number of beams); the other
+    /// slots are left alone. Ranging all rows in any grouping gives exactly
+    /// [`ranges_into`](Self::ranges_into)'s values.
+    pub fn range_rows(
+        &self,
+        terrain: &Terrain,
+        position: Vector3<f64>,
+        rows: std::ops::Range<usize>,
+        out: &mut [Option<f64>],
+    ) {
+        assert_eq!(out.len(), self.rays.len(), "output length must equal the number of beams");
+        let start = (rows.start * self.row_len).min(self.rays.len());
+        let end = (rows.end * self.row_len).min(self.rays.len());
+        self.range_beams(terrain, position, start, &mut out[start..end]);
+    }
+
+    /// Ranges beams `first..first + out.len()` (`first` at a row start).
+    fn range_beams(&self, terrain: &Terrain, position: Vector3<f64>, first: usize, out: &mut [Option<f64>]) {
+        let rays = &self.rays[first..first + out.len()];
         match self.ranging {
             Ranging::March => {
                 let mut warm: Option<i64> = None;
-                for (i, (ray, slot)) in self.rays.iter().zip(out.iter_mut()).enumerate() {
+                for (i, (ray, slot)) in rays.iter().zip(out.iter_mut()).enumerate() {
                     if i % self.row_len == 0 {
                         warm = None;
                     }
@@ -176,7 +210,7 @@ impl PreparedScan {
                 }
             }
             Ranging::Exact | Ranging::ExactBilinear => {
-                for (ray, slot) in self.rays.iter().zip(out.iter_mut()) {
+                for (ray, slot) in rays.iter().zip(out.iter_mut()) {
                     let world = Ray { origin: ray.origin + position, direction: ray.direction };
                     *slot = if self.ranging == Ranging::Exact {
                         exact_blocky(terrain, &world, self.max_range_in)
@@ -224,8 +258,15 @@ fn march_tip(terrain: &Terrain, ray: &Ray, length: i64) -> MarchTip {
 /// until it is again, exactly as lines 1310-1330 do; the first step in each
 /// direction is always taken.
 pub fn march(terrain: &Terrain, ray: &Ray, warm: Option<i64>, max_range_in: f64) -> Option<i64> {
+    march_skipping(terrain, ray, warm, max_range_in, true)
+}
+
+/// [`march`], with the air above the map skipped (`skip`) or stepped
+/// through one inch at a time as the listing does; the two agree exactly.
+fn march_skipping(terrain: &Terrain, ray: &Ray, warm: Option<i64>, max_range_in: f64, skip: bool) -> Option<i64> {
     let limit = max_range_in.ceil() as i64 + 1;
     let mut length = match warm {
+        None if skip => air_steps(terrain, ray, limit),
         None => 0,
         Some(l) => {
             let mut length = l;
@@ -251,6 +292,65 @@ pub fn march(terrain: &Terrain, ray: &Ray, warm: Option<i64>, max_range_in: f64)
     }
 }
 
+/// How many of a cold march's first steps can be skipped: the largest `L0`
+/// in `0..=limit` such that the tips at lengths `1..=L0` are all on the map
+/// and above the terrain's ceiling, so that [`march_tip`] would find each of
+/// them `Above`. The tip altitude is the march's own expression and is
+/// monotone in the length, and the map's look-up region is a rectangle, so
+/// checking the two ends proves every step between; 0 where the map has a
+/// hole (a hole under the air would end the march) or nothing can be skipped.
+/// Skipping them changes no result: it is where a cold march spends most of
+/// its steps.
+fn air_steps(terrain: &Terrain, ray: &Ray, limit: i64) -> i64 {
+    let Some(ceiling) = terrain.ceiling_in() else { return 0 };
+    // NaN-safe: a tip that is not provably above stops the skip.
+    let above = |length: i64| -ray.at(length as f64).z > ceiling;
+    if limit < 1 || !above(1) {
+        return 0;
+    }
+    let dz = ray.direction.z;
+    let mut last =
+        if dz > 0.0 { ((-ray.origin.z - ceiling) / dz).floor().clamp(1.0, limit as f64) as i64 } else { limit };
+    while last > 1 && !above(last) {
+        last -= 1;
+    }
+    let on_map = |length: i64| {
+        let tip = ray.at(length as f64);
+        terrain.cell_at_listing(tip.x, tip.y).is_some()
+    };
+    if on_map(1) && on_map(last) {
+        last
+    } else {
+        0
+    }
+}
+
+/// How far along a ray the exact casters may skip without visiting cells,
+/// for a ray with altitude `a0 + da t` over `[t0, t1]`: `Some(t)` with the
+/// parameter where the ray comes within [`AIR_MARGIN_IN`] of the terrain's
+/// ceiling (`-inf` when there is nothing to skip: a map with holes, or a ray
+/// that starts that low), `None` when the ray stays above it all the way
+/// (a dropout). Every cell the ray leaves before `t` would have been
+/// rejected: the ray is at least the margin above every cell there, far
+/// beyond the rounding of the casters' own tests.
+fn air_skip(terrain: &Terrain, a0: f64, da: f64, (t0, t1): (f64, f64)) -> Option<f64> {
+    let Some(ceiling) = terrain.ceiling_in() else { return Some(f64::NEG_INFINITY) };
+    let top = ceiling + AIR_MARGIN_IN;
+    let starts_above = a0 + da * t0 > top;
+    if !starts_above {
+        return Some(f64::NEG_INFINITY);
+    }
+    if da >= 0.0 {
+        return None;
+    }
+    let t = (top - a0) / da;
+    (t < t1).then_some(t)
+}
+
+/// The clearance above the ceiling within which the exact casters stop
+/// skipping and test cells again, inches.
+const AIR_MARGIN_IN: f64 = 1e-6;
+
 /// The part `[t_in, t_out]` of `[0, t_max]` during which the ray's ground
 /// track lies inside `[lo_x, hi_x) x [lo_y, hi_y)` (grid units, `g(t) = g0 + t dg`).
 fn clip(g0: (f64, f64), dg: (f64, f64), lo: (f64, f64), hi: (f64, f64), t_max: f64) -> Option<(f64, f64)> {
@@ -273,11 +373,18 @@ fn clip(g0: (f64, f64), dg: (f64, f64), lo: (f64, f64), hi: (f64, f64), t_max: f
 /// Walks the unit cells of a grid crossed by `g(t) = g0 + t dg` for t in
 /// `[t0, t1]`, calling `visit(ix, iy, t_enter, t_exit)` in order until it
 /// returns `Some`. Indices are clamped to `0..nx`, `0..ny`.
+///
+/// Cells left before `skip_to` are not visited (the caller knows `visit`
+/// would return `None` there): the walk takes every cell boundary before it
+/// at once, with the same running sums as the step-by-step walk, so the
+/// state it resumes from, and every `t` it passes on, is bit for bit the one
+/// the step-by-step walk would have reached.
 fn walk_cells<R>(
     g0: (f64, f64),
     dg: (f64, f64),
     (t0, t1): (f64, f64),
     (nx, ny): (usize, usize),
+    skip_to: f64,
     mut visit: impl FnMut(usize, usize, f64, f64) -> Option<R>,
 ) -> Option<R> {
     let start = (g0.0 + t0 * dg.0, g0.1 + t0 * dg.1);
@@ -298,6 +405,33 @@ fn walk_cells<R>(
     let dtx = if dg.0 == 0.0 { f64::INFINITY } else { 1.0 / dg.0.abs() };
     let dty = if dg.1 == 0.0 { f64::INFINITY } else { 1.0 / dg.1.abs() };
     let mut t = t0;
+    if skip_to > t0 && skip_to <= t1 {
+        // The step-by-step walk takes boundaries in increasing order (ties to
+        // y first), so after all those below skip_to its state is: each
+        // axis's running sum past them, and t the last one taken.
+        let (mut last_x, mut last_y) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
+        let (mut kx, mut ky) = (0i64, 0i64);
+        while tx < skip_to {
+            last_x = tx;
+            tx += dtx;
+            kx += 1;
+        }
+        while ty < skip_to {
+            last_y = ty;
+            ty += dty;
+            ky += 1;
+        }
+        if kx + ky > 0 {
+            t = last_x.max(last_y);
+        }
+        ix += kx * step_x;
+        iy += ky * step_y;
+        // Indices move monotonically: out of range now means the walk left
+        // the grid on the way, where it would have stopped.
+        if ix < 0 || iy < 0 || ix >= nx as i64 || iy >= ny as i64 {
+            return None;
+        }
+    }
     loop {
         let t_exit = tx.min(ty).min(t1);
         if let Some(r) = visit(ix as usize, iy as usize, t, t_exit) {
@@ -330,11 +464,18 @@ fn grid_track(terrain: &Terrain, ray: &Ray) -> ((f64, f64), (f64, f64)) {
 
 /// First intersection of a ray with the blocky surface, `None` for a dropout.
 pub fn exact_blocky(terrain: &Terrain, ray: &Ray, max_range_in: f64) -> Option<f64> {
+    exact_blocky_skipping(terrain, ray, max_range_in, true)
+}
+
+/// [`exact_blocky`], with the cells under the air above the map skipped or
+/// visited one by one; the two agree exactly.
+fn exact_blocky_skipping(terrain: &Terrain, ray: &Ray, max_range_in: f64, skip: bool) -> Option<f64> {
     let (g0, dg) = grid_track(terrain, ray);
     let (nx, ny) = (terrain.cols(), terrain.rows());
     let span = clip(g0, dg, (0.0, 0.0), (nx as f64, ny as f64), max_range_in)?;
     let (a0, da) = (-ray.origin.z, -ray.direction.z);
-    walk_cells(g0, dg, span, (nx, ny), |l, k, ta, tb| {
+    let skip_to = if skip { air_skip(terrain, a0, da, span)? } else { f64::NEG_INFINITY };
+    walk_cells(g0, dg, span, (nx, ny), skip_to, |l, k, ta, tb| {
         let h = terrain.cell_altitude_raw(k, l);
         if h.is_nan() {
             return Some(None);
@@ -357,13 +498,20 @@ pub fn exact_blocky(terrain: &Terrain, ray: &Ray, max_range_in: f64) -> Option<f
 /// centres (clamped in the border half-cells, as
 /// [`Terrain::altitude_bilinear`]), `None` for a dropout.
 pub fn exact_bilinear(terrain: &Terrain, ray: &Ray, max_range_in: f64) -> Option<f64> {
+    exact_bilinear_skipping(terrain, ray, max_range_in, true)
+}
+
+/// [`exact_bilinear`], with the patches under the air above the map skipped
+/// or visited one by one; the two agree exactly.
+fn exact_bilinear_skipping(terrain: &Terrain, ray: &Ray, max_range_in: f64, skip: bool) -> Option<f64> {
     let (g0, dg) = grid_track(terrain, ray);
     let (nx, ny) = (terrain.cols(), terrain.rows());
     let span = clip(g0, dg, (0.0, 0.0), (nx as f64, ny as f64), max_range_in)?;
     // Patch p spans centre coordinates [p - 1, p]: shift by half a cell.
     let p0 = (g0.0 + 0.5, g0.1 + 0.5);
     let (a0, da) = (-ray.origin.z, -ray.direction.z);
-    walk_cells(p0, dg, span, (nx + 1, ny + 1), |p, q, ta, tb| {
+    let skip_to = if skip { air_skip(terrain, a0, da, span)? } else { f64::NEG_INFINITY };
+    walk_cells(p0, dg, span, (nx + 1, ny + 1), skip_to, |p, q, ta, tb| {
         let i0 = p.saturating_sub(1).min(nx - 1);
         let i1 = p.min(nx - 1);
         let j0 = q.saturating_sub(1).min(ny - 1);
@@ -472,6 +620,57 @@ mod tests {
         assert_eq!(exact_blocky(&t, &ray, 384.0), None);
         assert_eq!(exact_bilinear(&t, &ray, 384.0), None);
         assert_eq!(march(&t, &ray, None, 384.0), None);
+    }
+
+    /// Skipping the air changes no range, bit for bit: many seeded rays,
+    /// from inside and outside the maps, down, level and up, on terrains
+    /// with and without holes, through the three casters (and the march
+    /// both cold and warm-started).
+    #[test]
+    fn skipping_the_air_changes_no_range() {
+        use crate::generators::TerrainSpec;
+        use rand::{Rng, SeedableRng};
+        let mut terrains: Vec<Terrain> = ["thesis", "fbm:rows=96,cols=80", "ripples", "plane", "flat"]
+            .iter()
+            .map(|t| TerrainSpec::parse(t).unwrap().build().unwrap())
+            .collect();
+        let mut holes = terrains[1].altitudes().to_vec();
+        holes.iter_mut().step_by(37).for_each(|a| *a = f64::NAN);
+        terrains.push(Terrain::from_rows(96, 80, 6.0, 0.0, 0.0, holes));
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(15);
+        let (mut hits, mut compared) = (0usize, 0usize);
+        for terrain in &terrains {
+            let (x0, x1, y0, y1) = terrain.extent_in();
+            for _ in 0..4000 {
+                let origin = Vector3::new(
+                    rng.random_range(x0 - 60.0..x1 + 60.0),
+                    rng.random_range(y0 - 60.0..y1 + 60.0),
+                    rng.random_range(-200.0..-20.0),
+                );
+                let el: f64 = rng.random_range(-89.0f64..10.0).to_radians();
+                let az: f64 = rng.random_range(0.0f64..360.0).to_radians();
+                let direction = Vector3::new(el.cos() * az.cos(), el.cos() * az.sin(), -el.sin());
+                let ray = Ray { origin, direction };
+                let bits = |r: Option<f64>| r.map(f64::to_bits);
+                for max in [384.0, 1000.0] {
+                    let a = exact_blocky_skipping(terrain, &ray, max, true);
+                    assert_eq!(bits(a), bits(exact_blocky_skipping(terrain, &ray, max, false)), "{ray:?}");
+                    let b = exact_bilinear_skipping(terrain, &ray, max, true);
+                    assert_eq!(bits(b), bits(exact_bilinear_skipping(terrain, &ray, max, false)), "{ray:?}");
+                    let cold = march_skipping(terrain, &ray, None, max, true);
+                    assert_eq!(cold, march_skipping(terrain, &ray, None, max, false), "{ray:?}");
+                    let warm = Some(rng.random_range(1..200));
+                    assert_eq!(
+                        march_skipping(terrain, &ray, warm, max, true),
+                        march_skipping(terrain, &ray, warm, max, false)
+                    );
+                    hits += [a.is_some(), b.is_some(), cold.is_some()].iter().filter(|h| **h).count();
+                    compared += 3;
+                }
+            }
+        }
+        // Most rays meet the ground, so the skipped paths were exercised.
+        assert!(hits > compared / 3, "{hits} hits of {compared}");
     }
 
     #[test]

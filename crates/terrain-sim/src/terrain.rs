@@ -59,6 +59,8 @@ pub struct Terrain {
     x0_in: f64,
     y0_in: f64,
     alt_in: Vec<f64>,
+    /// The highest cell when every cell has a finite altitude, else `None`.
+    ceiling_in: Option<f64>,
     name: String,
     params: Vec<TerrainParam>,
 }
@@ -74,7 +76,8 @@ impl Terrain {
         assert!(rows > 0 && cols > 0, "terrain must have at least one cell");
         assert_eq!(alt_in.len(), rows * cols, "altitude count must be rows * cols");
         assert!(cell_in.is_finite() && cell_in > 0.0, "cell size must be positive");
-        Terrain { rows, cols, cell_in, x0_in, y0_in, alt_in, name: "custom".into(), params: Vec::new() }
+        let ceiling_in = alt_in.iter().try_fold(f64::NEG_INFINITY, |m: f64, &a| a.is_finite().then(|| m.max(a)));
+        Terrain { rows, cols, cell_in, x0_in, y0_in, alt_in, ceiling_in, name: "custom".into(), params: Vec::new() }
     }
 
     /// Names the terrain and records the parameters it was made with.
@@ -130,6 +133,14 @@ impl Terrain {
         &self.alt_in
     }
 
+    /// The highest cell's altitude, inches, when the map has no hole (every
+    /// cell finite); `None` otherwise. No ray above it can meet the terrain,
+    /// which lets the ray casters skip the air above the map.
+    #[inline]
+    pub fn ceiling_in(&self) -> Option<f64> {
+        self.ceiling_in
+    }
+
     /// Altitude of cell (`row`, `col`), `None` when outside the grid or a hole.
     #[inline]
     pub fn cell_altitude(&self, row: usize, col: usize) -> Option<f64> {
@@ -172,9 +183,11 @@ impl Terrain {
     #[inline]
     pub fn cell_at_listing(&self, x_in: f64, y_in: f64) -> Option<(usize, usize)> {
         let (c, r) = self.grid_coords(x_in, y_in);
-        let (l, k) = (c.trunc(), r.trunc());
-        if l >= 0.0 && k >= 0.0 && l < self.cols as f64 && k < self.rows as f64 {
-            Some((k as usize, l as usize))
+        // trunc(c) lies in 0..cols exactly when -1 < c < cols; the cast then
+        // truncates toward zero as trunc does, without a call to libm's trunc
+        // (the baseline x86-64 target has no rounding instruction).
+        if c > -1.0 && r > -1.0 && c < self.cols as f64 && r < self.rows as f64 {
+            Some((r as usize, c as usize))
         } else {
             None
         }
@@ -268,6 +281,51 @@ mod tests {
     fn small() -> Terrain {
         // 2 x 3 cells of 6 in: row 0 = 0, 6, 12; row 1 = 3, 9, 15.
         Terrain::from_rows(2, 3, 6.0, 0.0, 0.0, vec![0.0, 6.0, 12.0, 3.0, 9.0, 15.0])
+    }
+
+    /// The look-up without `trunc` gives what `trunc` gave, at the edges too.
+    #[test]
+    fn listing_lookup_matches_trunc_everywhere() {
+        let t = small();
+        let with_trunc = |x: f64, y: f64| {
+            let (c, r) = t.grid_coords(x, y);
+            let (l, k) = (c.trunc(), r.trunc());
+            (l >= 0.0 && k >= 0.0 && l < t.cols() as f64 && k < t.rows() as f64).then_some((k as usize, l as usize))
+        };
+        let edges = [
+            -12.0,
+            -6.0,
+            -6.0 + 1e-12,
+            -5.999,
+            -3.0,
+            -1e-300,
+            -0.0,
+            0.0,
+            1e-300,
+            5.999,
+            6.0,
+            17.999,
+            18.0,
+            18.0 - 1e-12,
+            30.0,
+        ];
+        let special = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY];
+        for &x in edges.iter().chain(&special) {
+            for &y in edges.iter().chain(&special) {
+                assert_eq!(t.cell_at_listing(x, -y), with_trunc(x, -y), "({x}, {})", -y);
+            }
+        }
+        for i in 0..20_000 {
+            let (x, y) = (-20.0 + i as f64 * 0.00271, 8.0 - i as f64 * 0.00113);
+            assert_eq!(t.cell_at_listing(x, y), with_trunc(x, y), "({x}, {y})");
+        }
+    }
+
+    #[test]
+    fn the_ceiling_is_the_highest_cell_and_none_with_a_hole() {
+        assert_eq!(small().ceiling_in(), Some(15.0));
+        let holed = Terrain::from_rows(1, 2, 6.0, 0.0, 0.0, vec![1.0, f64::NAN]);
+        assert_eq!(holed.ceiling_in(), None);
     }
 
     #[test]

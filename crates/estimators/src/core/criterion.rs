@@ -34,6 +34,16 @@ pub trait Criterion {
     /// Phi at `xy`.
     fn value(&self, xy: [f64; 2]) -> Evaluation;
 
+    /// Phi at `xy` for a search that only compares it with `bound` (its
+    /// best so far): `None` when the criterion can tell before summing every
+    /// beam that Phi is above `bound` (a partial sum of squares already is),
+    /// otherwise what [`value`](Criterion::value) gives, bit for bit. One
+    /// evaluation either way. The default evaluates in full.
+    fn value_at_most(&self, xy: [f64; 2], bound: f64) -> Option<Evaluation> {
+        let _ = bound;
+        Some(self.value(xy))
+    }
+
     /// The analytic gradient of Phi at `xy`, if the criterion has one.
     fn gradient(&self, xy: [f64; 2]) -> Option<[f64; 2]>;
 

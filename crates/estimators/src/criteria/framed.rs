@@ -51,6 +51,11 @@ impl<C: Criterion> Criterion for Framed<'_, C> {
     }
 
     #[inline]
+    fn value_at_most(&self, xy: [f64; 2], bound: f64) -> Option<Evaluation> {
+        self.inner.value_at_most(xy, bound)
+    }
+
+    #[inline]
     fn gradient(&self, xy: [f64; 2]) -> Option<[f64; 2]> {
         self.inner.gradient(xy)
     }

@@ -77,6 +77,21 @@ impl<'a> Bilinear<'a> {
         ((xy[0] - self.x0_in) * self.inv_cell, (self.y0_in - xy[1]) * self.inv_cell)
     }
 
+    /// The altitude alone at grid point `(c, r)`, NaN off the map or over a
+    /// hole: the same arithmetic as [`sample`](Bilinear::sample)'s, with
+    /// 32-bit index conversions and no gradient, for the evaluation loop.
+    #[inline(always)]
+    fn height(&self, c: f64, r: f64) -> f64 {
+        if !(c >= 0.0 && r >= 0.0 && c < self.cols as f64 && r < self.rows as f64) {
+            return f64::NAN;
+        }
+        let (i0, i1, u) = axis(c - 0.5, self.cols);
+        let (j0, j1, v) = axis(r - 0.5, self.rows);
+        let (row0, row1) = (&self.alt[j0 * self.cols..], &self.alt[j1 * self.cols..]);
+        let (h00, h10, h01, h11) = (row0[i0], row0[i1], row1[i0], row1[i1]);
+        h00 * (1.0 - u) * (1.0 - v) + h10 * u * (1.0 - v) + h01 * (1.0 - u) * v + h11 * u * v
+    }
+
     /// Altitude and `(dh/dcol, dh/drow)` at grid point `(c, r)`; `None` off
     /// the map or over a hole.
     #[inline(always)]
@@ -95,6 +110,23 @@ impl<'a> Bilinear<'a> {
         let dh_du = (h10 - h00) * (1.0 - v) + (h11 - h01) * v;
         let dh_dv = (h01 - h00) * (1.0 - u) + (h11 - h10) * u;
         Some((h, dh_du * du, dh_dv * dv))
+    }
+}
+
+/// [`terrain_sim::terrain::bilinear_axis`] without the slope flag, for `g`
+/// in `[-0.5, n - 0.5)` (a point on the map): the same indices and local
+/// coordinate, the truncation done on 32 bits (maps have far fewer than
+/// 2^31 cells a side) instead of through a saturating 64-bit cast.
+#[inline(always)]
+fn axis(g: f64, n: usize) -> (usize, usize, f64) {
+    let last = (n - 1) as f64;
+    if g > 0.0 && g < last {
+        let i = g as i32;
+        (i as usize, i as usize + 1, g - f64::from(i))
+    } else if g > 0.0 {
+        (n - 1, n - 1, 0.0)
+    } else {
+        (0, 0, 0.0)
     }
 }
 
@@ -149,8 +181,16 @@ impl Criterion for HeightCriterion<'_> {
 
     fn value(&self, xy: [f64; 2]) -> Evaluation {
         self.count();
-        let mut sum = 0.0;
-        let used = self.for_each_residual(xy, |_, r, _, _| sum += r * r);
+        let (c0, r0) = self.map.base(xy);
+        let (mut sum, mut used) = (0.0, 0usize);
+        for b in &self.beams {
+            let h = self.map.height(c0 + b.dc, r0 + b.dr);
+            if !h.is_nan() {
+                let r = b.altitude_in - h;
+                sum += r * r;
+                used += 1;
+            }
+        }
         let phi = super::mean_scale(self.beams_in_frame, used).map_or(f64::INFINITY, |s| s * sum);
         Evaluation { phi, beams: used }
     }
@@ -217,6 +257,31 @@ mod tests {
             assert!((g[1] - fy).abs() < 1e-4 * (1.0 + fy.abs()), "y {} vs {}", g[1], fy);
         }
         assert_eq!(c.evaluations(), 15);
+    }
+
+    /// The evaluation loop gives, bit for bit, the sum of squares of the
+    /// residuals the gradient and residual paths see, inside the map, on its
+    /// border half-cells, half off it and over holes.
+    #[test]
+    fn the_evaluation_loop_matches_the_residual_path_bit_for_bit() {
+        let map = TerrainSpec::parse("fbm:rows=40,cols=56").unwrap().build().unwrap();
+        let mut alt = map.altitudes().to_vec();
+        alt.iter_mut().step_by(29).for_each(|a| *a = f64::NAN);
+        let holed = Terrain::from_rows(40, 56, 6.0, 0.0, 0.0, alt);
+        let pose = Pose::level(170.0, -120.0, -120.0);
+        let scan = Scanner::new(ScanPattern::thesis(), Ranging::ExactBilinear).prepare(&pose);
+        for m in [&map, &holed] {
+            let measured = scan.ranges(&map, pose.position());
+            let c = HeightCriterion::new(m, &scan, &measured, pose.z_in);
+            for i in 0..2000 {
+                let xy = [-20.0 + (i % 50) as f64 * 7.37, 20.0 - (i / 50) as f64 * 7.11];
+                let mut sum = 0.0;
+                let used = c.for_each_residual(xy, |_, r, _, _| sum += r * r);
+                let want = super::super::mean_scale(c.beams_in_frame, used).map_or(f64::INFINITY, |s| s * sum);
+                let got = c.value(xy);
+                assert_eq!((got.phi.to_bits(), got.beams), (want.to_bits(), used), "at {xy:?}");
+            }
+        }
     }
 
     #[test]

@@ -96,6 +96,33 @@ impl Criterion for RangeCriterion<'_> {
         Evaluation { phi: self.scale(used).map_or(f64::INFINITY, |s| s * sum), beams: used }
     }
 
+    /// Ranges the frame a pattern row at a time and stops as soon as the
+    /// partial sum of squares exceeds `bound`: the terms are non-negative
+    /// and the mean scale is at least 1, so Phi would too. Otherwise the
+    /// same sum in the same order as [`value`](Criterion::value).
+    fn value_at_most(&self, xy: [f64; 2], bound: f64) -> Option<Evaluation> {
+        self.evaluations.set(self.evaluations.get() + 1);
+        let mut predicted = self.predicted.borrow_mut();
+        let position = Vector3::new(xy[0], xy[1], self.z_in);
+        let row_len = self.scan.row_len();
+        let (mut sum, mut used) = (0.0, 0usize);
+        for row in 0..self.scan.row_count() {
+            self.scan.range_rows(self.map, position, row..row + 1, &mut predicted);
+            let beams = row * row_len..((row + 1) * row_len).min(self.measured.len());
+            for (m, p) in self.measured[beams.clone()].iter().zip(&predicted[beams]) {
+                if let (Some(m), Some(p)) = (m, p) {
+                    let r = m - p;
+                    sum += r * r;
+                    used += 1;
+                }
+            }
+            if sum > bound {
+                return None;
+            }
+        }
+        Some(Evaluation { phi: self.scale(used).map_or(f64::INFINITY, |s| s * sum), beams: used })
+    }
+
     /// No analytic gradient: the re-ranged prediction has none. Asking
     /// evaluates nothing, so it does not count as an evaluation.
     fn gradient(&self, _xy: [f64; 2]) -> Option<[f64; 2]> {
@@ -175,6 +202,38 @@ mod tests {
         assert_eq!((plain.beams, scaled.beams), (300, 300));
         assert!((plain.phi - kept).abs() < 1e-9);
         assert!((scaled.phi - kept * 385.0 / 300.0).abs() < 1e-9);
+    }
+
+    /// The early exit answers `None` only where Phi is above the bound, and
+    /// otherwise Phi bit for bit, for every ranging and both dropout policies.
+    #[test]
+    fn value_at_most_is_value_or_a_proof_that_it_is_above() {
+        for ranging in [Ranging::March, Ranging::Exact, Ranging::ExactBilinear] {
+            let (map, scan, mut measured) = frame(ranging);
+            measured.iter_mut().step_by(7).for_each(|m| *m = None);
+            for dropouts in [DropoutPolicy::MeanScaled, DropoutPolicy::PlainSum] {
+                let c = RangeCriterion::new(&map, &scan, &measured, -120.0, dropouts);
+                let (mut exits, mut kept) = (0, 0);
+                for i in 0..60 {
+                    let xy = [150.0 + (i % 10) as f64 * 1.7 - 8.0, -303.125 + (i / 10) as f64 * 2.3 - 6.0];
+                    let full = c.value(xy);
+                    for bound in [0.0, full.phi * 0.5, full.phi, full.phi * 1.01, f64::INFINITY] {
+                        match c.value_at_most(xy, bound) {
+                            None => {
+                                assert!(full.phi > bound, "{ranging:?} {xy:?}: exited below the bound");
+                                exits += 1;
+                            }
+                            Some(e) => {
+                                assert_eq!((e.phi.to_bits(), e.beams), (full.phi.to_bits(), full.beams));
+                                kept += 1;
+                            }
+                        }
+                    }
+                }
+                assert!(exits > 0 && kept > 0, "{ranging:?}: {exits} exits, {kept} kept");
+                assert_eq!(c.evaluations(), 60 * 6);
+            }
+        }
     }
 
     #[test]

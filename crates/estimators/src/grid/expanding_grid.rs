@@ -109,7 +109,7 @@ impl Estimator for ExpandingGrid {
             if passes == p.max_passes {
                 break Status::IterationLimit;
             }
-            let (next, next_phi) = strict_pass(|xy| search.phi(xy), centre, phi, step);
+            let (next, next_phi) = strict_pass(|xy, bound| search.phi_at_most(xy, bound), centre, phi, step);
             passes += 1;
             if next == centre {
                 in_a_row = 0;

@@ -77,7 +77,7 @@ impl Estimator for Grid {
             let step = first / 2f64.powi(level as i32);
             let mut moves = 0;
             loop {
-                let (next, next_phi) = strict_pass(|xy| search.phi(xy), centre, phi, step);
+                let (next, next_phi) = strict_pass(|xy, bound| search.phi_at_most(xy, bound), centre, phi, step);
                 passes += 1;
                 if next == centre {
                     break;

@@ -89,7 +89,7 @@ impl Estimator for ListingGrid {
             s,
             input.start,
             0.0,
-            |p| criterion.value([d1, p[0]]).phi,
+            |p, _| criterion.value([d1, p[0]]).phi,
             |c, g, step| points.push((c, g, step)),
         );
         for (c, g, step) in points {

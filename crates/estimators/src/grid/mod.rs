@@ -33,8 +33,10 @@ pub(crate) fn neighbour(centre: [f64; 2], d: (i8, i8), step: f64) -> [f64; 2] {
 /// neighbour replacing the best only when strictly smaller (so the centre
 /// keeps ties, and among neighbours the first wins). Returns the new centre
 /// and its Phi.
+/// `phi(p, bound)` may answer `+inf` for a Phi above `bound` (see
+/// `Search::phi_at_most`): such a neighbour loses either way.
 pub(crate) fn strict_pass(
-    phi: impl Fn([f64; 2]) -> f64,
+    phi: impl Fn([f64; 2], f64) -> f64,
     centre: [f64; 2],
     centre_phi: f64,
     step: f64,
@@ -42,7 +44,7 @@ pub(crate) fn strict_pass(
     let mut best = (centre, centre_phi);
     for d in LISTING_NEIGHBOURS {
         let p = neighbour(centre, d, step);
-        let g = phi(p);
+        let g = phi(p, best.1);
         if g < best.1 {
             best = (p, g);
         }
@@ -56,12 +58,12 @@ mod tests {
 
     #[test]
     fn strict_pass_keeps_the_centre_on_ties_and_takes_the_first_smaller_neighbour() {
-        let flat = |_: [f64; 2]| 1.0;
+        let flat = |_: [f64; 2], _| 1.0;
         assert_eq!(strict_pass(flat, [0.0, 0.0], 1.0, 2.0), ([0.0, 0.0], 1.0));
-        let bowl = |p: [f64; 2]| p[0] * p[0] + p[1] * p[1];
+        let bowl = |p: [f64; 2], _| p[0] * p[0] + p[1] * p[1];
         assert_eq!(strict_pass(bowl, [3.0, -3.0], 18.0, 3.0), ([0.0, 0.0], 0.0));
         // (-,-) and (-,+) tie on |x - 1|: the first in listing order wins.
-        let x_only = |p: [f64; 2]| (p[0] + 1.0).abs();
+        let x_only = |p: [f64; 2], _| (p[0] + 1.0).abs();
         assert_eq!(strict_pass(x_only, [0.0, 0.0], 1.0, 1.0), ([-1.0, -1.0], 0.0));
     }
 }

@@ -96,7 +96,7 @@ pub(crate) fn listing_loop(
     s: i64,
     start: [f64; 2],
     phi0: f64,
-    mut neighbour_phi: impl FnMut([f64; 2]) -> f64,
+    mut neighbour_phi: impl FnMut([f64; 2], f64) -> f64,
     mut on_pass: impl FnMut([f64; 2], f64, f64),
 ) -> ([f64; 2], f64, u64) {
     let (mut f, mut kk, mut safe) = (1i64, 1i64, 1i64);
@@ -108,7 +108,8 @@ pub(crate) fn listing_loop(
         let mut best = (centre, gmin);
         for d in LISTING_NEIGHBOURS {
             let p = neighbour(centre, d, step);
-            let g = neighbour_phi(p);
+            // Given the best so far, which a neighbour above it cannot take.
+            let g = neighbour_phi(p, best.1);
             // `if (gmin < g[jj]) keep; else take;` -- a NaN would be taken, as in C.
             #[allow(clippy::neg_cmp_op_on_partial_ord)]
             if !(best.1 < g) {
@@ -136,10 +137,14 @@ impl Estimator for ThesisGrid {
         // C's (int) truncates toward zero; sigma and the scale are positive.
         let s = (input.sigma_in * self.params.sigma_scale) as i64;
         let (mut search, phi0) = Search::start(input, s as f64)?;
-        let criterion = search.criterion();
         let mut points = Vec::new();
-        let (centre, gmin, passes) =
-            listing_loop(s, input.start, phi0, |p| criterion.value(p).phi, |c, g, step| points.push((c, g, step)));
+        let (centre, gmin, passes) = listing_loop(
+            s,
+            input.start,
+            phi0,
+            |p, bound| search.phi_at_most(p, bound),
+            |c, g, step| points.push((c, g, step)),
+        );
         for (c, g, step) in points {
             search.record(c, g, step);
         }
@@ -154,9 +159,9 @@ mod tests {
     #[test]
     fn a_huge_sigma_ends_the_loop_instead_of_dividing_by_zero() {
         // `(int)1e19` saturates to i64::MAX; f doubles up to it, never wraps to 0.
-        let (_, _, passes) = listing_loop(i64::MAX, [0.0, 0.0], 1.0, |_| 1.0, |_, _, _| {});
+        let (_, _, passes) = listing_loop(i64::MAX, [0.0, 0.0], 1.0, |_, _| 1.0, |_, _, _| {});
         assert!(passes <= 70, "{passes} passes");
-        let (_, _, passes) = listing_loop(i64::MAX, [0.0, 0.0], 1.0, |p| p[0].abs(), |_, _, _| {});
+        let (_, _, passes) = listing_loop(i64::MAX, [0.0, 0.0], 1.0, |p, _| p[0].abs(), |_, _, _| {});
         assert!(passes <= 70, "{passes} passes");
     }
 
@@ -180,7 +185,7 @@ mod tests {
     fn sigma_twelve_steps_are_12_6_3_1_and_sigma_six_6_3_1() {
         for (s, want) in [(12, vec![12.0, 6.0, 3.0, 1.0]), (6, vec![6.0, 3.0, 1.0])] {
             let mut steps = Vec::new();
-            let (c, _, passes) = listing_loop(s, [0.0, 0.0], 0.0, |_| 1.0, |_, _, st| steps.push(st));
+            let (c, _, passes) = listing_loop(s, [0.0, 0.0], 0.0, |_, _| 1.0, |_, _, st| steps.push(st));
             assert_eq!(steps, want);
             assert_eq!(passes as usize, want.len());
             assert_eq!(c, [0.0, 0.0], "the centre keeps a strictly smaller Phi");
@@ -195,7 +200,7 @@ mod tests {
             12,
             [0.0, 0.0],
             1.0,
-            |_| 1.0,
+            |_, _| 1.0,
             |c, _, _| {
                 first.get_or_insert(c);
             },

@@ -61,15 +61,12 @@ pub(crate) fn frame_terms(view: &FrameView<'_>, xy: [f64; 2]) -> FrameTerms {
 
 /// The mean over the measured tips at `xy` of the cell's mean squared
 /// difference between its blocky altitude and the bilinear surface (4 x 4
-/// points per cell).
+/// points per cell). Each cell's term is computed once however many tips
+/// fall in it (an ERIM frame puts a few tips in most cells it sees).
 fn blocky_model_variance(view: &FrameView<'_>, xy: [f64; 2]) -> f64 {
     let map = view.map;
     let cell = map.cell_in();
-    let (mut sum, mut n) = (0.0, 0usize);
-    for tip in beams::tips(view) {
-        let (tx, ty) = (xy[0] + tip.offset.x, xy[1] + tip.offset.y);
-        let Some((row, col)) = map.cell_at(tx, ty) else { continue };
-        let Some(blocky) = map.cell_altitude(row, col) else { continue };
+    let cell_term = |row: usize, col: usize, blocky: f64| {
         let (x0, y0) = (map.x0_in() + col as f64 * cell, map.y0_in() - row as f64 * cell);
         let (mut s, mut k) = (0.0, 0usize);
         for i in 0..4 {
@@ -81,8 +78,16 @@ fn blocky_model_variance(view: &FrameView<'_>, xy: [f64; 2]) -> f64 {
                 }
             }
         }
-        if k > 0 {
-            sum += s / k as f64;
+        (k > 0).then(|| s / k as f64)
+    };
+    let mut terms: std::collections::HashMap<(usize, usize), Option<f64>> = std::collections::HashMap::new();
+    let (mut sum, mut n) = (0.0, 0usize);
+    for tip in beams::tips(view) {
+        let (tx, ty) = (xy[0] + tip.offset.x, xy[1] + tip.offset.y);
+        let Some((row, col)) = map.cell_at(tx, ty) else { continue };
+        let Some(blocky) = map.cell_altitude(row, col) else { continue };
+        if let Some(term) = *terms.entry((row, col)).or_insert_with(|| cell_term(row, col, blocky)) {
+            sum += term;
             n += 1;
         }
     }
