@@ -44,6 +44,8 @@ pub struct HeightCriterion<'a> {
     map: Bilinear<'a>,
     beams: Vec<BeamPoint>,
     beams_in_frame: usize,
+    /// Every cell of the map is finite (the branch-free evaluation loop).
+    no_holes: bool,
     evaluations: Cell<u64>,
 }
 
@@ -77,21 +79,6 @@ impl<'a> Bilinear<'a> {
         ((xy[0] - self.x0_in) * self.inv_cell, (self.y0_in - xy[1]) * self.inv_cell)
     }
 
-    /// The altitude alone at grid point `(c, r)`, NaN off the map or over a
-    /// hole: the same arithmetic as [`sample`](Bilinear::sample)'s, with
-    /// 32-bit index conversions and no gradient, for the evaluation loop.
-    #[inline(always)]
-    fn height(&self, c: f64, r: f64) -> f64 {
-        if !(c >= 0.0 && r >= 0.0 && c < self.cols as f64 && r < self.rows as f64) {
-            return f64::NAN;
-        }
-        let (i0, i1, u) = axis(c - 0.5, self.cols);
-        let (j0, j1, v) = axis(r - 0.5, self.rows);
-        let (row0, row1) = (&self.alt[j0 * self.cols..], &self.alt[j1 * self.cols..]);
-        let (h00, h10, h01, h11) = (row0[i0], row0[i1], row1[i0], row1[i1]);
-        h00 * (1.0 - u) * (1.0 - v) + h10 * u * (1.0 - v) + h01 * (1.0 - u) * v + h11 * u * v
-    }
-
     /// Altitude and `(dh/dcol, dh/drow)` at grid point `(c, r)`; `None` off
     /// the map or over a hole.
     #[inline(always)]
@@ -113,18 +100,92 @@ impl<'a> Bilinear<'a> {
     }
 }
 
+/// The evaluation loop's view of the map: its sizes as floats, computed
+/// once per evaluation so that the per-beam work is the look-up alone.
+#[derive(Clone, Copy)]
+struct Lookup<'a> {
+    alt: &'a [f64],
+    cols: usize,
+    cols_f: f64,
+    rows_f: f64,
+    last_col: f64,
+    last_row: f64,
+}
+
+impl<'a> Lookup<'a> {
+    fn new(map: &Bilinear<'a>) -> Self {
+        Lookup {
+            alt: map.alt,
+            cols: map.cols,
+            cols_f: map.cols as f64,
+            rows_f: map.rows as f64,
+            last_col: (map.cols - 1) as f64,
+            last_row: (map.rows - 1) as f64,
+        }
+    }
+
+    /// The altitude at grid point `(c, r)` on a map without holes, and
+    /// whether the point is on the map. Off the map the look-up is clamped
+    /// to the border (a finite value the caller ignores). Branch-free: each
+    /// axis clamps its centre coordinate to `[0, n - 1]`, where the border
+    /// half-cells give the local coordinate 0 as [`Bilinear::sample`]'s
+    /// clamp does; the second index is then `min(i + 1, n - 1)` instead of
+    /// `i`, multiplied by that 0, which changes at most the sign of a zero
+    /// altitude (all cells are finite), and no square of a residual.
+    #[inline(always)]
+    fn height_no_holes(&self, c: f64, r: f64) -> (f64, bool) {
+        let on = (c >= 0.0) & (r >= 0.0) & (c < self.cols_f) & (r < self.rows_f);
+        let gx = (c - 0.5).max(0.0).min(self.last_col);
+        let gy = (r - 0.5).max(0.0).min(self.last_row);
+        // SAFETY: gx and gy are finite and within [0, n - 1] after the
+        // clamps (max and min return the number when given NaN), so the
+        // truncation is exact and every index below is inside the map.
+        let (i, j) = unsafe { (gx.to_int_unchecked::<i32>(), gy.to_int_unchecked::<i32>()) };
+        let (u, v) = (gx - f64::from(i), gy - f64::from(j));
+        let (i0, j0) = (i as usize, j as usize);
+        let i1 = (i0 + 1).min(self.last_col as usize);
+        let j1 = (j0 + 1).min(self.last_row as usize);
+        let (k0, k1) = (j0 * self.cols, j1 * self.cols);
+        debug_assert!(k1 + i1 < self.alt.len() && k0 + i0 < self.alt.len());
+        // SAFETY: i0, i1 < cols and j0, j1 < rows, and alt has rows * cols cells.
+        let (h00, h10, h01, h11) = unsafe {
+            (
+                *self.alt.get_unchecked(k0 + i0),
+                *self.alt.get_unchecked(k0 + i1),
+                *self.alt.get_unchecked(k1 + i0),
+                *self.alt.get_unchecked(k1 + i1),
+            )
+        };
+        (h00 * (1.0 - u) * (1.0 - v) + h10 * u * (1.0 - v) + h01 * (1.0 - u) * v + h11 * u * v, on)
+    }
+
+    /// The altitude alone at grid point `(c, r)`, NaN off the map or over a
+    /// hole: the arithmetic of [`Bilinear::sample`] (and of
+    /// [`Terrain::altitude_bilinear_with_gradient`]) without the gradient.
+    #[inline(always)]
+    fn height(&self, c: f64, r: f64) -> f64 {
+        if !(c >= 0.0 && r >= 0.0 && c < self.cols_f && r < self.rows_f) {
+            return f64::NAN;
+        }
+        let (i0, i1, u) = axis(c - 0.5, self.last_col);
+        let (j0, j1, v) = axis(r - 0.5, self.last_row);
+        let (row0, row1) = (&self.alt[j0 * self.cols..], &self.alt[j1 * self.cols..]);
+        let (h00, h10, h01, h11) = (row0[i0], row0[i1], row1[i0], row1[i1]);
+        h00 * (1.0 - u) * (1.0 - v) + h10 * u * (1.0 - v) + h01 * (1.0 - u) * v + h11 * u * v
+    }
+}
+
 /// [`terrain_sim::terrain::bilinear_axis`] without the slope flag, for `g`
-/// in `[-0.5, n - 0.5)` (a point on the map): the same indices and local
-/// coordinate, the truncation done on 32 bits (maps have far fewer than
-/// 2^31 cells a side) instead of through a saturating 64-bit cast.
+/// in `[-0.5, n - 0.5)` (a point on the map; `last = n - 1`): the same
+/// indices and local coordinate, the truncation done on 32 bits (maps have
+/// far fewer than 2^31 cells a side).
 #[inline(always)]
-fn axis(g: f64, n: usize) -> (usize, usize, f64) {
-    let last = (n - 1) as f64;
+fn axis(g: f64, last: f64) -> (usize, usize, f64) {
     if g > 0.0 && g < last {
         let i = g as i32;
         (i as usize, i as usize + 1, g - f64::from(i))
     } else if g > 0.0 {
-        (n - 1, n - 1, 0.0)
+        (last as usize, last as usize, 0.0)
     } else {
         (0, 0, 0.0)
     }
@@ -149,7 +210,13 @@ impl<'a> HeightCriterion<'a> {
                 })
             })
             .collect();
-        HeightCriterion { map: Bilinear::new(map), beams, beams_in_frame: scan.len(), evaluations: Cell::new(0) }
+        HeightCriterion {
+            map: Bilinear::new(map),
+            beams,
+            beams_in_frame: scan.len(),
+            no_holes: map.ceiling_in().is_some(),
+            evaluations: Cell::new(0),
+        }
     }
 
     fn count(&self) {
@@ -182,13 +249,24 @@ impl Criterion for HeightCriterion<'_> {
     fn value(&self, xy: [f64; 2]) -> Evaluation {
         self.count();
         let (c0, r0) = self.map.base(xy);
+        let map = Lookup::new(&self.map);
         let (mut sum, mut used) = (0.0, 0usize);
-        for b in &self.beams {
-            let h = self.map.height(c0 + b.dc, r0 + b.dr);
-            if !h.is_nan() {
+        if self.no_holes {
+            for b in &self.beams {
+                let (h, on) = map.height_no_holes(c0 + b.dc, r0 + b.dr);
                 let r = b.altitude_in - h;
-                sum += r * r;
-                used += 1;
+                // sum + 0 is sum: the beams off the map add nothing.
+                sum += if on { r * r } else { 0.0 };
+                used += usize::from(on);
+            }
+        } else {
+            for b in &self.beams {
+                let h = map.height(c0 + b.dc, r0 + b.dr);
+                if !h.is_nan() {
+                    let r = b.altitude_in - h;
+                    sum += r * r;
+                    used += 1;
+                }
             }
         }
         let phi = super::mean_scale(self.beams_in_frame, used).map_or(f64::INFINITY, |s| s * sum);

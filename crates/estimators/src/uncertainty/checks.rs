@@ -4,7 +4,7 @@
 //! consistency test.
 
 use super::{chi_square_quantile, range_sensitivity, Information, NoiseModel};
-use crate::beams;
+use crate::beams::{self, Tip};
 use crate::core::mat2::{inverse2, positive_definite};
 use crate::core::{BeamResidual, Consistency, Criterion, Estimate, FrameView, ResidualKind};
 use terrain_sim::{Ranging, Ray};
@@ -49,10 +49,20 @@ impl FrameTerms {
 /// The frame's variance terms with the vehicle at `xy` (the map model term
 /// is averaged over the cells under the measured tips there).
 pub(crate) fn frame_terms(view: &FrameView<'_>, xy: [f64; 2]) -> FrameTerms {
+    frame_terms_with(view, xy, || beams::tips(view).into())
+}
+
+/// [`frame_terms`] with the frame's [`beams::tips`] from `tips` (asked for
+/// only where the term needs them), for a caller that has them already.
+fn frame_terms_with<'t>(
+    view: &FrameView<'_>,
+    xy: [f64; 2],
+    tips: impl FnOnce() -> std::borrow::Cow<'t, [Tip]>,
+) -> FrameTerms {
     let ranging = view.scan.ranging();
     let quantization_in2 = if ranging == Ranging::March { 1.0 / 12.0 } else { 0.0 };
     let map_model_in2 = if view.residual == ResidualKind::Height && ranging != Ranging::ExactBilinear {
-        blocky_model_variance(view, xy)
+        blocky_model_variance(view, &tips(), xy)
     } else {
         0.0
     };
@@ -63,7 +73,7 @@ pub(crate) fn frame_terms(view: &FrameView<'_>, xy: [f64; 2]) -> FrameTerms {
 /// difference between its blocky altitude and the bilinear surface (4 x 4
 /// points per cell). Each cell's term is computed once however many tips
 /// fall in it (an ERIM frame puts a few tips in most cells it sees).
-fn blocky_model_variance(view: &FrameView<'_>, xy: [f64; 2]) -> f64 {
+fn blocky_model_variance(view: &FrameView<'_>, tips: &[Tip], xy: [f64; 2]) -> f64 {
     let map = view.map;
     let cell = map.cell_in();
     let cell_term = |row: usize, col: usize, blocky: f64| {
@@ -80,13 +90,13 @@ fn blocky_model_variance(view: &FrameView<'_>, xy: [f64; 2]) -> f64 {
         }
         (k > 0).then(|| s / k as f64)
     };
-    let mut terms: std::collections::HashMap<(usize, usize), Option<f64>> = std::collections::HashMap::new();
+    let mut terms = CellMemo::new(map.rows() * map.cols(), tips.len());
     let (mut sum, mut n) = (0.0, 0usize);
-    for tip in beams::tips(view) {
+    for tip in tips {
         let (tx, ty) = (xy[0] + tip.offset.x, xy[1] + tip.offset.y);
         let Some((row, col)) = map.cell_at(tx, ty) else { continue };
         let Some(blocky) = map.cell_altitude(row, col) else { continue };
-        if let Some(term) = *terms.entry((row, col)).or_insert_with(|| cell_term(row, col, blocky)) {
+        if let Some(term) = terms.get(row * map.cols() + col, || cell_term(row, col, blocky)) {
             sum += term;
             n += 1;
         }
@@ -95,6 +105,36 @@ fn blocky_model_variance(view: &FrameView<'_>, xy: [f64; 2]) -> f64 {
         sum / n as f64
     } else {
         0.0
+    }
+}
+
+/// A per-cell value computed at most once: a dense table where the map is
+/// small against the number of look-ups, a hash map where it is large.
+enum CellMemo {
+    /// NaN: not computed yet; -1: computed, no value (terms are >= 0).
+    Dense(Vec<f64>),
+    Sparse(std::collections::HashMap<usize, Option<f64>>),
+}
+
+impl CellMemo {
+    fn new(cells: usize, lookups: usize) -> Self {
+        if cells <= 4 * lookups.max(1024) {
+            CellMemo::Dense(vec![f64::NAN; cells])
+        } else {
+            CellMemo::Sparse(std::collections::HashMap::new())
+        }
+    }
+
+    fn get(&mut self, cell: usize, compute: impl FnOnce() -> Option<f64>) -> Option<f64> {
+        match self {
+            CellMemo::Dense(v) => {
+                if v[cell].is_nan() {
+                    v[cell] = compute().unwrap_or(-1.0);
+                }
+                (v[cell] >= 0.0).then_some(v[cell])
+            }
+            CellMemo::Sparse(m) => *m.entry(cell).or_insert_with(compute),
+        }
     }
 }
 
@@ -113,6 +153,7 @@ pub(crate) struct Sensitivities {
 /// from `xy`, for `height` `-grad h` at each measured tip.
 pub(crate) fn sensitivities(
     view: &FrameView<'_>,
+    tips: &[Tip],
     xy: [f64; 2],
     noise: &NoiseModel,
     terms: &FrameTerms,
@@ -139,7 +180,7 @@ pub(crate) fn sensitivities(
             }
         }
         ResidualKind::Height => {
-            for tip in beams::tips(view) {
+            for tip in tips {
                 let (tx, ty) = (xy[0] + tip.offset.x, xy[1] + tip.offset.y);
                 let Some((_, hx, hy)) = view.map.altitude_bilinear_with_gradient(tx, ty) else { continue };
                 let d = tip.direction;
@@ -241,9 +282,13 @@ pub(crate) fn assess(criterion: &dyn Criterion, e: &mut Estimate, checks: &Check
     let mut residuals = Vec::new();
     let have_residuals = criterion.beam_residuals(xy, &mut residuals);
     let view = criterion.frame();
-    let terms = view.as_ref().map_or_else(FrameTerms::default, |v| frame_terms(v, xy));
+    let tips = match &view {
+        Some(v) if v.residual == ResidualKind::Height => beams::tips(v),
+        _ => Vec::new(),
+    };
+    let terms = view.as_ref().map_or_else(FrameTerms::default, |v| frame_terms_with(v, xy, || (&tips[..]).into()));
     if let Some(view) = &view {
-        let s = sensitivities(view, xy, &checks.noise, &terms);
+        let s = sensitivities(view, &tips, xy, &checks.noise, &terms);
         e.degeneracy = Some(s.information.degeneracy(checks.degenerate_std_in));
         if laplace && e.covariance.is_none() && have_residuals {
             e.covariance = laplace_covariance(&s, &residuals, &checks.noise, &terms);
