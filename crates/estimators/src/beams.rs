@@ -39,8 +39,9 @@ pub(crate) fn height_residual(view: &FrameView<'_>, tip: &Tip, xy: [f64; 2]) -> 
             residual: Some(altitude - h),
             range_in: tip.range_in,
             gain: (d.z + hx * d.x + hy * d.y).abs(),
+            slope: Some([hx, hy]),
         },
-        None => BeamResidual { residual: None, range_in: tip.range_in, gain: d.z.abs() },
+        None => BeamResidual { residual: None, range_in: tip.range_in, gain: d.z.abs(), slope: None },
     }
 }
 
@@ -63,7 +64,12 @@ pub(crate) fn beam_residuals(
                     // The noise model's range is the predicted one where there is
                     // one: R_measured ~ N(R(p), var(R(p))); a variance taken at the
                     // measured range would correlate with the noise and bias a fix.
-                    out.push(BeamResidual { residual: p.map(|p| m - p), range_in: p.unwrap_or(*m), gain: 1.0 });
+                    out.push(BeamResidual {
+                        residual: p.map(|p| m - p),
+                        range_in: p.unwrap_or(*m),
+                        gain: 1.0,
+                        slope: None,
+                    });
                 }
             }
         }

@@ -94,4 +94,9 @@ pub struct BeamResidual {
     /// height residual `|d_z + dh/dx d_x + dh/dy d_y|` at the tip (the
     /// thesis's `sin theta7` on level ground).
     pub gain: f64,
+    /// For the height residual, the bilinear map's gradient `(dh/dx,
+    /// dh/dy)` at the tip (the residual's derivative with respect to the
+    /// position is its negative); `None` for the range residual and where
+    /// the tip has no map under it.
+    pub slope: Option<[f64; 2]>,
 }

@@ -191,6 +191,9 @@ fn axis(g: f64, last: f64) -> (usize, usize, f64) {
     }
 }
 
+/// Beams summed between two checks of the partial sum against a bound.
+const BLOCK: usize = 512;
+
 impl<'a> HeightCriterion<'a> {
     /// The criterion for one measured frame.
     ///
@@ -223,6 +226,40 @@ impl<'a> HeightCriterion<'a> {
         self.evaluations.set(self.evaluations.get() + 1);
     }
 
+    /// The sum of squared residuals over the beams whose tips lie on the map
+    /// and their number, summed in beam order; `None` as soon as a partial
+    /// sum, checked after each block of [`BLOCK`] beams, exceeds `bound`.
+    #[inline]
+    fn sum_of_squares(&self, xy: [f64; 2], bound: f64) -> Option<(f64, usize)> {
+        let (c0, r0) = self.map.base(xy);
+        let map = Lookup::new(&self.map);
+        let (mut sum, mut used) = (0.0, 0usize);
+        for block in self.beams.chunks(BLOCK) {
+            if self.no_holes {
+                for b in block {
+                    let (h, on) = map.height_no_holes(c0 + b.dc, r0 + b.dr);
+                    let r = b.altitude_in - h;
+                    // sum + 0 is sum: the beams off the map add nothing.
+                    sum += if on { r * r } else { 0.0 };
+                    used += usize::from(on);
+                }
+            } else {
+                for b in block {
+                    let h = map.height(c0 + b.dc, r0 + b.dr);
+                    if !h.is_nan() {
+                        let r = b.altitude_in - h;
+                        sum += r * r;
+                        used += 1;
+                    }
+                }
+            }
+            if sum > bound {
+                return None;
+            }
+        }
+        Some((sum, used))
+    }
+
     /// Calls `visit(k, r_k, dh/dx, dh/dy)` for every measured beam `k` whose
     /// tip lies on the map; returns how many did.
     #[inline]
@@ -248,29 +285,20 @@ impl Criterion for HeightCriterion<'_> {
 
     fn value(&self, xy: [f64; 2]) -> Evaluation {
         self.count();
-        let (c0, r0) = self.map.base(xy);
-        let map = Lookup::new(&self.map);
-        let (mut sum, mut used) = (0.0, 0usize);
-        if self.no_holes {
-            for b in &self.beams {
-                let (h, on) = map.height_no_holes(c0 + b.dc, r0 + b.dr);
-                let r = b.altitude_in - h;
-                // sum + 0 is sum: the beams off the map add nothing.
-                sum += if on { r * r } else { 0.0 };
-                used += usize::from(on);
-            }
-        } else {
-            for b in &self.beams {
-                let h = map.height(c0 + b.dc, r0 + b.dr);
-                if !h.is_nan() {
-                    let r = b.altitude_in - h;
-                    sum += r * r;
-                    used += 1;
-                }
-            }
-        }
+        let (sum, used) = self.sum_of_squares(xy, f64::INFINITY).expect("no partial sum exceeds infinity");
         let phi = super::mean_scale(self.beams_in_frame, used).map_or(f64::INFINITY, |s| s * sum);
         Evaluation { phi, beams: used }
+    }
+
+    /// Sums a block of beams at a time and stops as soon as the partial sum
+    /// of squares exceeds `bound`: the terms are non-negative and the mean
+    /// scale is at least 1, so Phi would too. Otherwise the same sum in the
+    /// same order as [`value`](Criterion::value).
+    fn value_at_most(&self, xy: [f64; 2], bound: f64) -> Option<Evaluation> {
+        self.count();
+        let (sum, used) = self.sum_of_squares(xy, bound)?;
+        let phi = super::mean_scale(self.beams_in_frame, used).map_or(f64::INFINITY, |s| s * sum);
+        Some(Evaluation { phi, beams: used })
     }
 
     /// `dPhi/dx = -2 s sum r_i dh/dx(tip_i)` (and likewise for y), with `s`
@@ -359,6 +387,43 @@ mod tests {
                 let got = c.value(xy);
                 assert_eq!((got.phi.to_bits(), got.beams), (want.to_bits(), used), "at {xy:?}");
             }
+        }
+    }
+
+    /// `value_at_most` exits only where Phi is above the bound, and otherwise
+    /// gives `value` bit for bit, on maps with and without holes and a frame
+    /// of many blocks of beams.
+    #[test]
+    fn value_at_most_is_value_or_a_proof_that_it_is_above() {
+        let map = TerrainSpec::default().build().unwrap();
+        let mut alt = map.altitudes().to_vec();
+        alt.iter_mut().step_by(31).for_each(|a| *a = f64::NAN);
+        let holed = Terrain::from_rows(map.rows(), map.cols(), map.cell_in(), map.x0_in(), map.y0_in(), alt);
+        let pose = Pose::reference();
+        let scan = Scanner::new(ScanPattern::erim(), Ranging::ExactBilinear).prepare(&pose);
+        let measured = scan.ranges(&map, pose.position());
+        assert!(measured.iter().flatten().count() > 8 * BLOCK);
+        for m in [&map, &holed] {
+            let c = HeightCriterion::new(m, &scan, &measured, pose.z_in);
+            let (mut exits, mut kept) = (0, 0);
+            for i in 0..30 {
+                let xy = [pose.x_in + (i % 6) as f64 * 2.7 - 7.0, pose.y_in + (i / 6) as f64 * 3.1 - 6.0];
+                let full = c.value(xy);
+                for bound in [0.0, full.phi * 0.5, full.phi * 0.99, full.phi, f64::INFINITY] {
+                    match c.value_at_most(xy, bound) {
+                        None => {
+                            assert!(full.phi > bound, "{xy:?}: exited below the bound");
+                            exits += 1;
+                        }
+                        Some(e) => {
+                            assert_eq!((e.phi.to_bits(), e.beams), (full.phi.to_bits(), full.beams));
+                            kept += 1;
+                        }
+                    }
+                }
+            }
+            assert!(exits > 0 && kept > 0, "{exits} exits, {kept} kept");
+            assert_eq!(c.evaluations(), 30 * 6);
         }
     }
 

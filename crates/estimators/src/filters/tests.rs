@@ -45,6 +45,7 @@ impl Criterion for Linear {
             residual: Some(self.residual(r, p)),
             range_in: 0.0,
             gain: r.2,
+            slope: None,
         }));
         true
     }
@@ -236,7 +237,7 @@ impl Criterion for TwoWells {
     fn beam_residuals(&self, p: [f64; 2], out: &mut Vec<BeamResidual>) -> bool {
         self.evaluations.set(self.evaluations.get() + 1);
         out.clear();
-        out.push(BeamResidual { residual: Some(self.r(p)), range_in: 0.0, gain: 1.0 });
+        out.push(BeamResidual { residual: Some(self.r(p)), range_in: 0.0, gain: 1.0, slope: None });
         true
     }
 }

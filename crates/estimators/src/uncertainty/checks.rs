@@ -7,6 +7,8 @@ use super::{chi_square_quantile, range_sensitivity, Information, NoiseModel};
 use crate::beams::{self, Tip};
 use crate::core::mat2::{inverse2, positive_definite};
 use crate::core::{BeamResidual, Consistency, Criterion, Estimate, FrameView, ResidualKind};
+use std::borrow::Cow;
+use std::cell::OnceCell;
 use terrain_sim::{Ranging, Ray};
 
 /// What the checks assume.
@@ -54,11 +56,7 @@ pub(crate) fn frame_terms(view: &FrameView<'_>, xy: [f64; 2]) -> FrameTerms {
 
 /// [`frame_terms`] with the frame's [`beams::tips`] from `tips` (asked for
 /// only where the term needs them), for a caller that has them already.
-fn frame_terms_with<'t>(
-    view: &FrameView<'_>,
-    xy: [f64; 2],
-    tips: impl FnOnce() -> std::borrow::Cow<'t, [Tip]>,
-) -> FrameTerms {
+fn frame_terms_with<'t>(view: &FrameView<'_>, xy: [f64; 2], tips: impl FnOnce() -> Cow<'t, [Tip]>) -> FrameTerms {
     let ranging = view.scan.ranging();
     let quantization_in2 = if ranging == Ranging::March { 1.0 / 12.0 } else { 0.0 };
     let map_model_in2 = if view.residual == ResidualKind::Height && ranging != Ranging::ExactBilinear {
@@ -150,10 +148,13 @@ pub(crate) struct Sensitivities {
 
 /// The residuals' derivatives with respect to the position at `xy`: for
 /// `range` the bilinear-surface `dR/d(x, y)` of each measured beam ranged
-/// from `xy`, for `height` `-grad h` at each measured tip.
-pub(crate) fn sensitivities(
+/// from `xy`, for `height` `-grad h` at each measured tip, taken from
+/// `residuals` (the frame's beam residuals at `xy`) where given, otherwise
+/// looked up at the frame's `tips`.
+pub(crate) fn sensitivities<'t>(
     view: &FrameView<'_>,
-    tips: &[Tip],
+    tips: impl FnOnce() -> Cow<'t, [Tip]>,
+    residuals: Option<&[BeamResidual]>,
     xy: [f64; 2],
     noise: &NoiseModel,
     terms: &FrameTerms,
@@ -174,18 +175,30 @@ pub(crate) fn sensitivities(
                 let Some(m) = m else { continue };
                 let world = Ray { origin: ray.origin + position, direction: ray.direction };
                 if let Some(s) = range_sensitivity(view.map, &world, view.scan.max_range_in()) {
-                    let b = BeamResidual { residual: None, range_in: *m, gain: 1.0 };
+                    let b = BeamResidual { residual: None, range_in: *m, gain: 1.0, slope: None };
                     add(s.gradient, terms.variance(noise, &b));
                 }
             }
         }
+        // The height residuals at xy carry the gradient and gain at each
+        // tip: the same numbers as looking them up again.
+        ResidualKind::Height if residuals.is_some() => {
+            for b in residuals.into_iter().flatten() {
+                let Some([hx, hy]) = b.slope else { continue };
+                add([-hx, -hy], terms.variance(noise, b));
+            }
+        }
         ResidualKind::Height => {
-            for tip in tips {
+            for tip in tips().iter() {
                 let (tx, ty) = (xy[0] + tip.offset.x, xy[1] + tip.offset.y);
                 let Some((_, hx, hy)) = view.map.altitude_bilinear_with_gradient(tx, ty) else { continue };
                 let d = tip.direction;
-                let b =
-                    BeamResidual { residual: None, range_in: tip.range_in, gain: (d.z + hx * d.x + hy * d.y).abs() };
+                let b = BeamResidual {
+                    residual: None,
+                    range_in: tip.range_in,
+                    gain: (d.z + hx * d.x + hy * d.y).abs(),
+                    slope: None,
+                };
                 add([-hx, -hy], terms.variance(noise, &b));
             }
         }
@@ -282,13 +295,18 @@ pub(crate) fn assess(criterion: &dyn Criterion, e: &mut Estimate, checks: &Check
     let mut residuals = Vec::new();
     let have_residuals = criterion.beam_residuals(xy, &mut residuals);
     let view = criterion.frame();
-    let tips = match &view {
-        Some(v) if v.residual == ResidualKind::Height => beams::tips(v),
-        _ => Vec::new(),
-    };
-    let terms = view.as_ref().map_or_else(FrameTerms::default, |v| frame_terms_with(v, xy, || (&tips[..]).into()));
+    // The frame's tips, computed once and only where a term needs them.
+    let tips = OnceCell::new();
+    let tips_of = |v: &FrameView<'_>| Cow::Borrowed(tips.get_or_init(|| beams::tips(v)).as_slice());
+    let terms = view.as_ref().map_or_else(FrameTerms::default, |v| frame_terms_with(v, xy, || tips_of(v)));
     if let Some(view) = &view {
-        let s = sensitivities(view, &tips, xy, &checks.noise, &terms);
+        // Residuals that carry the slope wherever they have a value (as
+        // the frame's own height residuals do), one per measured beam.
+        let measured = view.measured.iter().flatten().count();
+        let with_slopes =
+            residuals.len() == measured && residuals.iter().all(|b| b.residual.is_some() == b.slope.is_some());
+        let given = (have_residuals && with_slopes).then_some(&residuals[..]);
+        let s = sensitivities(view, || tips_of(view), given, xy, &checks.noise, &terms);
         e.degeneracy = Some(s.information.degeneracy(checks.degenerate_std_in));
         if laplace && e.covariance.is_none() && have_residuals {
             e.covariance = laplace_covariance(&s, &residuals, &checks.noise, &terms);
