@@ -6,9 +6,12 @@
 //! `erim`: one full ERIM frame (16,384 beams) at the reference pose of the
 //! thesis terrain, noisy (the listing's Gaussian noise, seed 1): one
 //! evaluation of each criterion (`height`; `range` with `march` and `exact`
-//! ranging) at the INS position, and one correction by `thesis-grid`
-//! (building the criterion from the measured frame plus the search; the
-//! simulation of the frame is outside the timing).
+//! ranging) at the INS position, and one correction by `thesis-grid` and by
+//! `coarse-to-fine` (building the criterion from the measured frame plus the
+//! search; the simulation of the frame is outside the timing); the
+//! `-parallel` ids are the same evaluation and `thesis-grid` correction with
+//! the criterion summed over blocks of beams on rayon's threads
+//! (`CriterionKind::build_in_parallel`; all cores, 2 here).
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use estimators::{registry, CriterionKind, DropoutPolicy, HeightCriterion, RangeCriterion, SearchInput};
@@ -58,6 +61,8 @@ fn erim(c: &mut Criterion) {
     let start = [pose.x_in + 10.0, pose.y_in - 8.0];
     let grid = registry().iter().find(|e| e.name == "thesis-grid").expect("thesis-grid is registered");
     let grid = (grid.default)().build().unwrap();
+    let coarse = registry().iter().find(|e| e.name == "coarse-to-fine").expect("coarse-to-fine is registered");
+    let coarse = (coarse.default)().build().unwrap();
     let mut group = c.benchmark_group("erim");
     for (ranging, kind) in [
         (Ranging::March, CriterionKind::Height),
@@ -75,6 +80,25 @@ fn erim(c: &mut Criterion) {
                 let criterion = kind.build(&map, &scan, black_box(&measured), pose.z_in, DropoutPolicy::MeanScaled);
                 let input = SearchInput { criterion: &*criterion, start, sigma_in: 12.0, seed: 7 };
                 grid.estimate(&input).unwrap()
+            })
+        });
+        let parallel = kind.build_in_parallel(&map, &scan, &measured, pose.z_in, DropoutPolicy::MeanScaled);
+        group.bench_function(BenchmarkId::new("evaluation-parallel", &label), |b| {
+            b.iter(|| parallel.value(black_box(start)))
+        });
+        group.bench_function(BenchmarkId::new("thesis-grid-parallel", &label), |b| {
+            b.iter(|| {
+                let criterion =
+                    kind.build_in_parallel(&map, &scan, black_box(&measured), pose.z_in, DropoutPolicy::MeanScaled);
+                let input = SearchInput { criterion: &*criterion, start, sigma_in: 12.0, seed: 7 };
+                grid.estimate(&input).unwrap()
+            })
+        });
+        group.bench_function(BenchmarkId::new("coarse-to-fine", &label), |b| {
+            b.iter(|| {
+                let criterion = kind.build(&map, &scan, black_box(&measured), pose.z_in, DropoutPolicy::MeanScaled);
+                let input = SearchInput { criterion: &*criterion, start, sigma_in: 12.0, seed: 7 };
+                coarse.estimate(&input).unwrap()
             })
         });
     }

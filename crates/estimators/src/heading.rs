@@ -109,7 +109,12 @@ mod tests {
             let e = estimator.estimate(&crate::SearchInput { criterion: &*c, start, sigma_in: 4.0, seed: 2 }).unwrap();
             if !entry.heading {
                 assert_eq!(e.heading, None, "{}", entry.name);
-                assert_eq!(e.evaluations + e.check_evaluations, c.evaluations(), "{}", entry.name);
+                if entry.name == "coarse-to-fine" {
+                    // It also counts its evaluations of the strided subset's criterion.
+                    assert!(e.evaluations + e.check_evaluations > c.evaluations(), "{}", entry.name);
+                } else {
+                    assert_eq!(e.evaluations + e.check_evaluations, c.evaluations(), "{}", entry.name);
+                }
                 continue;
             }
             // Evaluations on the rebuilt criteria come on top of the base criterion's.

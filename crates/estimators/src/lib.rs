@@ -83,6 +83,7 @@ pub use exhaustive::{Exhaustive, ExhaustiveParams};
 pub use filters::{Particle, ParticleParams, PointMass, PointMassParams};
 pub use gradient::{Newton, NewtonParams, QuadraticFit, ThesisNewton, ThesisNewtonParams};
 pub use grid::{
-    ExpandingGrid, ExpandingGridParams, Grid, GridParams, ListingGrid, ListingGridParams, ThesisGrid, ThesisGridParams,
+    CoarseToFine, CoarseToFineParams, ExpandingGrid, ExpandingGridParams, Grid, GridParams, ListingGrid,
+    ListingGridParams, ThesisGrid, ThesisGridParams,
 };
 pub use registry::{all_defaults, describe, names, registry, EstimatorConfig, RegistryEntry};

@@ -42,7 +42,7 @@ use crate::core::{Estimator, EstimatorError, EstimatorParams};
 use crate::exhaustive::ExhaustiveParams;
 use crate::filters::{ParticleParams, PointMassParams};
 use crate::gradient::{NewtonParams, ThesisNewtonParams};
-use crate::grid::{ExpandingGridParams, GridParams, ListingGridParams, ThesisGridParams};
+use crate::grid::{CoarseToFineParams, ExpandingGridParams, GridParams, ListingGridParams, ThesisGridParams};
 use serde::{Deserialize, Serialize};
 use std::borrow::Borrow;
 
@@ -202,6 +202,7 @@ estimators! {
     GradientDescent(GradientDescentParams);
     NewtonStep(crate::gradient::NewtonStepParams);
     NewtonIterated(crate::gradient::NewtonIteratedParams);
+    CoarseToFine(CoarseToFineParams);
 }
 
 /// Every registered estimator, in registry order (including those not in

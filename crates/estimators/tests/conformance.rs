@@ -267,7 +267,12 @@ cases! {
         let criterion = CriterionKind::Height.build(&map, &scan, &measured, pose.z_in, DropoutPolicy::MeanScaled);
         let input = SearchInput { criterion: &*criterion, start, sigma_in: SIGMA, seed: 9 };
         let e = build(entry).estimate(&input).unwrap();
-        assert_eq!(e.evaluations + e.check_evaluations, criterion.evaluations());
+        if entry.name == "coarse-to-fine" {
+            // It also counts its evaluations of the strided subset's criterion.
+            assert!(e.evaluations + e.check_evaluations > criterion.evaluations());
+        } else {
+            assert_eq!(e.evaluations + e.check_evaluations, criterion.evaluations());
+        }
         let error = [e.position[0] - truth[0], e.position[1] - truth[1]];
         // SPEC 8's "locked in": within half a cell on each axis.
         assert!(error[0].abs() <= 3.0 && error[1].abs() <= 3.0, "error {error:?}");

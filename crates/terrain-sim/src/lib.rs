@@ -44,5 +44,5 @@ pub use generators::{DemTerrain, Generator, GeneratorError, TerrainSpec, TERRAIN
 pub use geometry::{BodyFrame, Pose, Ray, MAX_ANGLE_DEG, MAX_LENGTH_IN};
 pub use noise::{NoiseKind, RangeNoise, RangeVariance};
 pub use pattern::{BeamAngles, ScanPattern};
-pub use ranging::{PreparedScan, Ranging, Scanner, DEFAULT_MAX_RANGE_IN};
+pub use ranging::{PreparedScan, Ranging, RangingWork, Scanner, DEFAULT_MAX_RANGE_IN};
 pub use terrain::{Terrain, TerrainStats, MAX_TERRAIN_CELLS};

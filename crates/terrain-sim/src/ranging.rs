@@ -162,7 +162,22 @@ impl PreparedScan {
     /// Noise-free ranges from `position` into `out` (length = number of beams).
     pub fn ranges_into(&self, terrain: &Terrain, position: Vector3<f64>, out: &mut [Option<f64>]) {
         assert_eq!(out.len(), self.rays.len(), "output length must equal the number of beams");
-        self.range_beams(terrain, position, 0, out);
+        self.range_beams(terrain, position, 0, out, &mut ());
+    }
+
+    /// [`ranges_into`](Self::ranges_into), counting the work it does: what
+    /// the cost model of the README's performance section counts. The
+    /// ranges are the same, bit for bit.
+    pub fn ranges_counting(&self, terrain: &Terrain, position: Vector3<f64>, out: &mut [Option<f64>]) -> RangingWork {
+        assert_eq!(out.len(), self.rays.len(), "output length must equal the number of beams");
+        let mut counts = (0u64, 0u64);
+        self.range_beams(terrain, position, 0, out, &mut counts);
+        RangingWork {
+            beams: out.len(),
+            returns: out.iter().flatten().count(),
+            cell_steps: counts.0,
+            skipped_boundaries: counts.1,
+        }
     }
 
     /// Beams per row of the pattern: the march's warm start never crosses a
@@ -190,11 +205,53 @@ impl PreparedScan {
         assert_eq!(out.len(), self.rays.len(), "output length must equal the number of beams");
         let start = (rows.start * self.row_len).min(self.rays.len());
         let end = (rows.end * self.row_len).min(self.rays.len());
-        self.range_beams(terrain, position, start, &mut out[start..end]);
+        self.range_beams(terrain, position, start, &mut out[start..end], &mut ());
+    }
+
+    /// Every `stride`-th beam of every `stride`-th row, with the indices of
+    /// the beams kept (in pattern order), as a pattern of its own: its rows
+    /// are the kept beams of each kept row, so the march's warm start runs
+    /// along them as along the full rows. `stride = 1` keeps every beam.
+    ///
+    /// # Panics
+    /// If `stride` is 0.
+    pub fn strided(&self, stride: usize) -> (PreparedScan, Vec<usize>) {
+        assert!(stride > 0, "the stride must be at least 1");
+        let kept: Vec<usize> = (0..self.row_count())
+            .step_by(stride)
+            .flat_map(|row| {
+                let start = row * self.row_len;
+                (start..(start + self.row_len).min(self.rays.len())).step_by(stride)
+            })
+            .collect();
+        let rays = kept.iter().map(|&i| self.rays[i]).collect();
+        let row_len = self.row_len.div_ceil(stride).max(1);
+        (PreparedScan { rays, row_len, ranging: self.ranging, max_range_in: self.max_range_in }, kept)
+    }
+
+    /// Noise-free ranges from `position` of the `out.len()` beams from the
+    /// start of row `first_row` on, into `out`: what
+    /// [`range_rows`](Self::range_rows) gives for those beams, for a caller
+    /// that ranges disjoint blocks of rows into slices of its own (in
+    /// parallel, say).
+    ///
+    /// # Panics
+    /// If the beams run past the end of the pattern.
+    pub fn range_from_row(&self, terrain: &Terrain, position: Vector3<f64>, first_row: usize, out: &mut [Option<f64>]) {
+        let first = first_row * self.row_len;
+        assert!(first + out.len() <= self.rays.len(), "beams past the end of the pattern");
+        self.range_beams(terrain, position, first, out, &mut ());
     }
 
     /// Ranges beams `first..first + out.len()` (`first` at a row start).
-    fn range_beams(&self, terrain: &Terrain, position: Vector3<f64>, first: usize, out: &mut [Option<f64>]) {
+    fn range_beams(
+        &self,
+        terrain: &Terrain,
+        position: Vector3<f64>,
+        first: usize,
+        out: &mut [Option<f64>],
+        steps: &mut impl Steps,
+    ) {
         let rays = &self.rays[first..first + out.len()];
         match self.ranging {
             Ranging::March => {
@@ -204,7 +261,7 @@ impl PreparedScan {
                         warm = None;
                     }
                     let world = Ray { origin: ray.origin + position, direction: ray.direction };
-                    let length = march(terrain, &world, warm, self.max_range_in);
+                    let length = march_skipping(terrain, &world, warm, self.max_range_in, true, steps);
                     warm = length;
                     *slot = length.map(|l| l as f64 - 0.5).filter(|&r| r <= self.max_range_in);
                 }
@@ -213,13 +270,73 @@ impl PreparedScan {
                 for (ray, slot) in rays.iter().zip(out.iter_mut()) {
                     let world = Ray { origin: ray.origin + position, direction: ray.direction };
                     *slot = if self.ranging == Ranging::Exact {
-                        exact_blocky(terrain, &world, self.max_range_in)
+                        exact_blocky_skipping(terrain, &world, self.max_range_in, true, steps)
                     } else {
-                        exact_bilinear(terrain, &world, self.max_range_in)
+                        exact_bilinear_skipping(terrain, &world, self.max_range_in, true, steps)
                     };
                 }
             }
         }
+    }
+}
+
+/// The work of ranging a frame ([`PreparedScan::ranges_counting`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct RangingWork {
+    /// Beams ranged.
+    pub beams: usize,
+    /// Beams with a return.
+    pub returns: usize,
+    /// Cell look-ups: for the march, tips tested against the cell under
+    /// them (one per 1-in step, the warm start's steps back included); for
+    /// the exact casters, cells (`exact`) or patches (`exact-bilinear`)
+    /// tested for a crossing. The air skipped above the map is not counted
+    /// here: it costs no look-up.
+    pub cell_steps: u64,
+    /// Cell boundaries the exact casters cross without a look-up while they
+    /// skip the air above the map (one running sum step each, kept for bit
+    /// identity with the walk that visits every cell); 0 for the march,
+    /// whose skip is one multiplication.
+    pub skipped_boundaries: u64,
+}
+
+impl RangingWork {
+    /// Cell look-ups per beam.
+    pub fn steps_per_beam(&self) -> f64 {
+        self.cell_steps as f64 / self.beams.max(1) as f64
+    }
+
+    /// Cells crossed per beam: look-ups and skipped boundaries.
+    pub fn crossed_per_beam(&self) -> f64 {
+        (self.cell_steps + self.skipped_boundaries) as f64 / self.beams.max(1) as f64
+    }
+}
+
+/// Counts the cell look-ups of a cast for [`RangingWork`]; `()` counts
+/// nothing and compiles away.
+trait Steps {
+    /// One cell look-up.
+    fn step(&mut self);
+    /// `n` cell boundaries crossed without a look-up (the air skipped).
+    fn cross(&mut self, n: u64);
+}
+
+impl Steps for () {
+    #[inline(always)]
+    fn step(&mut self) {}
+    #[inline(always)]
+    fn cross(&mut self, _: u64) {}
+}
+
+/// Look-ups and boundaries crossed without one.
+impl Steps for (u64, u64) {
+    #[inline(always)]
+    fn step(&mut self) {
+        self.0 += 1;
+    }
+    #[inline(always)]
+    fn cross(&mut self, n: u64) {
+        self.1 += n;
     }
 }
 
@@ -258,12 +375,19 @@ fn march_tip(terrain: &Terrain, ray: &Ray, length: i64) -> MarchTip {
 /// until it is again, exactly as lines 1310-1330 do; the first step in each
 /// direction is always taken.
 pub fn march(terrain: &Terrain, ray: &Ray, warm: Option<i64>, max_range_in: f64) -> Option<i64> {
-    march_skipping(terrain, ray, warm, max_range_in, true)
+    march_skipping(terrain, ray, warm, max_range_in, true, &mut ())
 }
 
 /// [`march`], with the air above the map skipped (`skip`) or stepped
 /// through one inch at a time as the listing does; the two agree exactly.
-fn march_skipping(terrain: &Terrain, ray: &Ray, warm: Option<i64>, max_range_in: f64, skip: bool) -> Option<i64> {
+fn march_skipping(
+    terrain: &Terrain,
+    ray: &Ray,
+    warm: Option<i64>,
+    max_range_in: f64,
+    skip: bool,
+    steps: &mut impl Steps,
+) -> Option<i64> {
     let limit = max_range_in.ceil() as i64 + 1;
     let mut length = match warm {
         None if skip => air_steps(terrain, ray, limit),
@@ -272,7 +396,11 @@ fn march_skipping(terrain: &Terrain, ray: &Ray, warm: Option<i64>, max_range_in:
             let mut length = l;
             loop {
                 length -= 1;
-                if length <= 0 || !matches!(march_tip(terrain, ray, length), MarchTip::AtOrBelow) {
+                if length <= 0 {
+                    break;
+                }
+                steps.step();
+                if !matches!(march_tip(terrain, ray, length), MarchTip::AtOrBelow) {
                     break;
                 }
             }
@@ -284,6 +412,7 @@ fn march_skipping(terrain: &Terrain, ray: &Ray, warm: Option<i64>, max_range_in:
         if length > limit {
             return None;
         }
+        steps.step();
         match march_tip(terrain, ray, length) {
             MarchTip::Above => {}
             MarchTip::AtOrBelow => return Some(length),
@@ -385,6 +514,7 @@ fn walk_cells<R>(
     (t0, t1): (f64, f64),
     (nx, ny): (usize, usize),
     skip_to: f64,
+    steps: &mut impl Steps,
     mut visit: impl FnMut(usize, usize, f64, f64) -> Option<R>,
 ) -> Option<R> {
     let start = (g0.0 + t0 * dg.0, g0.1 + t0 * dg.1);
@@ -424,6 +554,7 @@ fn walk_cells<R>(
         if kx + ky > 0 {
             t = last_x.max(last_y);
         }
+        steps.cross((kx + ky) as u64);
         ix += kx * step_x;
         iy += ky * step_y;
         // Indices move monotonically: out of range now means the walk left
@@ -434,6 +565,7 @@ fn walk_cells<R>(
     }
     loop {
         let t_exit = tx.min(ty).min(t1);
+        steps.step();
         if let Some(r) = visit(ix as usize, iy as usize, t, t_exit) {
             return Some(r);
         }
@@ -464,18 +596,24 @@ fn grid_track(terrain: &Terrain, ray: &Ray) -> ((f64, f64), (f64, f64)) {
 
 /// First intersection of a ray with the blocky surface, `None` for a dropout.
 pub fn exact_blocky(terrain: &Terrain, ray: &Ray, max_range_in: f64) -> Option<f64> {
-    exact_blocky_skipping(terrain, ray, max_range_in, true)
+    exact_blocky_skipping(terrain, ray, max_range_in, true, &mut ())
 }
 
 /// [`exact_blocky`], with the cells under the air above the map skipped or
 /// visited one by one; the two agree exactly.
-fn exact_blocky_skipping(terrain: &Terrain, ray: &Ray, max_range_in: f64, skip: bool) -> Option<f64> {
+fn exact_blocky_skipping(
+    terrain: &Terrain,
+    ray: &Ray,
+    max_range_in: f64,
+    skip: bool,
+    steps: &mut impl Steps,
+) -> Option<f64> {
     let (g0, dg) = grid_track(terrain, ray);
     let (nx, ny) = (terrain.cols(), terrain.rows());
     let span = clip(g0, dg, (0.0, 0.0), (nx as f64, ny as f64), max_range_in)?;
     let (a0, da) = (-ray.origin.z, -ray.direction.z);
     let skip_to = if skip { air_skip(terrain, a0, da, span)? } else { f64::NEG_INFINITY };
-    walk_cells(g0, dg, span, (nx, ny), skip_to, |l, k, ta, tb| {
+    walk_cells(g0, dg, span, (nx, ny), skip_to, steps, |l, k, ta, tb| {
         let h = terrain.cell_altitude_raw(k, l);
         if h.is_nan() {
             return Some(None);
@@ -498,12 +636,18 @@ fn exact_blocky_skipping(terrain: &Terrain, ray: &Ray, max_range_in: f64, skip: 
 /// centres (clamped in the border half-cells, as
 /// [`Terrain::altitude_bilinear`]), `None` for a dropout.
 pub fn exact_bilinear(terrain: &Terrain, ray: &Ray, max_range_in: f64) -> Option<f64> {
-    exact_bilinear_skipping(terrain, ray, max_range_in, true)
+    exact_bilinear_skipping(terrain, ray, max_range_in, true, &mut ())
 }
 
 /// [`exact_bilinear`], with the patches under the air above the map skipped
 /// or visited one by one; the two agree exactly.
-fn exact_bilinear_skipping(terrain: &Terrain, ray: &Ray, max_range_in: f64, skip: bool) -> Option<f64> {
+fn exact_bilinear_skipping(
+    terrain: &Terrain,
+    ray: &Ray,
+    max_range_in: f64,
+    skip: bool,
+    steps: &mut impl Steps,
+) -> Option<f64> {
     let (g0, dg) = grid_track(terrain, ray);
     let (nx, ny) = (terrain.cols(), terrain.rows());
     let span = clip(g0, dg, (0.0, 0.0), (nx as f64, ny as f64), max_range_in)?;
@@ -511,7 +655,7 @@ fn exact_bilinear_skipping(terrain: &Terrain, ray: &Ray, max_range_in: f64, skip
     let p0 = (g0.0 + 0.5, g0.1 + 0.5);
     let (a0, da) = (-ray.origin.z, -ray.direction.z);
     let skip_to = if skip { air_skip(terrain, a0, da, span)? } else { f64::NEG_INFINITY };
-    walk_cells(p0, dg, span, (nx + 1, ny + 1), skip_to, |p, q, ta, tb| {
+    walk_cells(p0, dg, span, (nx + 1, ny + 1), skip_to, steps, |p, q, ta, tb| {
         let i0 = p.saturating_sub(1).min(nx - 1);
         let i1 = p.min(nx - 1);
         let j0 = q.saturating_sub(1).min(ny - 1);
@@ -653,16 +797,16 @@ mod tests {
                 let ray = Ray { origin, direction };
                 let bits = |r: Option<f64>| r.map(f64::to_bits);
                 for max in [384.0, 1000.0] {
-                    let a = exact_blocky_skipping(terrain, &ray, max, true);
-                    assert_eq!(bits(a), bits(exact_blocky_skipping(terrain, &ray, max, false)), "{ray:?}");
-                    let b = exact_bilinear_skipping(terrain, &ray, max, true);
-                    assert_eq!(bits(b), bits(exact_bilinear_skipping(terrain, &ray, max, false)), "{ray:?}");
-                    let cold = march_skipping(terrain, &ray, None, max, true);
-                    assert_eq!(cold, march_skipping(terrain, &ray, None, max, false), "{ray:?}");
+                    let a = exact_blocky_skipping(terrain, &ray, max, true, &mut ());
+                    assert_eq!(bits(a), bits(exact_blocky_skipping(terrain, &ray, max, false, &mut ())), "{ray:?}");
+                    let b = exact_bilinear_skipping(terrain, &ray, max, true, &mut ());
+                    assert_eq!(bits(b), bits(exact_bilinear_skipping(terrain, &ray, max, false, &mut ())), "{ray:?}");
+                    let cold = march_skipping(terrain, &ray, None, max, true, &mut ());
+                    assert_eq!(cold, march_skipping(terrain, &ray, None, max, false, &mut ()), "{ray:?}");
                     let warm = Some(rng.random_range(1..200));
                     assert_eq!(
-                        march_skipping(terrain, &ray, warm, max, true),
-                        march_skipping(terrain, &ray, warm, max, false)
+                        march_skipping(terrain, &ray, warm, max, true, &mut ()),
+                        march_skipping(terrain, &ray, warm, max, false, &mut ())
                     );
                     hits += [a.is_some(), b.is_some(), cold.is_some()].iter().filter(|h| **h).count();
                     compared += 3;
@@ -671,6 +815,74 @@ mod tests {
         }
         // Most rays meet the ground, so the skipped paths were exercised.
         assert!(hits > compared / 3, "{hits} hits of {compared}");
+    }
+
+    /// The counts of the cost model: a cold march without the skip tests
+    /// one tip per inch up to its return, and with it that many fewer than
+    /// it skips; the blocky caster on flat ground along a row tests every
+    /// cell from the vehicle's to the hit's without the skip, and only the
+    /// last with it; counting changes no range.
+    #[test]
+    fn the_work_counts_are_what_the_casters_do() {
+        let t = FlatTerrain::default().generate().unwrap();
+        let ray = level_ray(150.0, -303.0, -120.0, -30.0, 0.0);
+        let (mut cold, mut skipping) = ((0u64, 0u64), (0u64, 0u64));
+        let length = march_skipping(&t, &ray, None, 384.0, false, &mut cold).unwrap();
+        assert_eq!(cold, (length as u64, 0));
+        assert_eq!(march_skipping(&t, &ray, None, 384.0, true, &mut skipping), Some(length));
+        assert_eq!(skipping, (length as u64 - air_steps(&t, &ray, 385) as u64, 0));
+        assert!(skipping.0 < cold.0 / 10, "{skipping:?} of {cold:?}");
+        // Along a row: every cell from the one under the scanner to the
+        // one under the hit.
+        let (mut all, mut few) = ((0u64, 0u64), (0u64, 0u64));
+        let r = exact_blocky_skipping(&t, &ray, 384.0, false, &mut all).unwrap();
+        let (tip, origin) = (ray.at(r), ray.origin);
+        let (row, first) = t.cell_at(origin.x, origin.y).unwrap();
+        let (tip_row, last) = t.cell_at(tip.x - 1e-9, tip.y).unwrap();
+        assert_eq!(row, tip_row);
+        assert!(last > first + 20, "{first}..{last}");
+        assert_eq!(all, ((last - first + 1) as u64, 0));
+        assert_eq!(exact_blocky_skipping(&t, &ray, 384.0, true, &mut few).map(f64::to_bits), Some(r.to_bits()));
+        // Only the hit's cell is looked up; the walk crosses the others' boundaries.
+        assert_eq!(few, (1, (last - first) as u64));
+        let terrain = ThesisTerrain::default().generate().unwrap();
+        for ranging in [Ranging::March, Ranging::Exact, Ranging::ExactBilinear] {
+            let scan = Scanner::new(ScanPattern::thesis(), ranging).prepare(&Pose::reference());
+            let mut counted = vec![None; scan.len()];
+            let work = scan.ranges_counting(&terrain, Pose::reference().position(), &mut counted);
+            assert_eq!(counted, scan.ranges(&terrain, Pose::reference().position()));
+            assert_eq!((work.beams, work.returns), (385, counted.iter().flatten().count()));
+            assert!(work.cell_steps >= work.returns as u64, "{ranging:?}: {work:?}");
+        }
+    }
+
+    /// A strided scan keeps every k-th beam of every k-th row, rows intact,
+    /// and ranges them as the full scan does wherever the warm start agrees
+    /// (always for the exact casters).
+    #[test]
+    fn a_strided_scan_keeps_every_kth_beam_of_every_kth_row() {
+        let terrain = ThesisTerrain::default().generate().unwrap();
+        let pose = Pose::reference();
+        for ranging in [Ranging::Exact, Ranging::ExactBilinear, Ranging::March] {
+            let full = Scanner::new(ScanPattern::erim(), ranging).prepare(&pose);
+            assert_eq!((full.row_len(), full.row_count()), (128, 128));
+            let (sub, kept) = full.strided(4);
+            assert_eq!((sub.len(), sub.row_len(), sub.row_count()), (1024, 32, 32));
+            assert_eq!(&kept[..3], &[0, 4, 8]);
+            assert_eq!(kept[32], 4 * 128);
+            for (j, &i) in kept.iter().enumerate() {
+                assert_eq!(sub.ray(j), full.ray(i));
+            }
+            let (all, every) = full.strided(1);
+            assert_eq!((all, every), (full.clone(), (0..full.len()).collect::<Vec<_>>()));
+            let (a, b) = (full.ranges(&terrain, pose.position()), sub.ranges(&terrain, pose.position()));
+            let same = kept.iter().zip(&b).filter(|(&i, r)| a[i] == **r).count();
+            if ranging == Ranging::March {
+                assert!(same > 1000, "{same} of 1024");
+            } else {
+                assert_eq!(same, 1024);
+            }
+        }
     }
 
     #[test]

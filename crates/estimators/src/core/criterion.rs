@@ -82,4 +82,16 @@ pub trait Criterion {
     fn on_scan<'s>(&'s self, _scan: &'s PreparedScan) -> Option<Box<dyn Criterion + 's>> {
         None
     }
+
+    /// The same criterion (map, z, kind, dropout policy) on other beams and
+    /// their measured ranges, e.g. a strided subset of the frame
+    /// ([`PreparedScan::strided`]) for a coarse search; `None` where the
+    /// criterion cannot be rebuilt. Default `None`.
+    fn on_beams<'s>(
+        &'s self,
+        _scan: &'s PreparedScan,
+        _measured: &'s [Option<f64>],
+    ) -> Option<Box<dyn Criterion + 's>> {
+        None
+    }
 }

@@ -8,7 +8,8 @@ use terrain_sim::PreparedScan;
 
 /// A criterion that also exposes its frame: [`Criterion::frame`],
 /// [`Criterion::beam_residuals`] (computed from the frame, the same
-/// residuals the criterion squares, unscaled) and [`Criterion::on_scan`].
+/// residuals the criterion squares, unscaled), [`Criterion::on_scan`] and
+/// [`Criterion::on_beams`].
 /// Phi, its gradient and its residuals are the wrapped criterion's, bit for
 /// bit; [`evaluations`](Criterion::evaluations) is the wrapped criterion's
 /// count plus one per `beam_residuals` call.
@@ -85,5 +86,10 @@ impl<C: Criterion> Criterion for Framed<'_, C> {
     fn on_scan<'s>(&'s self, scan: &'s PreparedScan) -> Option<Box<dyn Criterion + 's>> {
         let v = &self.view;
         Some(self.kind.build_framed(v.map, scan, v.measured, v.z_in, self.dropouts, v.heading))
+    }
+
+    fn on_beams<'s>(&'s self, scan: &'s PreparedScan, measured: &'s [Option<f64>]) -> Option<Box<dyn Criterion + 's>> {
+        let v = &self.view;
+        Some(self.kind.build_framed(v.map, scan, measured, v.z_in, self.dropouts, None))
     }
 }

@@ -46,6 +46,8 @@ pub struct HeightCriterion<'a> {
     beams_in_frame: usize,
     /// Every cell of the map is finite (the branch-free evaluation loop).
     no_holes: bool,
+    /// Sum blocks of beams on rayon's threads ([`HeightCriterion::in_parallel`]).
+    parallel: bool,
     evaluations: Cell<u64>,
 }
 
@@ -191,8 +193,40 @@ fn axis(g: f64, last: f64) -> (usize, usize, f64) {
     }
 }
 
-/// Beams summed between two checks of the partial sum against a bound.
+/// Beams summed between two checks of the partial sum against a bound, and
+/// summed on their own by [`HeightCriterion::in_parallel`].
 const BLOCK: usize = 512;
+
+/// Adds the squared residuals of `block`'s beams whose tips lie on the map
+/// to `sum`, in beam order, and counts them in `used`.
+#[inline(always)]
+fn accumulate(
+    map: &Lookup<'_>,
+    no_holes: bool,
+    block: &[BeamPoint],
+    (c0, r0): (f64, f64),
+    sum: &mut f64,
+    used: &mut usize,
+) {
+    if no_holes {
+        for b in block {
+            let (h, on) = map.height_no_holes(c0 + b.dc, r0 + b.dr);
+            let r = b.altitude_in - h;
+            // sum + 0 is sum: the beams off the map add nothing.
+            *sum += if on { r * r } else { 0.0 };
+            *used += usize::from(on);
+        }
+    } else {
+        for b in block {
+            let h = map.height(c0 + b.dc, r0 + b.dr);
+            if !h.is_nan() {
+                let r = b.altitude_in - h;
+                *sum += r * r;
+                *used += 1;
+            }
+        }
+    }
+}
 
 impl<'a> HeightCriterion<'a> {
     /// The criterion for one measured frame.
@@ -218,8 +252,23 @@ impl<'a> HeightCriterion<'a> {
             beams,
             beams_in_frame: scan.len(),
             no_holes: map.ceiling_in().is_some(),
+            parallel: false,
             evaluations: Cell::new(0),
         }
+    }
+
+    /// The same criterion with [`value`](Criterion::value) summed in
+    /// parallel: each block of [`BLOCK`] beams is summed on its own (on
+    /// rayon's threads), then the block sums are added in block order. The
+    /// blocks do not depend on the number of threads, so Phi is the same,
+    /// bit for bit, for any thread count; it is not the serial sum's bits
+    /// (the additions are grouped differently; they agree to rounding).
+    /// For a single correction that is the unit of work (a walking vehicle
+    /// correcting each frame); sweeps parallelise over trials instead.
+    /// `value_at_most` then evaluates in full; the gradient and residuals
+    /// stay serial.
+    pub fn in_parallel(self) -> Self {
+        HeightCriterion { parallel: true, ..self }
     }
 
     fn count(&self) {
@@ -235,29 +284,31 @@ impl<'a> HeightCriterion<'a> {
         let map = Lookup::new(&self.map);
         let (mut sum, mut used) = (0.0, 0usize);
         for block in self.beams.chunks(BLOCK) {
-            if self.no_holes {
-                for b in block {
-                    let (h, on) = map.height_no_holes(c0 + b.dc, r0 + b.dr);
-                    let r = b.altitude_in - h;
-                    // sum + 0 is sum: the beams off the map add nothing.
-                    sum += if on { r * r } else { 0.0 };
-                    used += usize::from(on);
-                }
-            } else {
-                for b in block {
-                    let h = map.height(c0 + b.dc, r0 + b.dr);
-                    if !h.is_nan() {
-                        let r = b.altitude_in - h;
-                        sum += r * r;
-                        used += 1;
-                    }
-                }
-            }
+            accumulate(&map, self.no_holes, block, (c0, r0), &mut sum, &mut used);
             if sum > bound {
                 return None;
             }
         }
         Some((sum, used))
+    }
+
+    /// [`sum_of_squares`](Self::sum_of_squares) without a bound, each block
+    /// summed on its own in parallel and the block sums added in order.
+    fn sum_in_parallel(&self, xy: [f64; 2]) -> (f64, usize) {
+        use rayon::prelude::*;
+        let (c0, r0) = self.map.base(xy);
+        let map = Lookup::new(&self.map);
+        let no_holes = self.no_holes;
+        let blocks: Vec<(f64, usize)> = self
+            .beams
+            .par_chunks(BLOCK)
+            .map(|block| {
+                let (mut sum, mut used) = (0.0, 0usize);
+                accumulate(&map, no_holes, block, (c0, r0), &mut sum, &mut used);
+                (sum, used)
+            })
+            .collect();
+        blocks.iter().fold((0.0, 0), |(s, n), &(bs, bn)| (s + bs, n + bn))
     }
 
     /// Calls `visit(k, r_k, dh/dx, dh/dy)` for every measured beam `k` whose
@@ -285,7 +336,11 @@ impl Criterion for HeightCriterion<'_> {
 
     fn value(&self, xy: [f64; 2]) -> Evaluation {
         self.count();
-        let (sum, used) = self.sum_of_squares(xy, f64::INFINITY).expect("no partial sum exceeds infinity");
+        let (sum, used) = if self.parallel {
+            self.sum_in_parallel(xy)
+        } else {
+            self.sum_of_squares(xy, f64::INFINITY).expect("no partial sum exceeds infinity")
+        };
         let phi = super::mean_scale(self.beams_in_frame, used).map_or(f64::INFINITY, |s| s * sum);
         Evaluation { phi, beams: used }
     }
@@ -295,6 +350,9 @@ impl Criterion for HeightCriterion<'_> {
     /// scale is at least 1, so Phi would too. Otherwise the same sum in the
     /// same order as [`value`](Criterion::value).
     fn value_at_most(&self, xy: [f64; 2], bound: f64) -> Option<Evaluation> {
+        if self.parallel {
+            return Some(self.value(xy));
+        }
         self.count();
         let (sum, used) = self.sum_of_squares(xy, bound)?;
         let phi = super::mean_scale(self.beams_in_frame, used).map_or(f64::INFINITY, |s| s * sum);

@@ -34,8 +34,14 @@ pub struct RangeCriterion<'a> {
     z_in: f64,
     dropouts: DropoutPolicy,
     predicted: RefCell<Vec<Option<f64>>>,
+    /// Range blocks of rows on rayon's threads ([`RangeCriterion::in_parallel`]).
+    parallel: bool,
     evaluations: Cell<u64>,
 }
+
+/// Pattern rows ranged and summed on their own by [`RangeCriterion::in_parallel`]
+/// (an ERIM frame's 128 rows make 32 blocks).
+pub const ROWS_PER_BLOCK: usize = 4;
 
 impl<'a> RangeCriterion<'a> {
     /// The criterion for one measured frame.
@@ -57,8 +63,51 @@ impl<'a> RangeCriterion<'a> {
             z_in,
             dropouts,
             predicted: RefCell::new(vec![None; scan.len()]),
+            parallel: false,
             evaluations: Cell::new(0),
         }
+    }
+
+    /// The same criterion with [`value`](Criterion::value) ranged and
+    /// summed in parallel: each block of [`ROWS_PER_BLOCK`] pattern rows is
+    /// ranged and its squared residuals summed on its own (on rayon's
+    /// threads), then the block sums are added in block order. The blocks
+    /// do not depend on the number of threads, so Phi is the same, bit for
+    /// bit, for any thread count; it is not the serial sum's bits (the
+    /// additions are grouped differently; they agree to rounding). For a
+    /// single correction that is the unit of work; sweeps parallelise over
+    /// trials instead. `value_at_most` then evaluates in full; the residuals
+    /// stay serial.
+    pub fn in_parallel(self) -> Self {
+        RangeCriterion { parallel: true, ..self }
+    }
+
+    /// The sum of squared residuals and the beams used, blocks of rows
+    /// ranged and summed in parallel, the block sums added in order.
+    fn sum_in_parallel(&self, xy: [f64; 2]) -> (f64, usize) {
+        use rayon::prelude::*;
+        let position = Vector3::new(xy[0], xy[1], self.z_in);
+        let block = ROWS_PER_BLOCK * self.scan.row_len();
+        let (map, scan) = (self.map, self.scan);
+        let mut predicted = self.predicted.borrow_mut();
+        let blocks: Vec<(f64, usize)> = predicted
+            .par_chunks_mut(block)
+            .zip(self.measured.par_chunks(block))
+            .enumerate()
+            .map(|(k, (predicted, measured))| {
+                scan.range_from_row(map, position, k * ROWS_PER_BLOCK, predicted);
+                let (mut sum, mut used) = (0.0, 0usize);
+                for (m, p) in measured.iter().zip(predicted.iter()) {
+                    if let (Some(m), Some(p)) = (m, p) {
+                        let r = m - p;
+                        sum += r * r;
+                        used += 1;
+                    }
+                }
+                (sum, used)
+            })
+            .collect();
+        blocks.iter().fold((0.0, 0), |(s, n), &(bs, bn)| (s + bs, n + bn))
     }
 
     /// Re-ranges the map from `xy` and calls `visit(i, R_i - Rhat_i)` for every
@@ -91,8 +140,14 @@ impl Criterion for RangeCriterion<'_> {
     }
 
     fn value(&self, xy: [f64; 2]) -> Evaluation {
-        let mut sum = 0.0;
-        let used = self.for_each_residual(xy, |_, r| sum += r * r);
+        let (sum, used) = if self.parallel {
+            self.evaluations.set(self.evaluations.get() + 1);
+            self.sum_in_parallel(xy)
+        } else {
+            let mut sum = 0.0;
+            let used = self.for_each_residual(xy, |_, r| sum += r * r);
+            (sum, used)
+        };
         Evaluation { phi: self.scale(used).map_or(f64::INFINITY, |s| s * sum), beams: used }
     }
 
@@ -101,6 +156,9 @@ impl Criterion for RangeCriterion<'_> {
     /// and the mean scale is at least 1, so Phi would too. Otherwise the
     /// same sum in the same order as [`value`](Criterion::value).
     fn value_at_most(&self, xy: [f64; 2], bound: f64) -> Option<Evaluation> {
+        if self.parallel {
+            return Some(self.value(xy));
+        }
         self.evaluations.set(self.evaluations.get() + 1);
         let mut predicted = self.predicted.borrow_mut();
         let position = Vector3::new(xy[0], xy[1], self.z_in);

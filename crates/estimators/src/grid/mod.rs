@@ -6,13 +6,17 @@
 //!   regression test: it never leaves the INS position.
 //! - [`Grid`] (`grid`): the text's version, real steps `sigma / 2^n`.
 //! - [`ExpandingGrid`] (`expanding-grid`): Chapter VI's expanding mask.
+//! - [`CoarseToFine`] (`coarse-to-fine`): `thesis-grid` on a strided subset
+//!   of the beams, then a 1-in descent on the full frame.
 
+mod coarse_to_fine;
 mod expanding_grid;
 #[allow(clippy::module_inception)]
 mod grid;
 mod listing_grid;
 mod thesis_grid;
 
+pub use coarse_to_fine::{CoarseToFine, CoarseToFineParams};
 pub use expanding_grid::{ExpandingGrid, ExpandingGridParams};
 pub use grid::{Grid, GridParams};
 pub use listing_grid::{ListingGrid, ListingGridParams};
