@@ -26,12 +26,64 @@
 
 use crate::ins::DeadReckoning;
 use elevation_map::{ElevationMap, ElevationMapParams};
-use estimators::{CriterionKind, DropoutPolicy, Estimator, FrameInput, Tracker};
+use estimators::{CriterionKind, DropoutPolicy, Estimate, Estimator, EstimatorError, FrameInput, Tracker};
 use rand::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use std::time::Instant;
 use terrain_sim::{Pose, PreparedScan, RangeNoise, Scanner, Terrain};
+
+/// The default walking estimator: what a walk corrects with when its file
+/// names no `estimators` (registry name). The thesis's grid search with
+/// the listing's bugs fixed: on the `height` criterion
+/// ([`DEFAULT_CRITERION`]) the cheapest trial of the estimators that leave
+/// the INS position (the estimators bench: `listing-grid` is cheaper but
+/// never moves). The `walk` bench of this crate times one ERIM frame
+/// corrected with it.
+pub const DEFAULT_ESTIMATOR: &str = "thesis-grid";
+
+/// The default walking criterion: what a walk minimises when its file
+/// names no `criterion` (the measured points against the map's bilinear
+/// surface, no re-ranging per evaluation).
+pub const DEFAULT_CRITERION: CriterionKind = CriterionKind::Height;
+
+/// One frame as the correction sees it: the map, the beams and their
+/// measured ranges, and how to match them.
+#[derive(Debug, Clone, Copy)]
+pub struct FrameMatch<'a> {
+    /// The map matched against (the stored map, or a window of a built one).
+    pub map: &'a Terrain,
+    /// The beams for the frame's (known) attitude.
+    pub scan: &'a PreparedScan,
+    /// The frame's measured ranges, one per beam (`None`: a dropout).
+    pub measured: &'a [Option<f64>],
+    /// The vehicle's known z, inches.
+    pub z_in: f64,
+    /// Which criterion to build.
+    pub criterion: CriterionKind,
+    /// How the range criterion counts dropouts.
+    pub dropouts: DropoutPolicy,
+    /// The dead-reckoned displacement since the last frame, inches.
+    pub motion_in: [f64; 2],
+    /// The frame's search seed.
+    pub seed: u64,
+}
+
+/// Corrects one frame: builds the criterion from the measured frame and
+/// folds it into `tracker` (whose search starts at its position plus the
+/// motion). Returns the tracker's estimate (or its error) and the
+/// criterion evaluations the frame made. This is the whole per-frame cost
+/// of a walk besides measuring the frame; the `walk` bench times it.
+pub fn correct_frame(tracker: &mut (dyn Tracker + '_), frame: &FrameMatch) -> (Result<Estimate, EstimatorError>, u64) {
+    let criterion = frame.criterion.build(frame.map, frame.scan, frame.measured, frame.z_in, frame.dropouts);
+    let input = FrameInput { criterion: criterion.as_ref(), motion_in: frame.motion_in, seed: frame.seed };
+    let result = tracker.update(&input);
+    let evaluations = match &result {
+        Ok(e) => e.evaluations,
+        Err(_) => criterion.evaluations(),
+    };
+    (result, evaluations)
+}
 
 /// Everything a walk's correction needs besides the estimators.
 #[derive(Debug, Clone)]
@@ -218,13 +270,21 @@ fn walk(
             };
             let (estimate, evaluations, failed) = match (estimator, trackers[i].as_mut(), map) {
                 (Some(estimator), Some(tracker), Some(map)) => {
-                    let criterion = setup.criterion.build(map, scan, &measured, pose.z_in, setup.dropouts);
-                    let frame = FrameInput { criterion: criterion.as_ref(), motion_in: motion, seed };
-                    match tracker.update(&frame) {
-                        Ok(e) => (tracker.position(), e.evaluations, false),
-                        Err(_) => {
+                    let frame = FrameMatch {
+                        map,
+                        scan,
+                        measured: &measured,
+                        z_in: pose.z_in,
+                        criterion: setup.criterion,
+                        dropouts: setup.dropouts,
+                        motion_in: motion,
+                        seed,
+                    };
+                    match correct_frame(tracker.as_mut(), &frame) {
+                        (Ok(_), evaluations) => (tracker.position(), evaluations, false),
+                        (Err(_), evaluations) => {
                             trackers[i] = Some(estimator.tracker(ins, setup.sigma_in));
-                            (ins, criterion.evaluations(), true)
+                            (ins, evaluations, true)
                         }
                     }
                 }

@@ -21,7 +21,9 @@ pub mod correct;
 pub mod ins;
 pub mod trajectory;
 
-pub use correct::{BuiltMap, FrameOutcome, MapError, WalkSetup};
+pub use correct::{
+    correct_frame, BuiltMap, FrameMatch, FrameOutcome, MapError, WalkSetup, DEFAULT_CRITERION, DEFAULT_ESTIMATOR,
+};
 pub use ins::{DeadReckoning, InsModel};
 pub use trajectory::{read_waypoints, Trajectory, Walk, DEFAULT_SCAN_RATE_HZ};
 

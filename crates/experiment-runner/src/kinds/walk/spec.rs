@@ -51,13 +51,16 @@ pub struct WalkFile {
     /// Scanner and noise.
     #[serde(default)]
     pub world: WorldSpec,
-    /// Criterion.
-    #[serde(default)]
+    /// Criterion (default [`navigation::DEFAULT_CRITERION`], `height`).
+    #[serde(default = "default_criterion")]
     pub criterion: CriterionKind,
     /// Dropout policy of the range criterion.
     #[serde(default)]
     pub dropouts: DropoutPolicy,
-    /// Estimators correcting the INS; the INS-only baseline `none` is always run first.
+    /// Estimators correcting the INS; the INS-only baseline `none` is
+    /// always run first (default: the default walking estimator
+    /// [`navigation::DEFAULT_ESTIMATOR`], `thesis-grid`).
+    #[serde(default = "default_estimators")]
     pub estimators: EstimatorsFile,
     /// Independent runs (INS errors and range noise drawn from the run's seed).
     pub runs: usize,
@@ -67,6 +70,14 @@ pub struct WalkFile {
     /// Diverged: final error above this, inches (default 36, three times the default sigma).
     #[serde(default = "thirty_six")]
     pub divergence_in: f64,
+}
+
+fn default_criterion() -> CriterionKind {
+    navigation::DEFAULT_CRITERION
+}
+
+fn default_estimators() -> EstimatorsFile {
+    EstimatorsFile::List(vec![toml::Value::String(navigation::DEFAULT_ESTIMATOR.to_string())])
 }
 
 fn eighty() -> usize {
