@@ -58,6 +58,29 @@ fn one_and_two_threads_give_identical_rows() {
         assert!(a.join(f).is_file(), "{f} missing");
     }
     assert_eq!(std::fs::read(a.join("summary.csv")).unwrap(), std::fs::read(b.join("summary.csv")).unwrap());
+    // Covariance and NEES: empty for the baseline; thesis-grid's NEES is its error under its covariance.
+    let mut reader = csv::Reader::from_path(a.join("frames.csv")).unwrap();
+    let headers = reader.headers().unwrap().clone();
+    let col = |name: &str| headers.iter().position(|h| h == name).unwrap();
+    let (est, nees) = (col("estimator"), col("nees"));
+    let cols = ["est_x_in", "true_x_in", "est_y_in", "true_y_in", "cov_xx_in2", "cov_xy_in2", "cov_yy_in2"].map(col);
+    let mut with_nees = 0;
+    for r in reader.records() {
+        let r = r.unwrap();
+        if &r[est] == "none" {
+            assert!(r[nees].is_empty() && r[cols[4]].is_empty(), "the baseline has no covariance: {r:?}");
+        } else if &r[est] == "thesis-grid" && !r[nees].is_empty() {
+            let v = cols.map(|c| r[c].parse::<f64>().unwrap());
+            let (ex, ey, a, b, c) = (v[0] - v[1], v[2] - v[3], v[4], v[5], v[6]);
+            let expected = (c * ex * ex - 2.0 * b * ex * ey + a * ey * ey) / (a * c - b * b);
+            let got: f64 = r[nees].parse().unwrap();
+            assert!((got - expected).abs() <= 1e-6 * expected.abs().max(1.0), "{got} vs {expected}: {r:?}");
+            with_nees += 1;
+        }
+    }
+    assert!(with_nees > 0, "thesis-grid gave no covariance");
+    let report = std::fs::read_to_string(a.join("report.md")).unwrap();
+    assert!(report.contains("mean NEES [95% band]") && report.contains("| thesis-grid | "), "{report}");
     // The runs differ from each other (their seeds do).
     let frames = csv_without(&a.join("frames.csv"), &["wall_ms", "run"]);
     let rows: Vec<&str> = frames.lines().skip(1).collect();

@@ -121,6 +121,11 @@ pub struct FrameOutcome {
     pub estimate: [f64; 2],
     /// Criterion evaluations of this frame's update.
     pub evaluations: u64,
+    /// The estimate's 2 x 2 covariance, square inches (a filter's
+    /// posterior, an optimizer's Laplace approximation); `None` for INS
+    /// only, a failed search, an estimator that gives none or one that is
+    /// not finite.
+    pub covariance_in2: Option<[[f64; 2]; 2]>,
     /// Whether the search failed (the INS position was kept).
     pub failed: bool,
     /// Wall time of the update, seconds.
@@ -268,7 +273,7 @@ fn walk(
                 (None, None) => Some(setup.map),
                 (None, Some(_)) => None,
             };
-            let (estimate, evaluations, failed) = match (estimator, trackers[i].as_mut(), map) {
+            let (estimate, evaluations, covariance_in2, failed) = match (estimator, trackers[i].as_mut(), map) {
                 (Some(estimator), Some(tracker), Some(map)) => {
                     let frame = FrameMatch {
                         map,
@@ -281,14 +286,17 @@ fn walk(
                         seed,
                     };
                     match correct_frame(tracker.as_mut(), &frame) {
-                        (Ok(_), evaluations) => (tracker.position(), evaluations, false),
+                        (Ok(e), evaluations) => {
+                            let cov = e.covariance.filter(|c| c.iter().flatten().all(|v| v.is_finite()));
+                            (tracker.position(), evaluations, cov, false)
+                        }
                         (Err(_), evaluations) => {
                             trackers[i] = Some(estimator.tracker(ins, setup.sigma_in));
-                            (ins, evaluations, true)
+                            (ins, evaluations, None, true)
                         }
                     }
                 }
-                _ => (ins, 0, false),
+                _ => (ins, 0, None, false),
             };
             if let Some(m) = maps[i].as_mut() {
                 let believed = Pose { x_in: estimate[0], y_in: estimate[1], ..*pose };
@@ -296,7 +304,14 @@ fn walk(
                 let _ = m.fuse_scan(setup.scanner, &believed, &measured);
             }
             positions[i] = estimate;
-            out[i].push(FrameOutcome { ins, estimate, evaluations, failed, wall_s: started.elapsed().as_secs_f64() });
+            out[i].push(FrameOutcome {
+                ins,
+                estimate,
+                evaluations,
+                covariance_in2,
+                failed,
+                wall_s: started.elapsed().as_secs_f64(),
+            });
         }
     }
     (out, maps)

@@ -9,6 +9,7 @@ use crate::exec::table;
 use crate::sinks::pct;
 use crate::sinks::stats::quantile;
 use anyhow::Result;
+use estimators::uncertainty::nees_mean_band;
 use navigation::Walk;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -59,6 +60,18 @@ pub struct SummaryRow {
     /// Built map: median over runs of the map's mean error (vertical drift) at the end, inches.
     #[serde(with = "fmt::float::opt")]
     pub median_map_mean_error_in: Option<f64>,
+    /// Locked-in frames (over every run) whose estimate has a covariance: the NEES sample.
+    pub nees_frames: u64,
+    /// Mean NEES over those frames (empty: none).
+    #[serde(with = "fmt::float::opt")]
+    pub mean_nees: Option<f64>,
+    /// Lower end of the 95% band of a consistent 2-D estimator's mean NEES
+    /// over that many independent frames (chi-square with 2n degrees of freedom).
+    #[serde(with = "fmt::float::opt")]
+    pub nees_band_lo: Option<f64>,
+    /// Upper end of the band.
+    #[serde(with = "fmt::float::opt")]
+    pub nees_band_hi: Option<f64>,
 }
 
 /// The summary, one row per estimator in experiment order.
@@ -85,6 +98,9 @@ pub fn summarise(rows: &[WalkRow], frames: &[FrameRow]) -> Vec<SummaryRow> {
             let opt_median = |v: Vec<f64>| (!v.is_empty()).then(|| quantile(&v, 0.5));
             let map_rms = opt_median(runs.iter().filter_map(|r| r.map_rms_error_in).collect());
             let map_mean = opt_median(runs.iter().filter_map(|r| r.map_mean_error_in).collect());
+            // As the lock-in kind's uncertainty table: only locked-in estimates, a false fix is not averaged in.
+            let nees: Vec<f64> = mine.iter().filter(|f| f.locked_in).filter_map(|f| f.nees).collect();
+            let band = (!nees.is_empty()).then(|| nees_mean_band(nees.len(), 2, 0.95));
             SummaryRow {
                 estimator_index: i,
                 estimator: runs[0].estimator.clone(),
@@ -103,6 +119,10 @@ pub fn summarise(rows: &[WalkRow], frames: &[FrameRow]) -> Vec<SummaryRow> {
                 },
                 median_map_rms_error_in: map_rms,
                 median_map_mean_error_in: map_mean,
+                nees_frames: nees.len() as u64,
+                mean_nees: (!nees.is_empty()).then(|| nees.iter().sum::<f64>() / nees.len() as f64),
+                nees_band_lo: band.map(|b| b.0),
+                nees_band_hi: band.map(|b| b.1),
             }
         })
         .collect()
@@ -171,6 +191,7 @@ pub fn write_outputs(
     report += &summary_table(&summary, rows);
     report += &bounded_section(&summary);
     report += &map_section(&summary);
+    report += &nees_section(&summary);
     for (png, caption) in figures {
         let _ = writeln!(
             report,
@@ -233,6 +254,36 @@ fn map_section(summary: &[SummaryRow]) -> String {
     s
 }
 
+/// How sure the corrections say they are: the mean NEES per estimator
+/// over its locked-in frames with a covariance, against the 95% band of a
+/// consistent estimator (nothing when no estimator gives a covariance).
+fn nees_section(summary: &[SummaryRow]) -> String {
+    let with: Vec<&SummaryRow> = summary.iter().filter(|r| r.nees_frames > 0).collect();
+    if with.is_empty() {
+        return String::new();
+    }
+    let mut s = String::from(
+        "\nHow sure the corrections are: the mean NEES (the true error squared under the estimate's covariance) over the locked-in frames of every run whose estimate has a covariance, against the 95% band of a consistent 2-D estimator's mean over that many independent frames (chi-square with 2n degrees of freedom; the frames of one run are correlated, so the true band is wider). Per frame: `cov_*_in2` and `nees` in `frames.csv`.\n\n| estimator | frames with a covariance | mean NEES [95% band] |\n|---|---:|---|\n",
+    );
+    for r in with {
+        let cell = match (r.mean_nees, r.nees_band_lo, r.nees_band_hi) {
+            (Some(m), Some(lo), Some(hi)) => {
+                let verdict = if m < lo {
+                    " (pessimistic)"
+                } else if m > hi {
+                    " (overconfident)"
+                } else {
+                    " (consistent)"
+                };
+                format!("{m:.2} [{lo:.2}, {hi:.2}]{verdict}")
+            }
+            _ => "-".to_string(),
+        };
+        let _ = writeln!(s, "| {} | {} | {} |", r.estimator, r.nees_frames, cell);
+    }
+    s
+}
+
 /// Which estimators keep the error bounded: the late 95th percentile no
 /// more than twice the early one plus the lock tolerance, while the
 /// INS-only error grows.
@@ -256,4 +307,46 @@ fn bounded_section(summary: &[SummaryRow]) -> String {
         );
     }
     s + "\n(Bounded: the late 95th percentile at most twice the early one, or 2 in, and below the INS-only one.)\n"
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_mean_nees_counts_locked_frames_with_a_covariance_and_has_the_chi_square_band() {
+        let frame = |e: usize, k: usize, nees: Option<f64>, locked: bool| FrameRow {
+            estimator_index: e,
+            estimator: if e == 0 { "none".into() } else { "grid".into() },
+            frame: k,
+            nees,
+            locked_in: locked,
+            ..Default::default()
+        };
+        let frames = vec![
+            frame(0, 0, None, true),
+            frame(1, 0, Some(1.0), true),
+            frame(1, 1, Some(3.0), true),
+            frame(1, 2, Some(100.0), false),
+            frame(1, 3, None, true),
+        ];
+        let rows: Vec<WalkRow> = (0..2)
+            .map(|e| {
+                super::super::row::walk_row(
+                    0,
+                    1,
+                    &frames.iter().filter(|f| f.estimator_index == e).cloned().collect::<Vec<_>>(),
+                    36.0,
+                )
+            })
+            .collect();
+        let summary = summarise(&rows, &frames);
+        assert_eq!((summary[0].nees_frames, summary[0].mean_nees), (0, None));
+        assert_eq!((summary[1].nees_frames, summary[1].mean_nees), (2, Some(2.0)));
+        let (lo, hi) = nees_mean_band(2, 2, 0.95);
+        assert_eq!((summary[1].nees_band_lo, summary[1].nees_band_hi), (Some(lo), Some(hi)));
+        let section = nees_section(&summary);
+        assert!(section.contains(&format!("| grid | 2 | 2.00 [{lo:.2}, {hi:.2}] (consistent) |")), "{section}");
+        assert!(!section.contains("| none |"), "{section}");
+    }
 }

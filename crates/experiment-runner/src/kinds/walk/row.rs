@@ -2,6 +2,7 @@
 //! [`FrameRow`] per run, estimator and frame (long format).
 
 use crate::kinds::lockin::locked_in;
+use estimators::uncertainty::nees;
 use navigation::FrameOutcome;
 use serde::{Deserialize, Serialize};
 use terrain_sim::csv_float as fmt;
@@ -47,6 +48,20 @@ pub struct FrameRow {
     pub error_in: f64,
     /// Within the tolerance on each axis.
     pub locked_in: bool,
+    /// The estimate's covariance, xx, square inches (empty where the
+    /// estimator gives none: INS only, a failed search).
+    #[serde(with = "fmt::float::opt")]
+    pub cov_xx_in2: Option<f64>,
+    /// The covariance, xy, square inches.
+    #[serde(with = "fmt::float::opt")]
+    pub cov_xy_in2: Option<f64>,
+    /// The covariance, yy, square inches.
+    #[serde(with = "fmt::float::opt")]
+    pub cov_yy_in2: Option<f64>,
+    /// The normalised estimation error squared of the true error under the
+    /// covariance (empty without one, or where it is not positive definite).
+    #[serde(with = "fmt::float::opt")]
+    pub nees: Option<f64>,
     /// The search failed and the INS position was kept.
     pub failed: bool,
     /// Criterion evaluations of this frame.
@@ -145,6 +160,10 @@ impl RunFrames<'_> {
                     est_y_in: o.estimate[1],
                     error_in: e[0].hypot(e[1]),
                     locked_in: locked_in(e, self.tolerance_in),
+                    cov_xx_in2: o.covariance_in2.map(|c| c[0][0]),
+                    cov_xy_in2: o.covariance_in2.map(|c| c[0][1]),
+                    cov_yy_in2: o.covariance_in2.map(|c| c[1][1]),
+                    nees: o.covariance_in2.and_then(|c| nees(e, c)).filter(|v| v.is_finite()),
                     failed: o.failed,
                     evaluations: o.evaluations,
                     wall_ms: o.wall_s * 1e3,
@@ -214,6 +233,32 @@ mod tests {
         let back: Vec<FrameRow> = table::read_rows(&fp, &table::struct_header::<FrameRow>()).unwrap();
         let wback: Vec<WalkRow> = table::read_rows(&wp, &table::struct_header::<WalkRow>()).unwrap();
         assert_eq!((back, wback), (vec![f], vec![w]));
+    }
+
+    #[test]
+    fn frame_rows_carry_the_covariance_and_the_nees_of_the_true_error() {
+        let outcome = |cov| FrameOutcome {
+            ins: [0.0, 0.0],
+            estimate: [12.0, -18.0],
+            evaluations: 3,
+            covariance_in2: cov,
+            failed: false,
+            wall_s: 0.0,
+        };
+        let frames = RunFrames {
+            run: 0,
+            seed: 1,
+            truth: &[[10.0, -20.0], [10.0, -20.0]],
+            times_s: &[0.0, 0.5],
+            distances_in: &[0.0, 6.0],
+            tolerance_in: 3.0,
+            divergence_in: 36.0,
+        };
+        let rows = frames.frame_rows(1, "grid", &[outcome(Some([[4.0, 0.0], [0.0, 1.0]])), outcome(None)]);
+        // Error (2, 2): 2^2 / 4 + 2^2 / 1 = 5.
+        assert_eq!((rows[0].cov_xx_in2, rows[0].cov_xy_in2, rows[0].cov_yy_in2), (Some(4.0), Some(0.0), Some(1.0)));
+        assert_eq!(rows[0].nees, Some(5.0));
+        assert_eq!((rows[1].cov_xx_in2, rows[1].nees), (None, None));
     }
 
     #[test]
