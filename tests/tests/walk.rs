@@ -199,5 +199,40 @@ fn bad_walks_are_refused_with_one_line() {
     let map = SMALL_WALK.replace("runs = 3", "runs = 3\nmap = \"guessed\"");
     let f = write(d, "map.toml", &map);
     fails(d, &["run", &f, "--out", "o"], &["map.toml", "map", "guessed"]);
+    let attitude = SMALL_WALK.replace("runs = 3", "runs = 3\nattitude = \"tilted\"");
+    let f = write(d, "attitude.toml", &attitude);
+    fails(d, &["run", &f, "--out", "o"], &["attitude.toml", "attitude", "tilted"]);
     assert!(!d.join("o").exists(), "nothing is written for a bad file");
+}
+
+/// A frames.csv column by frame for one estimator.
+fn column(dir: &Path, estimator: &str, name: &str) -> Vec<f64> {
+    let mut reader = csv::Reader::from_path(dir.join("frames.csv")).unwrap();
+    let headers = reader.headers().unwrap().clone();
+    let col = |n: &str| headers.iter().position(|h| h == n).unwrap();
+    let (e, c) = (col("estimator"), col(name));
+    reader
+        .records()
+        .map(|r| r.unwrap())
+        .filter(|r| &r[e] == estimator && &r[col("run")] == "0")
+        .map(|r| r[c].parse::<f64>().unwrap())
+        .collect()
+}
+
+#[test]
+fn a_slope_attitude_follows_the_terrain_and_a_fixed_one_stays_level() {
+    let tmp = tempfile::tempdir().unwrap();
+    let fixed = run_walk(tmp.path(), &SMALL_WALK.replace("runs = 3", "runs = 1"), "fixed", &[]);
+    let text = SMALL_WALK.replace("runs = 3", "runs = 1\nattitude = \"slope\"");
+    let slope = run_walk(tmp.path(), &text, "slope", &[]);
+    let (el, roll) = (column(&slope, "none", "true_elevation_deg"), column(&slope, "none", "true_roll_deg"));
+    assert_eq!(el.len(), 24);
+    assert!(column(&fixed, "none", "true_elevation_deg").iter().all(|v| *v == 0.0));
+    assert!(column(&fixed, "none", "true_roll_deg").iter().all(|v| *v == 0.0));
+    // On fBm the body pitches and rolls, differently from frame to frame, by a few degrees.
+    assert!(el.iter().any(|v| *v != el[0]) && roll.iter().any(|v| *v != roll[0]), "{el:?} {roll:?}");
+    assert!(el.iter().chain(&roll).all(|v| v.abs() < 60.0), "{el:?} {roll:?}");
+    assert!(column(&slope, "none", "true_heading_deg").iter().all(|h| (h - 20.0).abs() < 1e-9));
+    let report = std::fs::read_to_string(slope.join("report.md")).unwrap();
+    assert!(report.contains("slope (pitch and roll from the terrain under the vehicle)"), "{report}");
 }

@@ -3,6 +3,8 @@
 //! - [`trajectory`]: paths over the terrain (straight line, closed loop,
 //!   lawnmower, waypoints from a CSV) walked at a speed and sampled at the
 //!   scanner's frame rate into true poses ([`Walk::poses`]).
+//! - [`attitude`]: each frame's body attitude, fixed or from the terrain
+//!   slope under the vehicle ([`AttitudeMode`]).
 //! - [`ins`]: the INS error model ([`InsModel`]): initial offset, velocity
 //!   random walk, velocity bias, and a heading error (initial and drifting)
 //!   that rotates each dead-reckoned displacement; seeded.
@@ -17,10 +19,12 @@
 
 #![warn(missing_docs)]
 
+pub mod attitude;
 pub mod correct;
 pub mod ins;
 pub mod trajectory;
 
+pub use attitude::{slope_attitude, AttitudeMode};
 pub use correct::{
     correct_frame, BuiltMap, FrameMatch, FrameOutcome, MapError, WalkSetup, DEFAULT_CRITERION, DEFAULT_ESTIMATOR,
 };

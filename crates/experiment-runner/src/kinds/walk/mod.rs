@@ -65,9 +65,10 @@ impl<'a> WalkPlan<'a> {
     /// Builds the plan: the terrain, the path's poses (all over the terrain) and the estimators.
     pub(crate) fn new(spec: &'a WalkSpec, _checks: &'a [Box<dyn CheckSet>]) -> Result<Self> {
         let walk = walk_of(spec)?;
-        let poses = walk.poses();
         let terrain = spec.terrain.value.build().with_context(|| format!("`terrain` = {:?}", spec.terrain.text))?;
-        check_on_terrain(&terrain, &poses, &spec.trajectory_label)?;
+        check_on_terrain(&terrain, &walk.poses(), &spec.trajectory_label)?;
+        let poses =
+            navigation::attitude::apply(spec.attitude, &walk.poses(), &terrain).map_err(|e| anyhow::anyhow!("{e}"))?;
         let estimators = spec
             .estimators
             .iter()
@@ -176,6 +177,7 @@ impl ExperimentKind for WalkPlan<'_> {
             run: index,
             seed,
             truth: &self.truth,
+            poses: &self.poses,
             times_s: &self.times_s,
             distances_in: &self.distances_in,
             tolerance_in: self.spec.tolerance_in,

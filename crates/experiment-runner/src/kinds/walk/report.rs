@@ -155,7 +155,7 @@ pub fn write_outputs(
     let ins = &spec.ins;
     let _ = writeln!(
         report,
-        "Walk: `{}` terrain; map {}; `{}` path, {} in/s, {} frames at {} Hz ({:.0} s, {:.0} in walked), z = {} in; {} pattern, {} ranging, {} noise, {} criterion; INS sigma {} in. \
+        "Walk: `{}` terrain; map {}; `{}` path, {} in/s, {} frames at {} Hz ({:.0} s, {:.0} in walked), z = {} in, {} attitude; {} pattern, {} ranging, {} noise, {} criterion; INS sigma {} in. \
          INS errors: initial offset {:?} in, velocity random walk {} in/sqrt(s), velocity bias {:?} in/s, heading error {} deg drifting {} deg/h. \
          {} run(s), seed {}. Locked = error within {} in on each axis; diverged = final error above {} in.\n",
         spec.terrain.text,
@@ -173,6 +173,10 @@ pub fn write_outputs(
         walk.time_s(spec.frames - 1),
         walk.distance_in(spec.frames - 1),
         spec.z_in,
+        match spec.attitude {
+            navigation::AttitudeMode::Fixed => "fixed level",
+            navigation::AttitudeMode::Slope => "slope (pitch and roll from the terrain under the vehicle)",
+        },
         spec.world.pattern.text,
         spec.world.ranging.name(),
         spec.world.noise.name(),

@@ -31,6 +31,15 @@ pub struct FrameRow {
     /// True y, inches.
     #[serde(with = "fmt::float")]
     pub true_y_in: f64,
+    /// True heading (body azimuth), degrees from +x toward +y.
+    #[serde(with = "fmt::float")]
+    pub true_heading_deg: f64,
+    /// True body elevation, degrees (positive nose up; 0 with a fixed level attitude).
+    #[serde(with = "fmt::float")]
+    pub true_elevation_deg: f64,
+    /// True body roll, degrees (positive left side down).
+    #[serde(with = "fmt::float")]
+    pub true_roll_deg: f64,
     /// The frame's INS x: last corrected position plus the dead-reckoned displacement, inches.
     #[serde(with = "fmt::float")]
     pub ins_x_in: f64,
@@ -126,6 +135,8 @@ pub struct RunFrames<'a> {
     pub seed: u64,
     /// True `[x, y]` per frame.
     pub truth: &'a [[f64; 2]],
+    /// True pose per frame (for its attitude).
+    pub poses: &'a [terrain_sim::Pose],
     /// Time per frame, seconds.
     pub times_s: &'a [f64],
     /// Distance per frame, inches.
@@ -154,6 +165,9 @@ impl RunFrames<'_> {
                     distance_in: self.distances_in[k],
                     true_x_in: t[0],
                     true_y_in: t[1],
+                    true_heading_deg: self.poses[k].azimuth_deg,
+                    true_elevation_deg: self.poses[k].elevation_deg,
+                    true_roll_deg: self.poses[k].roll_deg,
                     ins_x_in: o.ins[0],
                     ins_y_in: o.ins[1],
                     est_x_in: o.estimate[0],
@@ -249,6 +263,7 @@ mod tests {
             run: 0,
             seed: 1,
             truth: &[[10.0, -20.0], [10.0, -20.0]],
+            poses: &[terrain_sim::Pose::level(10.0, -20.0, -120.0); 2],
             times_s: &[0.0, 0.5],
             distances_in: &[0.0, 6.0],
             tolerance_in: 3.0,

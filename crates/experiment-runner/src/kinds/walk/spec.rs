@@ -6,7 +6,7 @@ use crate::kinds::lockin::{estimator_choices, EstimatorChoice, EstimatorsFile};
 use crate::spec::{positive, Header, Parsed, WorldSpec};
 use anyhow::{bail, Context, Result};
 use estimators::{CriterionKind, DropoutPolicy};
-use navigation::{InsModel, Trajectory, DEFAULT_SCAN_RATE_HZ};
+use navigation::{AttitudeMode, InsModel, Trajectory, DEFAULT_SCAN_RATE_HZ};
 use serde::Deserialize;
 use std::path::Path;
 use terrain_sim::TerrainSpec;
@@ -42,6 +42,11 @@ pub struct WalkFile {
     /// The vehicle's z, inches (default -120: 10 ft above the terrain's zero).
     #[serde(default = "minus_120")]
     pub z_in: f64,
+    /// The body attitude: `fixed` (level, the default) or `slope` (pitch
+    /// and roll from the bilinear terrain gradient under the vehicle);
+    /// the heading follows the path either way.
+    #[serde(default)]
+    pub attitude: AttitudeMode,
     /// The INS error model.
     #[serde(default)]
     pub ins: InsModel,
@@ -144,6 +149,8 @@ pub struct WalkSpec {
     pub frames: usize,
     /// The vehicle's z, inches.
     pub z_in: f64,
+    /// Fixed or slope attitude.
+    pub attitude: AttitudeMode,
     /// The INS error model.
     pub ins: InsModel,
     /// Assumed INS sigma, inches.
@@ -235,6 +242,7 @@ impl WalkFile {
             scan_rate_hz: self.scan_rate_hz,
             frames: self.frames,
             z_in: self.z_in,
+            attitude: self.attitude,
             ins: self.ins,
             sigma_in: self.sigma_in,
             world: self.world,
