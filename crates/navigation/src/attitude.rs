@@ -109,7 +109,7 @@ mod tests {
             let l = (sx * sx + sy * sy + 1.0f64).sqrt();
             [sx / l, sy / l, 1.0 / l]
         };
-        for heading in [0.0, 30.0, 90.0, 135.0, -100.0, 250.0] {
+        for heading in [0.0f64, 30.0, 90.0, 135.0, -100.0, 250.0] {
             let (elevation_deg, roll_deg) = slope_attitude(&plane, x, y, heading).unwrap();
             let pose = Pose { azimuth_deg: heading, elevation_deg, roll_deg, ..Pose::level(x, y, -120.0) };
             let (down, fwd) = axes(&pose);
@@ -118,7 +118,7 @@ mod tests {
             }
             let dot = fwd[0] * n[0] + fwd[1] * n[1] + fwd[2] * n[2];
             assert!(dot.abs() < 1e-12, "heading {heading}: forward {fwd:?} leaves the plane");
-            let (s, c) = (heading as f64).to_radians().sin_cos();
+            let (s, c) = heading.to_radians().sin_cos();
             assert!((-fwd[0] * s + fwd[1] * c).abs() < 1e-12, "heading {heading}: forward {fwd:?} off the heading");
             assert!(fwd[0] * c + fwd[1] * s > 0.0, "heading {heading}: forward {fwd:?} points back");
         }
