@@ -202,7 +202,31 @@ fn bad_walks_are_refused_with_one_line() {
     let attitude = SMALL_WALK.replace("runs = 3", "runs = 3\nattitude = \"tilted\"");
     let f = write(d, "attitude.toml", &attitude);
     fails(d, &["run", &f, "--out", "o"], &["attitude.toml", "attitude", "tilted"]);
+    let dwell = SMALL_WALK.replace("runs = 3", "runs = 3\nframe_time_s = 2.0");
+    let f = write(d, "dwell.toml", &dwell);
+    fails(d, &["run", &f, "--out", "o"], &["dwell.toml", "frame_time_s", "stop-and-scan"]);
+    let dwell = SMALL_WALK.replace("runs = 3", "runs = 3\nmode = \"stop-and-scan\"\nframe_time_s = -2.0");
+    let f = write(d, "dwell.toml", &dwell);
+    fails(d, &["run", &f, "--out", "o"], &["dwell.toml", "frame_time_s", "-2"]);
     assert!(!d.join("o").exists(), "nothing is written for a bad file");
+}
+
+#[test]
+fn stopping_to_scan_takes_the_same_places_later_and_the_ins_drifts_meanwhile() {
+    let tmp = tempfile::tempdir().unwrap();
+    let go = run_walk(tmp.path(), &SMALL_WALK.replace("runs = 3", "runs = 1"), "go", &[]);
+    let text = SMALL_WALK.replace("runs = 3", "runs = 1\nmode = \"stop-and-scan\"\nframe_time_s = 1.5");
+    let stop = run_walk(tmp.path(), &text, "stop", &[]);
+    assert_eq!(column(&go, "none", "true_x_in"), column(&stop, "none", "true_x_in"));
+    let times = column(&stop, "none", "time_s");
+    for (k, t) in times.iter().enumerate() {
+        assert!((t - k as f64 * 2.0).abs() < 1e-9, "frame {k} at {t} s, not {} s", k * 2);
+    }
+    // The INS only: the same draws over four times the time, so the bias (0.2, 0.1) in/s adds four times as much.
+    let err = |d: &Path| *column(d, "none", "error_in").last().unwrap();
+    assert!(err(&stop) > 2.0 * err(&go), "stop-and-scan {} in, continuous {} in", err(&stop), err(&go));
+    let report = std::fs::read_to_string(stop.join("report.md")).unwrap();
+    assert!(report.contains("stopping 1.5 s at each frame to scan (stop-and-scan)"), "{report}");
 }
 
 /// A frames.csv column by frame for one estimator.

@@ -181,8 +181,54 @@ pub fn read_waypoints(path: &Path) -> Result<Trajectory, NavigationError> {
     Ok(t)
 }
 
-/// A walk: a path, a speed, a frame rate, a number of frames and the
-/// vehicle's fixed altitude and attitude.
+/// How the vehicle moves between and during frames.
+///
+/// In both modes a frame's beams are all taken from one pose (the motion
+/// during a real ERIM frame, 6 in at 12 in/s and 2 Hz, is not modelled),
+/// and the frames are at the same places on the path, `speed_in_s /
+/// scan_rate_hz` apart. What differs is time: continuously, frame k is at
+/// `k / scan_rate_hz`; stopping to scan (the thesis's way), the vehicle
+/// walks to the next stop at `speed_in_s` (`1 / scan_rate_hz` seconds)
+/// and stands `frame_time_s` while the frame is taken, so frame k is at
+/// `k (1 / scan_rate_hz + frame_time_s)`. Standing, the INS error keeps
+/// growing with time as the drift model says (bias times time, the random
+/// walk's variance `q^2 t`, the heading drift), with no displacement for a
+/// heading error to rotate.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum WalkMode {
+    /// Walking without stopping, one frame every `1 / scan_rate_hz` seconds.
+    #[default]
+    Continuous,
+    /// Stopping at each frame for `frame_time_s` seconds.
+    StopAndScan {
+        /// Time standing at each stop while its frame is taken, seconds.
+        frame_time_s: f64,
+    },
+}
+
+impl WalkMode {
+    /// The name in files and reports.
+    pub fn name(&self) -> &'static str {
+        match self {
+            WalkMode::Continuous => "continuous",
+            WalkMode::StopAndScan { .. } => "stop-and-scan",
+        }
+    }
+
+    /// Seconds standing per frame (0 when walking continuously).
+    pub fn frame_time_s(&self) -> f64 {
+        match self {
+            WalkMode::Continuous => 0.0,
+            WalkMode::StopAndScan { frame_time_s } => *frame_time_s,
+        }
+    }
+}
+
+/// The longest stop per frame, seconds (an hour).
+pub const MAX_FRAME_TIME_S: f64 = 3600.0;
+
+/// A walk: a path, a speed, a frame rate, a number of frames, whether the
+/// vehicle stops to scan, and its fixed altitude and attitude.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Walk {
     /// The path's vertices.
@@ -198,6 +244,8 @@ pub struct Walk {
     pub frames: usize,
     /// Altitude and attitude (`x_in`, `y_in` and `azimuth_deg` are ignored: they follow the path).
     pub attitude: Pose,
+    /// Continuous or stop-and-scan ([`Walk::with_mode`]).
+    pub mode: WalkMode,
 }
 
 impl Walk {
@@ -223,7 +271,7 @@ impl Walk {
         for w in vertices.windows(2) {
             arc.push(arc.last().unwrap() + (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]));
         }
-        let walk = Walk { vertices, arc, closed, speed_in_s, rate_hz, frames, attitude };
+        let walk = Walk { vertices, arc, closed, speed_in_s, rate_hz, frames, attitude, mode: WalkMode::Continuous };
         let needed = walk.distance_in(frames - 1);
         if !closed && needed > walk.length_in() * (1.0 + 1e-12) {
             nav_bail!(
@@ -239,14 +287,25 @@ impl Walk {
         *self.arc.last().expect("at least two vertices")
     }
 
-    /// The time of frame `k`, seconds.
-    pub fn time_s(&self, k: usize) -> f64 {
-        k as f64 / self.rate_hz
+    /// The same walk in another mode; checks a stop's time (finite, in 0..=[`MAX_FRAME_TIME_S`]).
+    pub fn with_mode(mut self, mode: WalkMode) -> Result<Walk, NavigationError> {
+        let t = mode.frame_time_s();
+        if !(t.is_finite() && (0.0..=MAX_FRAME_TIME_S).contains(&t)) {
+            nav_bail!("`frame_time_s` = {t}: must be in 0..={MAX_FRAME_TIME_S} seconds");
+        }
+        self.mode = mode;
+        Ok(self)
     }
 
-    /// Distance along the path at frame `k`, inches.
+    /// The time of frame `k`, seconds: `k / rate` walking continuously,
+    /// `k (1 / rate + frame_time_s)` stopping to scan ([`WalkMode`]).
+    pub fn time_s(&self, k: usize) -> f64 {
+        k as f64 * (1.0 / self.rate_hz + self.mode.frame_time_s())
+    }
+
+    /// Distance along the path at frame `k`, inches (the same in both modes).
     pub fn distance_in(&self, k: usize) -> f64 {
-        self.speed_in_s * self.time_s(k)
+        self.speed_in_s * (k as f64 / self.rate_hz)
     }
 
     /// Position and heading (degrees) at arc length `s`.
@@ -302,6 +361,29 @@ mod tests {
         assert!((last.x_in - 10.0).abs() < 1e-9 && (last.y_in - 28.0).abs() < 1e-9, "{last:?}");
         assert!((last.azimuth_deg - 90.0).abs() < 1e-9);
         assert_eq!(last.z_in, -120.0);
+    }
+
+    #[test]
+    fn stopping_to_scan_keeps_the_stops_and_adds_the_standing_time() {
+        let t = Trajectory::Line { start_in: [0.0, 0.0], heading_deg: 0.0, length_in: 100.0 };
+        let go = walk(&t, 12.0, 9);
+        let stop = go.clone().with_mode(WalkMode::StopAndScan { frame_time_s: 1.5 }).unwrap();
+        assert_eq!(go.poses(), stop.poses(), "the same places");
+        for k in [0usize, 1, 8] {
+            assert_eq!(go.time_s(k), k as f64 * 0.5);
+            assert_eq!(stop.time_s(k), k as f64 * (0.5 + 1.5));
+            assert_eq!(go.distance_in(k), stop.distance_in(k));
+        }
+        // Standing, the INS bias keeps adding: the INS-only error at the last frame is b t_k.
+        let model = crate::InsModel { velocity_bias_in_s: [0.3, 0.0], ..Default::default() };
+        let xy: Vec<[f64; 2]> = stop.poses().iter().map(|p| [p.x_in, p.y_in]).collect();
+        let times: Vec<f64> = (0..9).map(|k| stop.time_s(k)).collect();
+        let p = model.dead_reckon(&xy, &times, 1).positions();
+        assert!((p[8][0] - xy[8][0] - 0.3 * 16.0).abs() < 1e-9, "{:?}", p[8]);
+        for bad in [-1.0, f64::NAN, 1e9] {
+            let e = go.clone().with_mode(WalkMode::StopAndScan { frame_time_s: bad }).unwrap_err();
+            assert!(e.0.contains("frame_time_s"), "{e}");
+        }
     }
 
     #[test]

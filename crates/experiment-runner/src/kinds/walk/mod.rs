@@ -101,6 +101,7 @@ impl<'a> WalkPlan<'a> {
 /// The walk of a spec (checked in [`WalkFile::check`]).
 fn walk_of(spec: &WalkSpec) -> Result<Walk> {
     Walk::new(&spec.trajectory, spec.speed_in_s, spec.scan_rate_hz, spec.frames, Pose::level(0.0, 0.0, spec.z_in))
+        .and_then(|w| w.with_mode(spec.mode))
         .map_err(|e| anyhow::anyhow!("{e}"))
 }
 

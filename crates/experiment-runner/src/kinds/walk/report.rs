@@ -155,7 +155,7 @@ pub fn write_outputs(
     let ins = &spec.ins;
     let _ = writeln!(
         report,
-        "Walk: `{}` terrain; map {}; `{}` path, {} in/s, {} frames at {} Hz ({:.0} s, {:.0} in walked), z = {} in, {} attitude; {} pattern, {} ranging, {} noise, {} criterion; INS sigma {} in. \
+        "Walk: `{}` terrain; map {}; `{}` path, {} in/s, {} frames at {} Hz, {} ({:.0} s, {:.0} in walked), z = {} in, {} attitude; {} pattern, {} ranging, {} noise, {} criterion; INS sigma {} in. \
          INS errors: initial offset {:?} in, velocity random walk {} in/sqrt(s), velocity bias {:?} in/s, heading error {} deg drifting {} deg/h. \
          {} run(s), seed {}. Locked = error within {} in on each axis; diverged = final error above {} in.\n",
         spec.terrain.text,
@@ -170,6 +170,11 @@ pub fn write_outputs(
         spec.speed_in_s,
         spec.frames,
         spec.scan_rate_hz,
+        match spec.mode {
+            navigation::WalkMode::Continuous => "walking continuously".to_string(),
+            navigation::WalkMode::StopAndScan { frame_time_s } =>
+                format!("stopping {frame_time_s} s at each frame to scan (stop-and-scan)"),
+        },
         walk.time_s(spec.frames - 1),
         walk.distance_in(spec.frames - 1),
         spec.z_in,

@@ -6,7 +6,7 @@ use crate::kinds::lockin::{estimator_choices, EstimatorChoice, EstimatorsFile};
 use crate::spec::{positive, Header, Parsed, WorldSpec};
 use anyhow::{bail, Context, Result};
 use estimators::{CriterionKind, DropoutPolicy};
-use navigation::{AttitudeMode, InsModel, Trajectory, DEFAULT_SCAN_RATE_HZ};
+use navigation::{AttitudeMode, InsModel, Trajectory, WalkMode, DEFAULT_SCAN_RATE_HZ};
 use serde::Deserialize;
 use std::path::Path;
 use terrain_sim::TerrainSpec;
@@ -39,6 +39,14 @@ pub struct WalkFile {
     pub scan_rate_hz: f64,
     /// Frames per run.
     pub frames: usize,
+    /// `continuous` (the default: walking while scanning) or
+    /// `stop-and-scan` (the thesis's: the vehicle stands `frame_time_s` at
+    /// each frame, its INS drifting meanwhile; see [`navigation::WalkMode`]).
+    #[serde(default)]
+    pub mode: ModeKey,
+    /// With `mode = "stop-and-scan"`: seconds standing at each frame
+    /// (default 0.5, one ERIM frame at 2 Hz).
+    pub frame_time_s: Option<f64>,
     /// The vehicle's z, inches (default -120: 10 ft above the terrain's zero).
     #[serde(default = "minus_120")]
     pub z_in: f64,
@@ -88,6 +96,20 @@ fn default_estimators() -> EstimatorsFile {
 fn eighty() -> usize {
     80
 }
+
+/// The `mode` key: how the vehicle moves between frames.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ModeKey {
+    /// Walking while scanning.
+    #[default]
+    Continuous,
+    /// Stopping at each frame.
+    StopAndScan,
+}
+
+/// The default stop per frame with `mode = "stop-and-scan"`, seconds: one ERIM frame at 2 Hz.
+pub const DEFAULT_FRAME_TIME_S: f64 = 1.0 / DEFAULT_SCAN_RATE_HZ;
 
 /// Where the map matched against comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
@@ -147,6 +169,8 @@ pub struct WalkSpec {
     pub scan_rate_hz: f64,
     /// Frames per run.
     pub frames: usize,
+    /// Continuous or stop-and-scan, with the time per stop.
+    pub mode: WalkMode,
     /// The vehicle's z, inches.
     pub z_in: f64,
     /// Fixed or slope attitude.
@@ -197,7 +221,14 @@ impl WalkFile {
             }
             limits::check_length(what, v)?;
         }
-        // The walk itself (speed, rate, a path long enough), before anything is built.
+        let mode = match (self.mode, self.frame_time_s) {
+            (ModeKey::Continuous, Some(t)) => {
+                bail!("`frame_time_s` = {t}: applies only with `mode` = \"stop-and-scan\" (the mode is \"continuous\")")
+            }
+            (ModeKey::Continuous, None) => WalkMode::Continuous,
+            (ModeKey::StopAndScan, t) => WalkMode::StopAndScan { frame_time_s: t.unwrap_or(DEFAULT_FRAME_TIME_S) },
+        };
+        // The walk itself (speed, rate, a path long enough, the stop), before anything is built.
         navigation::Walk::new(
             &trajectory,
             self.speed_in_s,
@@ -205,6 +236,7 @@ impl WalkFile {
             self.frames,
             terrain_sim::Pose::level(0.0, 0.0, self.z_in),
         )
+        .and_then(|w| w.with_mode(mode))
         .map_err(|e| anyhow::anyhow!("{e}"))?;
         if let EstimatorsFile::List(l) = &self.estimators {
             limits::check_list("estimators", l.len())?;
@@ -241,6 +273,7 @@ impl WalkFile {
             speed_in_s: self.speed_in_s,
             scan_rate_hz: self.scan_rate_hz,
             frames: self.frames,
+            mode,
             z_in: self.z_in,
             attitude: self.attitude,
             ins: self.ins,
