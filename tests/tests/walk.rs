@@ -202,6 +202,20 @@ fn bad_walks_are_refused_with_one_line() {
     let attitude = SMALL_WALK.replace("runs = 3", "runs = 3\nattitude = \"tilted\"");
     let f = write(d, "attitude.toml", &attitude);
     fails(d, &["run", &f, "--out", "o"], &["attitude.toml", "attitude", "tilted"]);
+    for (name, extra, expect) in [
+        ("weighting.toml", "built_weighting = \"variance\"", "applies only with `map` = \"built\""),
+        ("minobs.toml", "min_observations = 2", "applies only with `map` = \"built\""),
+        ("zero.toml", "map = \"built\"\nmin_observations = 0", "must be in 1..="),
+        (
+            "range.toml",
+            "map = \"built\"\nbuilt_weighting = \"variance\"\ncriterion = \"range\"",
+            "needs `criterion` = \"height\"",
+        ),
+        ("unknown.toml", "map = \"built\"\nbuilt_weighting = \"kalman\"", "kalman"),
+    ] {
+        let f = write(d, name, &SMALL_WALK.replace("runs = 3", &format!("runs = 3\n{extra}")));
+        fails(d, &["run", &f, "--out", "o"], &[name, expect]);
+    }
     let dwell = SMALL_WALK.replace("runs = 3", "runs = 3\nframe_time_s = 2.0");
     let f = write(d, "dwell.toml", &dwell);
     fails(d, &["run", &f, "--out", "o"], &["dwell.toml", "frame_time_s", "stop-and-scan"]);
@@ -259,4 +273,31 @@ fn a_slope_attitude_follows_the_terrain_and_a_fixed_one_stays_level() {
     assert!(column(&slope, "none", "true_heading_deg").iter().all(|h| (h - 20.0).abs() < 1e-9));
     let report = std::fs::read_to_string(slope.join("report.md")).unwrap();
     assert!(report.contains("slope (pitch and roll from the terrain under the vehicle)"), "{report}");
+}
+
+#[test]
+fn a_variance_weighted_built_map_walk_runs_the_same_on_1_and_2_threads() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = SMALL_WALK.replace(
+        "runs = 3",
+        "runs = 2\nmap = \"built\"\ncriterion = \"height\"\nmin_observations = 2\nbuilt_weighting = \"variance\"",
+    );
+    let a = run_walk(tmp.path(), &text, "w1", &["--threads", "1"]);
+    let b = run_walk(tmp.path(), &text, "w2", &["--threads", "2"]);
+    assert_eq!(tables(&a), tables(&b));
+    let unweighted =
+        run_walk(tmp.path(), &text.replace("built_weighting = \"variance\"", "built_weighting = \"none\""), "n", &[]);
+    assert_eq!(column(&a, "none", "error_in"), column(&unweighted, "none", "error_in"), "the same trials");
+    assert_ne!(
+        column(&a, "thesis-grid", "est_x_in"),
+        column(&unweighted, "thesis-grid", "est_x_in"),
+        "the weighting matters"
+    );
+    let report = std::fs::read_to_string(a.join("report.md")).unwrap();
+    assert!(
+        report.contains(
+            "cells observed at least 2 time(s), residuals weighted by the inverse of the cells' filtered variance"
+        ),
+        "{report}"
+    );
 }

@@ -22,11 +22,17 @@
 //! built so far around the frame's INS position (unobserved cells are
 //! holes, so only observed cells count) and then fused at the corrected
 //! position. How far the built map is from the truth at the end is
-//! [`MapError`].
+//! [`MapError`]. [`BuiltMap::min_observations`] leaves cells observed
+//! fewer times out of the match, and [`BuiltWeighting::Variance`] matches
+//! with the variance-weighted height criterion
+//! ([`crate::weighted::WeightedHeightCriterion`]) instead of the walk's
+//! criterion, so the two variants differ in the weighting only when the
+//! walk's criterion is `height`.
 
 use crate::ins::DeadReckoning;
+use crate::weighted::WeightedHeightCriterion;
 use elevation_map::{ElevationMap, ElevationMapParams};
-use estimators::{CriterionKind, DropoutPolicy, Estimate, Estimator, EstimatorError, FrameInput, Tracker};
+use estimators::{Criterion, CriterionKind, DropoutPolicy, Estimate, Estimator, EstimatorError, FrameInput, Tracker};
 use rand::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
@@ -76,7 +82,17 @@ pub struct FrameMatch<'a> {
 /// of a walk besides measuring the frame; the `walk` bench times it.
 pub fn correct_frame(tracker: &mut (dyn Tracker + '_), frame: &FrameMatch) -> (Result<Estimate, EstimatorError>, u64) {
     let criterion = frame.criterion.build(frame.map, frame.scan, frame.measured, frame.z_in, frame.dropouts);
-    let input = FrameInput { criterion: criterion.as_ref(), motion_in: frame.motion_in, seed: frame.seed };
+    update_with(tracker, criterion.as_ref(), frame.motion_in, frame.seed)
+}
+
+/// Folds a built criterion into `tracker`; returns the estimate (or the error) and the evaluations.
+fn update_with(
+    tracker: &mut (dyn Tracker + '_),
+    criterion: &dyn Criterion,
+    motion_in: [f64; 2],
+    seed: u64,
+) -> (Result<Estimate, EstimatorError>, u64) {
+    let input = FrameInput { criterion, motion_in, seed };
     let result = tracker.update(&input);
     let evaluations = match &result {
         Ok(e) => e.evaluations,
@@ -165,6 +181,34 @@ pub struct BuiltMap<'a> {
     pub params: &'a ElevationMapParams,
     /// Half the side of the window matched against, cells (the window follows the vehicle, so cost per frame does not grow with the map).
     pub window_cells: usize,
+    /// Cells with fewer observations than this are left out of the match
+    /// (holes); 1 matches every observed cell.
+    pub min_observations: u32,
+    /// How the matched cells count.
+    pub weighting: BuiltWeighting,
+}
+
+/// How the cells of a built map count in the match.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum BuiltWeighting {
+    /// Every matched cell alike: the walk's criterion on the window.
+    #[default]
+    None,
+    /// Each residual weighted by the inverse of its cells' filtered
+    /// variance: the [`WeightedHeightCriterion`] (a height criterion; the
+    /// walk's `criterion` is not used).
+    Variance,
+}
+
+impl BuiltWeighting {
+    /// The name in files and reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            BuiltWeighting::None => "none",
+            BuiltWeighting::Variance => "variance",
+        }
+    }
 }
 
 /// How far a built map is from the truth over its observed cells.
@@ -213,8 +257,16 @@ pub fn run_building(
     Ok((frames, maps.iter().map(|m| m.as_ref().map(|m| MapError::of(m, setup.truth))).collect()))
 }
 
-/// The window of `map` within `half` cells of `at`, as a terrain (unobserved cells are holes).
-fn window(map: &ElevationMap, truth: &Terrain, at: [f64; 2], half: usize) -> Terrain {
+/// The window of `map` within `half` cells of `at`, as a terrain, and
+/// each of its cells' filtered variance (cells with fewer than
+/// `min_observations` observations are holes in both: NaN).
+fn window(
+    map: &ElevationMap,
+    truth: &Terrain,
+    at: [f64; 2],
+    half: usize,
+    min_observations: u32,
+) -> (Terrain, Vec<f64>) {
     let cell = truth.cell_in();
     let (fr, fc) = ((truth.y0_in() - at[1]) / cell, (at[0] - truth.x0_in()) / cell);
     let clamp = |v: f64, n: usize| (v.floor().max(0.0) as usize).min(n);
@@ -222,13 +274,16 @@ fn window(map: &ElevationMap, truth: &Terrain, at: [f64; 2], half: usize) -> Ter
     let (c0, c1) = (clamp(fc - half as f64, map.cols()), clamp(fc + half as f64 + 1.0, map.cols()));
     let (r1, c1) = (r1.max(r0 + 1).min(map.rows()), c1.max(c0 + 1).min(map.cols()));
     let mut alt = Vec::with_capacity((r1 - r0) * (c1 - c0));
+    let mut var = Vec::with_capacity((r1 - r0) * (c1 - c0));
     for r in r0..r1 {
         for c in c0..c1 {
-            alt.push(map.altitude(r, c).unwrap_or(f64::NAN));
+            let enough = map.count(r, c) >= min_observations.max(1);
+            alt.push(map.altitude(r, c).filter(|_| enough).unwrap_or(f64::NAN));
+            var.push(map.variance(r, c).filter(|_| enough).unwrap_or(f64::NAN));
         }
     }
     let (x0, y0) = (truth.x0_in() + c0 as f64 * cell, truth.y0_in() - r0 as f64 * cell);
-    Terrain::from_rows(r1 - r0, c1 - c0, cell, x0, y0, alt)
+    (Terrain::from_rows(r1 - r0, c1 - c0, cell, x0, y0, alt), var)
 }
 
 /// The walk, against the stored map or building one per estimator.
@@ -265,11 +320,12 @@ fn walk(
             let window_map = match (&maps[i], built) {
                 // Nothing built yet: frame 0 is only fused.
                 (Some(_), Some(_)) if k == 0 => None,
-                (Some(m), Some(b)) => Some(window(m, setup.truth, ins, b.window_cells)),
+                (Some(m), Some(b)) => Some(window(m, setup.truth, ins, b.window_cells, b.min_observations)),
                 _ => None,
             };
+            let weighted = built.is_some_and(|b| b.weighting == BuiltWeighting::Variance);
             let map = match (&window_map, built) {
-                (Some(w), _) => Some(w),
+                (Some((w, _)), _) => Some(w),
                 (None, None) => Some(setup.map),
                 (None, Some(_)) => None,
             };
@@ -285,7 +341,14 @@ fn walk(
                         motion_in: motion,
                         seed,
                     };
-                    match correct_frame(tracker.as_mut(), &frame) {
+                    let corrected = match &window_map {
+                        Some((w, var)) if weighted => {
+                            let criterion = WeightedHeightCriterion::new(w, var, scan, &measured, pose.z_in);
+                            update_with(tracker.as_mut(), &criterion, motion, seed)
+                        }
+                        _ => correct_frame(tracker.as_mut(), &frame),
+                    };
+                    match corrected {
                         (Ok(e), evaluations) => {
                             let cov = e.covariance.filter(|c| c.iter().flatten().all(|v| v.is_finite()));
                             (tracker.position(), evaluations, cov, false)
@@ -404,7 +467,8 @@ mod tests {
         let dr = InsModel::default().dead_reckon(&xy, &times, 3);
         let grid = EstimatorConfig::parse("thesis-grid").unwrap().build().unwrap();
         let params = ElevationMapParams::listing();
-        let built = BuiltMap { params: &params, window_cells: 80 };
+        let built =
+            BuiltMap { params: &params, window_cells: 80, min_observations: 1, weighting: BuiltWeighting::None };
         let (out, errors) =
             run_building(&setup(&terrain, &scanner, &poses, &dr), &[None, Some(grid.as_ref())], built).unwrap();
         assert!(errors[0].is_none(), "the baseline builds no map");
@@ -415,6 +479,31 @@ mod tests {
         let last = poses.len() - 1;
         let err = (out[1][last].estimate[0] - xy[last][0]).hypot(out[1][last].estimate[1] - xy[last][1]);
         assert!(err < 3.0, "corrected against the built map: error {err}");
+    }
+
+    #[test]
+    fn the_variance_weighted_built_map_tracks_without_drift_and_min_observations_thins_the_match() {
+        let (terrain, scanner, walk) = world();
+        let (poses, xy, times) = path(&walk);
+        let dr = InsModel::default().dead_reckon(&xy, &times, 3);
+        let grid = EstimatorConfig::parse("thesis-grid").unwrap().build().unwrap();
+        let params = ElevationMapParams::listing();
+        let mut s = setup(&terrain, &scanner, &poses, &dr);
+        s.criterion = CriterionKind::Height;
+        let run = |min_observations, weighting| {
+            let built = BuiltMap { params: &params, window_cells: 80, min_observations, weighting };
+            run_building(&s, &[Some(grid.as_ref())], built).unwrap().0.remove(0)
+        };
+        let last = poses.len() - 1;
+        for weighting in [BuiltWeighting::None, BuiltWeighting::Variance] {
+            let out = run(1, weighting);
+            let err = (out[last].estimate[0] - xy[last][0]).hypot(out[last].estimate[1] - xy[last][1]);
+            assert!(err < 3.0, "{weighting:?}: error {err}");
+            assert!(out[1..].iter().all(|f| !f.failed && f.evaluations > 0), "{weighting:?}");
+        }
+        // No cell is observed a million times: nothing to match, every search after frame 0 fails.
+        let none = run(1_000_000, BuiltWeighting::Variance);
+        assert!(none[1..].iter().all(|f| f.failed), "{:?}", &none[..3]);
     }
 
     #[test]

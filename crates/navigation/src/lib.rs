@@ -15,6 +15,9 @@
 //!   position plus the next dead-reckoned displacement. "No estimator" is
 //!   the INS-only baseline.
 //!
+//! - [`weighted`]: the variance-weighted height criterion of a map built
+//!   while walking ([`correct::BuiltWeighting::Variance`]).
+//!
 //! Lengths are inches, times seconds, angles degrees.
 
 #![warn(missing_docs)]
@@ -23,10 +26,12 @@ pub mod attitude;
 pub mod correct;
 pub mod ins;
 pub mod trajectory;
+pub mod weighted;
 
 pub use attitude::{slope_attitude, AttitudeMode};
 pub use correct::{
-    correct_frame, BuiltMap, FrameMatch, FrameOutcome, MapError, WalkSetup, DEFAULT_CRITERION, DEFAULT_ESTIMATOR,
+    correct_frame, BuiltMap, BuiltWeighting, FrameMatch, FrameOutcome, MapError, WalkSetup, DEFAULT_CRITERION,
+    DEFAULT_ESTIMATOR,
 };
 pub use ins::{DeadReckoning, InsModel};
 pub use trajectory::{read_waypoints, Trajectory, Walk, WalkMode, DEFAULT_SCAN_RATE_HZ};

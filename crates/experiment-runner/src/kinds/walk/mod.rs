@@ -170,7 +170,12 @@ impl ExperimentKind for WalkPlan<'_> {
         let (outcomes, maps) = match self.spec.map {
             MapMode::Stored => (navigation::correct::run(&setup, &correctors), vec![None; correctors.len()]),
             MapMode::Built => {
-                let built = BuiltMap { params: &self.map_params, window_cells: self.spec.map_window_cells };
+                let built = BuiltMap {
+                    params: &self.map_params,
+                    window_cells: self.spec.map_window_cells,
+                    min_observations: self.spec.min_observations,
+                    weighting: self.spec.built_weighting,
+                };
                 navigation::correct::run_building(&setup, &correctors, built).map_err(|e| anyhow::anyhow!("{e}"))?
             }
         };

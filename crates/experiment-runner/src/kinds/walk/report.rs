@@ -162,8 +162,13 @@ pub fn write_outputs(
         match spec.map {
             super::spec::MapMode::Stored => "stored (the terrain itself)".to_string(),
             super::spec::MapMode::Built => format!(
-                "built while walking by each estimator (the listing's filter, fused at its corrected positions, matched within {} cells)",
-                spec.map_window_cells
+                "built while walking by each estimator (the listing's filter, fused at its corrected positions, matched within {} cells, cells observed at least {} time(s), {})",
+                spec.map_window_cells,
+                spec.min_observations,
+                match spec.built_weighting {
+                    navigation::BuiltWeighting::None => "every matched cell alike",
+                    navigation::BuiltWeighting::Variance => "residuals weighted by the inverse of the cells' filtered variance",
+                }
             ),
         },
         spec.trajectory_label,

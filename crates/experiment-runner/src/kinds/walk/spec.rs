@@ -6,7 +6,7 @@ use crate::kinds::lockin::{estimator_choices, EstimatorChoice, EstimatorsFile};
 use crate::spec::{positive, Header, Parsed, WorldSpec};
 use anyhow::{bail, Context, Result};
 use estimators::{CriterionKind, DropoutPolicy};
-use navigation::{AttitudeMode, InsModel, Trajectory, WalkMode, DEFAULT_SCAN_RATE_HZ};
+use navigation::{AttitudeMode, BuiltWeighting, InsModel, Trajectory, WalkMode, DEFAULT_SCAN_RATE_HZ};
 use serde::Deserialize;
 use std::path::Path;
 use terrain_sim::TerrainSpec;
@@ -27,6 +27,12 @@ pub struct WalkFile {
     /// Half the side of the built map's window matched against, cells (default 80).
     #[serde(default = "eighty")]
     pub map_window_cells: usize,
+    /// Built map: cells observed fewer times are left out of the match (default 1: every observed cell).
+    pub min_observations: Option<u32>,
+    /// Built map: `none` (every matched cell alike, the default) or
+    /// `variance` (residuals weighted by the cells' filtered variance; needs
+    /// `criterion = "height"`).
+    pub built_weighting: Option<BuiltWeighting>,
     /// The path: a table with `kind` = `line`, `circle`, `lawnmower`,
     /// `waypoints` (with `points_in`) or `csv` (with `path`, a CSV of
     /// `x_in,y_in`, relative to the working directory as `dem:` paths are).
@@ -92,6 +98,9 @@ fn default_criterion() -> CriterionKind {
 fn default_estimators() -> EstimatorsFile {
     EstimatorsFile::List(vec![toml::Value::String(navigation::DEFAULT_ESTIMATOR.to_string())])
 }
+
+/// The most observations `min_observations` may ask a cell for.
+pub const MAX_MIN_OBSERVATIONS: u32 = 100_000;
 
 fn eighty() -> usize {
     80
@@ -159,6 +168,10 @@ pub struct WalkSpec {
     pub map: MapMode,
     /// Half the side of the built map's window, cells.
     pub map_window_cells: usize,
+    /// Built map: the fewest observations a matched cell has.
+    pub min_observations: u32,
+    /// Built map: how matched cells count.
+    pub built_weighting: BuiltWeighting,
     /// The path.
     pub trajectory: Trajectory,
     /// What the trajectory key said (`line`, `csv:FILE`, ...), for the report.
@@ -201,6 +214,27 @@ impl WalkFile {
         let (trajectory, trajectory_label) = trajectory(&self.trajectory)?;
         if self.map_window_cells == 0 || self.map_window_cells > 4096 {
             bail!("`map_window_cells` = {}: must be in 1..=4096", self.map_window_cells);
+        }
+        if self.map == MapMode::Stored {
+            for (key, given) in [
+                ("min_observations", self.min_observations.is_some()),
+                ("built_weighting", self.built_weighting.is_some()),
+            ] {
+                if given {
+                    bail!("`{key}`: applies only with `map` = \"built\" (the map is \"stored\")");
+                }
+            }
+        }
+        let min_observations = self.min_observations.unwrap_or(1);
+        if !(1..=MAX_MIN_OBSERVATIONS).contains(&min_observations) {
+            bail!("`min_observations` = {min_observations}: must be in 1..={MAX_MIN_OBSERVATIONS}");
+        }
+        let built_weighting = self.built_weighting.unwrap_or_default();
+        if built_weighting == BuiltWeighting::Variance && self.criterion != CriterionKind::Height {
+            bail!(
+                "`built_weighting` = \"variance\" weights the height criterion's residuals: needs `criterion` = \"height\", not \"{}\"",
+                self.criterion.name()
+            );
         }
         positive("sigma_in", self.sigma_in)?;
         limits::check_length("sigma_in", self.sigma_in)?;
@@ -268,6 +302,8 @@ impl WalkFile {
             terrain: self.terrain,
             map: self.map,
             map_window_cells: self.map_window_cells,
+            min_observations,
+            built_weighting,
             trajectory,
             trajectory_label,
             speed_in_s: self.speed_in_s,
