@@ -289,13 +289,24 @@ fn nees_section(summary: &[SummaryRow]) -> String {
                 } else {
                     " (consistent)"
                 };
-                format!("{m:.2} [{lo:.2}, {hi:.2}]{verdict}")
+                format!("{} [{lo:.2}, {hi:.2}]{verdict}", nees_text(m))
             }
             _ => "-".to_string(),
         };
         let _ = writeln!(s, "| {} | {} | {} |", r.estimator, r.nees_frames, cell);
     }
     s
+}
+
+/// A mean NEES for the report: two decimals, or three significant digits
+/// in scientific notation from 10^4 on (a collapsed covariance gives
+/// values with hundreds of digits).
+fn nees_text(m: f64) -> String {
+    if m.abs() < 1e4 {
+        format!("{m:.2}")
+    } else {
+        format!("{m:.2e}")
+    }
 }
 
 /// Which estimators keep the error bounded: the late 95th percentile no
@@ -362,5 +373,9 @@ mod tests {
         let section = nees_section(&summary);
         assert!(section.contains(&format!("| grid | 2 | 2.00 [{lo:.2}, {hi:.2}] (consistent) |")), "{section}");
         assert!(!section.contains("| none |"), "{section}");
+        assert_eq!(
+            (nees_text(2.0), nees_text(9999.0), nees_text(3.6e95)),
+            ("2.00".into(), "9999.00".into(), "3.60e95".into())
+        );
     }
 }
