@@ -301,3 +301,145 @@ fn a_variance_weighted_built_map_walk_runs_the_same_on_1_and_2_threads() {
         "{report}"
     );
 }
+
+/// One row of a `summary.csv`: column -> field.
+type Fields = std::collections::BTreeMap<String, String>;
+
+/// `summary.csv` of a walk: its header and `(estimator, fields)` per row, in file order.
+fn summary_fields(path: &Path) -> (Vec<String>, Vec<(String, Fields)>) {
+    let mut reader = csv::Reader::from_path(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let headers: Vec<String> = reader.headers().unwrap().iter().map(String::from).collect();
+    let rows = reader
+        .records()
+        .map(|r| {
+            let r = r.unwrap();
+            let fields: Fields = headers.iter().cloned().zip(r.iter().map(String::from)).collect();
+            (fields["estimator"].clone(), fields)
+        })
+        .collect();
+    (headers, rows)
+}
+
+/// One summary field as the walk report prints it (`-` or an empty cell for an empty field).
+fn printed(fields: &Fields, column: &str) -> String {
+    let raw = &fields[column];
+    let v = || raw.parse::<f64>().unwrap_or_else(|e| panic!("{column} = {raw:?}: {e}"));
+    match column {
+        _ if raw.is_empty() && column == "median_first_lock_s" => "-".to_string(),
+        _ if raw.is_empty() => String::new(),
+        "runs" => raw.clone(),
+        "divergence_rate" | "locked_fraction" => format!("{:.0}%", 100.0 * v()),
+        "median_first_lock_s" => format!("{:.1}", v()),
+        "evaluations_per_frame" => format!("{:.0}", v()),
+        _ => format!("{:.2}", v()),
+    }
+}
+
+/// A markdown table row of these cells (an empty cell as `| |`).
+fn md_row(cells: &[String]) -> String {
+    cells.iter().map(|c| if c.is_empty() { "| ".to_string() } else { format!("| {c} ") }).collect::<String>() + "|"
+}
+
+/// The README's walking tables and the figures its text quotes are the
+/// walks' summaries as committed to `results/gallery/` (copied from
+/// `results/walk/` after `driftlock run experiments/walk/*.toml`), and
+/// those summaries are in the format a walk writes today.
+#[test]
+fn the_readme_walking_tables_are_the_gallery_summaries() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf();
+    // Whitespace collapsed: a quoted figure may wrap over lines.
+    let readme =
+        std::fs::read_to_string(root.join("README.md")).unwrap().split_whitespace().collect::<Vec<_>>().join(" ");
+    let gallery = |name: &str| summary_fields(&root.join(format!("results/gallery/{name}_summary.csv")));
+    // The format a walk writes now.
+    let tmp = tempfile::tempdir().unwrap();
+    let text = SMALL_WALK.replace("runs = 3", "runs = 1").replace("frames = 24", "frames = 4");
+    let (header_now, _) = summary_fields(&run_walk(tmp.path(), &text, "now", &[]).join("summary.csv"));
+    let mut missing = Vec::new();
+    let mut check = |row: String| {
+        if !readme.contains(&row) {
+            missing.push(row);
+        }
+    };
+    // The stored-map table of walk-fbm: every column but the wall time per frame.
+    let columns = [
+        "runs",
+        "median_final_error_in",
+        "median_max_error_in",
+        "divergence_rate",
+        "locked_fraction",
+        "median_first_lock_s",
+        "p95_error_early_in",
+        "p95_error_late_in",
+        "evaluations_per_frame",
+    ];
+    let mut seen = 0;
+    for name in [
+        "walk-fbm",
+        "walk-dem",
+        "walk-fbm-built",
+        "walk-dem-built",
+        "walk-fbm-built-height",
+        "walk-fbm-built-weighted",
+        "walk-dem-built-height",
+        "walk-dem-built-weighted",
+    ] {
+        let (header, rows) = gallery(name);
+        assert_eq!(header, header_now, "results/gallery/{name}_summary.csv is not in the current format");
+        assert_eq!(rows.len(), 4, "{name}: the baseline and three correctors");
+        let terrain = if name.starts_with("walk-fbm") { "fbm" } else { "DEM" };
+        for (estimator, f) in &rows {
+            let p = |c: &str| printed(f, c);
+            match name {
+                "walk-fbm" => {
+                    let mut cells = vec![estimator.clone()];
+                    cells.extend(columns.iter().map(|c| p(c)));
+                    let row = md_row(&cells);
+                    // The wall time per frame (the last cell) is not a result.
+                    check(row.trim_end_matches('|').to_string());
+                }
+                "walk-dem" if estimator == "none" => {
+                    let early = format!("{:.1}", f["p95_error_early_in"].parse::<f64>().unwrap());
+                    let late = format!("{:.1}", f["p95_error_late_in"].parse::<f64>().unwrap());
+                    check(format!("INS only {early} to {late} in"));
+                }
+                "walk-dem" => check(format!("{estimator} {} to {}", p("p95_error_early_in"), p("p95_error_late_in"))),
+                "walk-fbm-built" | "walk-dem-built" => check(md_row(&[
+                    format!("{terrain}, built"),
+                    estimator.clone(),
+                    p("median_final_error_in"),
+                    p("p95_error_early_in"),
+                    p("p95_error_late_in"),
+                    p("locked_fraction"),
+                    p("divergence_rate"),
+                    p("median_map_rms_error_in"),
+                    p("median_map_mean_error_in"),
+                ])),
+                _ if estimator == "none" => {
+                    if name.ends_with("-height") {
+                        check(format!(
+                            "{terrain} {}, {}, {} in",
+                            p("median_final_error_in"),
+                            p("p95_error_early_in"),
+                            p("p95_error_late_in")
+                        ));
+                    }
+                }
+                _ => check(md_row(&[
+                    terrain.to_string(),
+                    if name.ends_with("-weighted") { "variance" } else { "none" }.to_string(),
+                    estimator.clone(),
+                    p("median_final_error_in"),
+                    p("p95_error_early_in"),
+                    p("p95_error_late_in"),
+                    p("locked_fraction"),
+                    p("divergence_rate"),
+                    p("median_map_rms_error_in"),
+                ])),
+            }
+            seen += 1;
+        }
+    }
+    assert_eq!(seen, 8 * 4);
+    assert!(missing.is_empty(), "the README does not quote these gallery figures:\n{}", missing.join("\n"));
+}
