@@ -58,6 +58,7 @@ fn one_and_two_threads_give_identical_rows() {
         assert!(a.join(f).is_file(), "{f} missing");
     }
     assert_eq!(std::fs::read(a.join("summary.csv")).unwrap(), std::fs::read(b.join("summary.csv")).unwrap());
+    assert!(!a.join("plots/map_error_vs_time.png").exists(), "a stored map has no map error figure");
     // Covariance and NEES: empty for the baseline; thesis-grid's NEES is its error under its covariance.
     let mut reader = csv::Reader::from_path(a.join("frames.csv")).unwrap();
     let headers = reader.headers().unwrap().clone();
@@ -151,6 +152,22 @@ fn a_walk_building_its_map_reports_the_map_error_for_each_corrector() {
         }
     }
     assert_eq!(built, 2 * 2, "2 runs x 2 correctors");
+    // While walking: the error of the window each frame was matched against, from frame 1 on, for the correctors only.
+    let mut reader = csv::Reader::from_path(a.join("frames.csv")).unwrap();
+    let headers = reader.headers().unwrap().clone();
+    let col = |name: &str| headers.iter().position(|h| h == name).unwrap();
+    let (est, frame, cells, rms) =
+        (col("estimator"), col("frame"), col("window_map_cells"), col("window_map_rms_error_in"));
+    for r in reader.records() {
+        let r = r.unwrap();
+        if &r[est] == "none" || &r[frame] == "0" {
+            assert!(r[cells].is_empty() && r[rms].is_empty(), "nothing matched against a built map: {r:?}");
+        } else {
+            let (n, e): (usize, f64) = (r[cells].parse().unwrap(), r[rms].parse().unwrap());
+            assert!(n > 0 && e.is_finite() && e >= 0.0, "{r:?}");
+        }
+    }
+    assert!(a.join("plots/map_error_vs_time.png").is_file() && a.join("plots/map_error_vs_time.svg").is_file());
     let report = std::fs::read_to_string(a.join("report.md")).unwrap();
     assert!(report.contains("built while walking") && report.contains("map RMS error (in)"), "{report}");
 }

@@ -144,6 +144,12 @@ pub struct FrameOutcome {
     pub covariance_in2: Option<[[f64; 2]; 2]>,
     /// Whether the search failed (the INS position was kept).
     pub failed: bool,
+    /// Built map: how far the window this frame was matched against is
+    /// from the truth, over its cells observed at least
+    /// [`BuiltMap::min_observations`] times, before the frame is fused (the
+    /// map's drift as the match sees it); `None` with a stored map, for INS
+    /// only and at frame 0 (nothing built yet).
+    pub map_error: Option<MapError>,
     /// Wall time of the update, seconds.
     pub wall_s: f64,
 }
@@ -257,16 +263,17 @@ pub fn run_building(
     Ok((frames, maps.iter().map(|m| m.as_ref().map(|m| MapError::of(m, setup.truth))).collect()))
 }
 
-/// The window of `map` within `half` cells of `at`, as a terrain, and
-/// each of its cells' filtered variance (cells with fewer than
-/// `min_observations` observations are holes in both: NaN).
+/// The window of `map` within `half` cells of `at`, as a terrain, each
+/// of its cells' filtered variance (cells with fewer than
+/// `min_observations` observations are holes in both: NaN), and the
+/// error of its other cells against `truth`.
 fn window(
     map: &ElevationMap,
     truth: &Terrain,
     at: [f64; 2],
     half: usize,
     min_observations: u32,
-) -> (Terrain, Vec<f64>) {
+) -> (Terrain, Vec<f64>, MapError) {
     let cell = truth.cell_in();
     let (fr, fc) = ((truth.y0_in() - at[1]) / cell, (at[0] - truth.x0_in()) / cell);
     let clamp = |v: f64, n: usize| (v.floor().max(0.0) as usize).min(n);
@@ -275,15 +282,24 @@ fn window(
     let (r1, c1) = (r1.max(r0 + 1).min(map.rows()), c1.max(c0 + 1).min(map.cols()));
     let mut alt = Vec::with_capacity((r1 - r0) * (c1 - c0));
     let mut var = Vec::with_capacity((r1 - r0) * (c1 - c0));
+    let (mut n, mut sum, mut sum_sq) = (0usize, 0.0, 0.0);
     for r in r0..r1 {
         for c in c0..c1 {
             let enough = map.count(r, c) >= min_observations.max(1);
-            alt.push(map.altitude(r, c).filter(|_| enough).unwrap_or(f64::NAN));
+            let a = map.altitude(r, c).filter(|_| enough);
+            if let (Some(a), Some(t)) = (a, truth.cell_altitude(r, c)) {
+                n += 1;
+                sum += a - t;
+                sum_sq += (a - t) * (a - t);
+            }
+            alt.push(a.unwrap_or(f64::NAN));
             var.push(map.variance(r, c).filter(|_| enough).unwrap_or(f64::NAN));
         }
     }
+    let d = n.max(1) as f64;
+    let error = MapError { cells: n, mean_in: sum / d, rms_in: (sum_sq / d).sqrt() };
     let (x0, y0) = (truth.x0_in() + c0 as f64 * cell, truth.y0_in() - r0 as f64 * cell);
-    (Terrain::from_rows(r1 - r0, c1 - c0, cell, x0, y0, alt), var)
+    (Terrain::from_rows(r1 - r0, c1 - c0, cell, x0, y0, alt), var, error)
 }
 
 /// The walk, against the stored map or building one per estimator.
@@ -325,7 +341,7 @@ fn walk(
             };
             let weighted = built.is_some_and(|b| b.weighting == BuiltWeighting::Variance);
             let map = match (&window_map, built) {
-                (Some((w, _)), _) => Some(w),
+                (Some((w, _, _)), _) => Some(w),
                 (None, None) => Some(setup.map),
                 (None, Some(_)) => None,
             };
@@ -342,7 +358,7 @@ fn walk(
                         seed,
                     };
                     let corrected = match &window_map {
-                        Some((w, var)) if weighted => {
+                        Some((w, var, _)) if weighted => {
                             let criterion = WeightedHeightCriterion::new(w, var, scan, &measured, pose.z_in);
                             update_with(tracker.as_mut(), &criterion, motion, seed)
                         }
@@ -373,6 +389,7 @@ fn walk(
                 evaluations,
                 covariance_in2,
                 failed,
+                map_error: window_map.as_ref().map(|w| w.2),
                 wall_s: started.elapsed().as_secs_f64(),
             });
         }
@@ -438,6 +455,7 @@ mod tests {
             }
         }
         assert!(out[1].iter().all(|f| f.evaluations > 0), "the grid searched every frame");
+        assert!(out.iter().flatten().all(|f| f.map_error.is_none()), "a stored map builds nothing");
     }
 
     #[test]
@@ -476,6 +494,12 @@ mod tests {
         // Noise-free ranges fused at the true positions: the map is the terrain up to the march's 1-in steps.
         assert!(e.cells > 300 && e.rms_in < 1.5, "{e:?}");
         assert_eq!(out[1][0].evaluations, 0, "frame 0 has no map to match");
+        // The window matched at each later frame is the terrain too; nothing is built for the baseline or at frame 0.
+        assert!(out[0].iter().all(|f| f.map_error.is_none()) && out[1][0].map_error.is_none());
+        for (k, f) in out[1].iter().enumerate().skip(1) {
+            let w = f.map_error.unwrap_or_else(|| panic!("frame {k} has no map error"));
+            assert!(w.cells > 100 && w.cells <= e.cells && w.rms_in < 1.5, "frame {k}: {w:?}");
+        }
         let last = poses.len() - 1;
         let err = (out[1][last].estimate[0] - xy[last][0]).hypot(out[1][last].estimate[1] - xy[last][1]);
         assert!(err < 3.0, "corrected against the built map: error {err}");

@@ -5,7 +5,10 @@
 //!    percentile over runs, the INS-only baseline dashed; log scale (errors
 //!    below 0.01 in are drawn at 0.01 in);
 //! 2. `trajectory_<estimator>`: the terrain around the walk with the true
-//!    path, run 0's INS-only path and run 0's corrected path.
+//!    path, run 0's INS-only path and run 0's corrected path;
+//! 3. with a built map, `map_error_vs_time`: the RMS error against the
+//!    truth of the window of the built map each frame was matched against,
+//!    one line per estimator (median over runs, 10th-90th percentile band).
 
 use super::report::SummaryRow;
 use super::row::FrameRow;
@@ -43,6 +46,13 @@ pub fn draw_all(
             "Position error against time: median over runs with the 10th-90th percentile band, INS only dashed (log scale; errors below {ERROR_FLOOR_IN} in drawn at {ERROR_FLOOR_IN} in)"
         ),
     ));
+    if frames.iter().any(|f| f.window_map_rms_error_in.is_some()) {
+        map_error_vs_time(summary, frames, subtitle, &plots.join("map_error_vs_time"))?;
+        out.push((
+            PathBuf::from("plots/map_error_vs_time.png"),
+            "The built map's error against the truth while walking: RMS of map minus truth over the window each frame was matched against (its cells observed often enough, before the frame is fused), median over runs with the 10th-90th percentile band".to_string(),
+        ));
+    }
     for r in summary.iter().filter(|r| r.estimator_index != 0) {
         let name = format!("trajectory_{}", file_safe(&r.estimator));
         trajectory(terrain, walk, frames, r, subtitle, &plots.join(&name))?;
@@ -85,6 +95,35 @@ fn error_vs_time(summary: &[SummaryRow], frames: &[FrameRow], subtitle: &str, ba
             // An estimator named by its registry name keeps its lock-in colour.
             s.category(names.iter().position(|n| *n == r.estimator).unwrap_or(names.len() + r.estimator_index))
         };
+        chart = chart.series(s);
+    }
+    chart.save_png_and_svg(base).context(crate::RuntimeFailure)?;
+    Ok(())
+}
+
+/// The built maps' window error against time, one line per estimator that builds a map.
+fn map_error_vs_time(summary: &[SummaryRow], frames: &[FrameRow], subtitle: &str, base: &Path) -> Result<()> {
+    let mut chart = LineChart::new(format!("Built map's error against the truth while walking\n{subtitle}"))
+        .x_label("time (s)")
+        .y_label("RMS error of the matched window (in)")
+        .size(1200, 760);
+    let names = estimators::names();
+    for r in summary.iter().filter(|r| r.estimator_index != 0) {
+        let mut m: BTreeMap<usize, (f64, Vec<f64>)> = BTreeMap::new();
+        for f in frames.iter().filter(|f| f.estimator_index == r.estimator_index) {
+            if let Some(e) = f.window_map_rms_error_in {
+                m.entry(f.frame).or_insert_with(|| (f.time_s, Vec::new())).1.push(e);
+            }
+        }
+        if m.is_empty() {
+            continue;
+        }
+        let pts: Vec<(f64, f64)> = m.values().map(|(t, e)| (*t, quantile(e, 0.5))).collect();
+        let lo: Vec<f64> = m.values().map(|(_, e)| quantile(e, 0.1)).collect();
+        let hi: Vec<f64> = m.values().map(|(_, e)| quantile(e, 0.9)).collect();
+        let s = Series::line(r.estimator.clone(), pts)
+            .band(lo, hi)
+            .category(names.iter().position(|n| *n == r.estimator).unwrap_or(names.len() + r.estimator_index));
         chart = chart.series(s);
     }
     chart.save_png_and_svg(base).context(crate::RuntimeFailure)?;

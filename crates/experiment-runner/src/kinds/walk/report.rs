@@ -254,7 +254,7 @@ fn map_section(summary: &[SummaryRow]) -> String {
         return String::new();
     }
     let mut s = String::from(
-        "\nThe maps built while walking against the truth at the end (medians over runs; observed cells only):\n\n| estimator | map RMS error (in) | map mean error (in) |\n|---|---:|---:|\n",
+        "\nThe maps built while walking against the truth at the end (medians over runs; observed cells only; while walking, per frame, the window each frame was matched against: `window_map_*` in `frames.csv` and the map error figure):\n\n| estimator | map RMS error (in) | map mean error (in) |\n|---|---:|---:|\n",
     );
     for r in built {
         let _ = writeln!(

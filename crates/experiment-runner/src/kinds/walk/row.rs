@@ -71,6 +71,17 @@ pub struct FrameRow {
     /// covariance (empty without one, or where it is not positive definite).
     #[serde(with = "fmt::float::opt")]
     pub nees: Option<f64>,
+    /// Built map: cells of the window this frame was matched against
+    /// (observed at least `min_observations` times, before the frame is
+    /// fused); empty with a stored map, for INS only and at frame 0.
+    pub window_map_cells: Option<usize>,
+    /// Built map: RMS of that window minus the truth over those cells,
+    /// inches (empty as `window_map_cells`, or with no cells).
+    #[serde(with = "fmt::float::opt")]
+    pub window_map_rms_error_in: Option<f64>,
+    /// Built map: mean of that window minus the truth, inches (a vertical drift).
+    #[serde(with = "fmt::float::opt")]
+    pub window_map_mean_error_in: Option<f64>,
     /// The search failed and the INS position was kept.
     pub failed: bool,
     /// Criterion evaluations of this frame.
@@ -178,6 +189,9 @@ impl RunFrames<'_> {
                     cov_xy_in2: o.covariance_in2.map(|c| c[0][1]),
                     cov_yy_in2: o.covariance_in2.map(|c| c[1][1]),
                     nees: o.covariance_in2.and_then(|c| nees(e, c)).filter(|v| v.is_finite()),
+                    window_map_cells: o.map_error.map(|m| m.cells),
+                    window_map_rms_error_in: o.map_error.filter(|m| m.cells > 0).map(|m| m.rms_in),
+                    window_map_mean_error_in: o.map_error.filter(|m| m.cells > 0).map(|m| m.mean_in),
                     failed: o.failed,
                     evaluations: o.evaluations,
                     wall_ms: o.wall_s * 1e3,
@@ -257,6 +271,7 @@ mod tests {
             evaluations: 3,
             covariance_in2: cov,
             failed: false,
+            map_error: None,
             wall_s: 0.0,
         };
         let frames = RunFrames {
@@ -274,6 +289,35 @@ mod tests {
         assert_eq!((rows[0].cov_xx_in2, rows[0].cov_xy_in2, rows[0].cov_yy_in2), (Some(4.0), Some(0.0), Some(1.0)));
         assert_eq!(rows[0].nees, Some(5.0));
         assert_eq!((rows[1].cov_xx_in2, rows[1].nees), (None, None));
+    }
+
+    #[test]
+    fn frame_rows_carry_the_error_of_the_window_matched_against() {
+        let outcome = |map_error| FrameOutcome {
+            ins: [0.0, 0.0],
+            estimate: [10.0, -20.0],
+            evaluations: 3,
+            covariance_in2: None,
+            failed: false,
+            map_error,
+            wall_s: 0.0,
+        };
+        let frames = RunFrames {
+            run: 0,
+            seed: 1,
+            truth: &[[10.0, -20.0]; 3],
+            poses: &[terrain_sim::Pose::level(10.0, -20.0, -120.0); 3],
+            times_s: &[0.0, 0.5, 1.0],
+            distances_in: &[0.0, 6.0, 12.0],
+            tolerance_in: 3.0,
+            divergence_in: 36.0,
+        };
+        let some = |cells| Some(navigation::MapError { cells, mean_in: -0.5, rms_in: 2.0 });
+        let rows = frames.frame_rows(1, "grid", &[outcome(None), outcome(some(40)), outcome(some(0))]);
+        let cols = |r: &FrameRow| (r.window_map_cells, r.window_map_rms_error_in, r.window_map_mean_error_in);
+        assert_eq!(cols(&rows[0]), (None, None, None));
+        assert_eq!(cols(&rows[1]), (Some(40), Some(2.0), Some(-0.5)));
+        assert_eq!(cols(&rows[2]), (Some(0), None, None), "no cell: no error");
     }
 
     #[test]
