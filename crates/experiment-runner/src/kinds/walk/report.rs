@@ -203,7 +203,7 @@ pub fn write_outputs(
         spec.divergence_in
     );
     report += &summary_table(&summary, rows);
-    report += &bounded_section(&summary);
+    report += &bounded_section(&summary, frames);
     report += &map_section(&summary);
     report += &nees_section(&summary);
     for (png, caption) in figures {
@@ -311,8 +311,9 @@ fn nees_text(m: f64) -> String {
 
 /// Which estimators keep the error bounded: the late 95th percentile no
 /// more than twice the early one plus the lock tolerance, while the
-/// INS-only error grows.
-fn bounded_section(summary: &[SummaryRow]) -> String {
+/// INS-only error grows; and where each is worst (its largest error over
+/// every run and frame, the first such frame).
+fn bounded_section(summary: &[SummaryRow], frames: &[FrameRow]) -> String {
     let Some(ins) = summary.iter().find(|r| r.estimator_index == 0) else { return String::new() };
     let mut s = format!(
         "\nINS only: the 95th percentile of the error goes from {:.2} in (first 10% of frames) to {:.2} in (last 10%).\n\n",
@@ -321,9 +322,22 @@ fn bounded_section(summary: &[SummaryRow]) -> String {
     for r in summary.iter().filter(|r| r.estimator_index != 0) {
         let bounded =
             r.p95_error_late_in <= 2.0 * r.p95_error_early_in.max(1.0) && r.p95_error_late_in < ins.p95_error_late_in;
+        let worst = frames
+            .iter()
+            .filter(|f| f.estimator_index == r.estimator_index)
+            .fold(None::<&FrameRow>, |w, f| match w {
+                Some(w) if w.error_in >= f.error_in => Some(w),
+                _ => Some(f),
+            })
+            .map_or(String::new(), |w| {
+                format!(
+                    "; worst {:.2} in, run {} frame {} ({:.1} s, at ({:.0}, {:.0}) in)",
+                    w.error_in, w.run, w.frame, w.time_s, w.true_x_in, w.true_y_in
+                )
+            });
         let _ = writeln!(
             s,
-            "- `{}`: {} (95th percentile {:.2} in early, {:.2} in late; divergence rate {}).",
+            "- `{}`: {} (95th percentile {:.2} in early, {:.2} in late; divergence rate {}{worst}).",
             r.estimator,
             if bounded { "bounded" } else { "not bounded" },
             r.p95_error_early_in,
@@ -337,6 +351,41 @@ fn bounded_section(summary: &[SummaryRow]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_bounded_section_names_each_estimators_worst_frame() {
+        let frame = |e: usize, run: u64, k: usize, error_in: f64| FrameRow {
+            estimator_index: e,
+            estimator: if e == 0 { "none".into() } else { "grid".into() },
+            run,
+            frame: k,
+            time_s: k as f64 / 2.0,
+            true_x_in: 100.0 + k as f64,
+            true_y_in: -50.0,
+            error_in,
+            ..Default::default()
+        };
+        let frames = vec![
+            frame(0, 0, 0, 1.0),
+            frame(0, 0, 1, 9.0),
+            frame(1, 0, 0, 0.5),
+            frame(1, 0, 1, 4.0),
+            frame(1, 1, 0, 0.5),
+            frame(1, 1, 1, 13.0),
+            frame(1, 1, 2, 13.0),
+        ];
+        let rows: Vec<WalkRow> = [(0, 0), (1, 0), (1, 1)]
+            .iter()
+            .map(|&(e, run)| {
+                let mine: Vec<FrameRow> =
+                    frames.iter().filter(|f| f.estimator_index == e && f.run == run).cloned().collect();
+                super::super::row::walk_row(run, 1, &mine, 36.0)
+            })
+            .collect();
+        let section = bounded_section(&summarise(&rows, &frames), &frames);
+        assert!(section.contains("; worst 13.00 in, run 1 frame 1 (0.5 s, at (101, -50) in))."), "{section}");
+        assert!(section.starts_with("\nINS only: the 95th percentile"), "{section}");
+    }
 
     #[test]
     fn the_mean_nees_counts_locked_frames_with_a_covariance_and_has_the_chi_square_band() {
