@@ -58,6 +58,30 @@ fn one_and_two_threads_give_identical_rows() {
         assert!(a.join(f).is_file(), "{f} missing");
     }
     assert_eq!(std::fs::read(a.join("summary.csv")).unwrap(), std::fs::read(b.join("summary.csv")).unwrap());
+    assert!(!a.join("plots/map_error_vs_time.png").exists(), "a stored map has no map error figure");
+    // Covariance and NEES: empty for the baseline; thesis-grid's NEES is its error under its covariance.
+    let mut reader = csv::Reader::from_path(a.join("frames.csv")).unwrap();
+    let headers = reader.headers().unwrap().clone();
+    let col = |name: &str| headers.iter().position(|h| h == name).unwrap();
+    let (est, nees) = (col("estimator"), col("nees"));
+    let cols = ["est_x_in", "true_x_in", "est_y_in", "true_y_in", "cov_xx_in2", "cov_xy_in2", "cov_yy_in2"].map(col);
+    let mut with_nees = 0;
+    for r in reader.records() {
+        let r = r.unwrap();
+        if &r[est] == "none" {
+            assert!(r[nees].is_empty() && r[cols[4]].is_empty(), "the baseline has no covariance: {r:?}");
+        } else if &r[est] == "thesis-grid" && !r[nees].is_empty() {
+            let v = cols.map(|c| r[c].parse::<f64>().unwrap());
+            let (ex, ey, a, b, c) = (v[0] - v[1], v[2] - v[3], v[4], v[5], v[6]);
+            let expected = (c * ex * ex - 2.0 * b * ex * ey + a * ey * ey) / (a * c - b * b);
+            let got: f64 = r[nees].parse().unwrap();
+            assert!((got - expected).abs() <= 1e-6 * expected.abs().max(1.0), "{got} vs {expected}: {r:?}");
+            with_nees += 1;
+        }
+    }
+    assert!(with_nees > 0, "thesis-grid gave no covariance");
+    let report = std::fs::read_to_string(a.join("report.md")).unwrap();
+    assert!(report.contains("mean NEES [95% band]") && report.contains("| thesis-grid | "), "{report}");
     // The runs differ from each other (their seeds do).
     let frames = csv_without(&a.join("frames.csv"), &["wall_ms", "run"]);
     let rows: Vec<&str> = frames.lines().skip(1).collect();
@@ -128,6 +152,22 @@ fn a_walk_building_its_map_reports_the_map_error_for_each_corrector() {
         }
     }
     assert_eq!(built, 2 * 2, "2 runs x 2 correctors");
+    // While walking: the error of the window each frame was matched against, from frame 1 on, for the correctors only.
+    let mut reader = csv::Reader::from_path(a.join("frames.csv")).unwrap();
+    let headers = reader.headers().unwrap().clone();
+    let col = |name: &str| headers.iter().position(|h| h == name).unwrap();
+    let (est, frame, cells, rms) =
+        (col("estimator"), col("frame"), col("window_map_cells"), col("window_map_rms_error_in"));
+    for r in reader.records() {
+        let r = r.unwrap();
+        if &r[est] == "none" || &r[frame] == "0" {
+            assert!(r[cells].is_empty() && r[rms].is_empty(), "nothing matched against a built map: {r:?}");
+        } else {
+            let (n, e): (usize, f64) = (r[cells].parse().unwrap(), r[rms].parse().unwrap());
+            assert!(n > 0 && e.is_finite() && e >= 0.0, "{r:?}");
+        }
+    }
+    assert!(a.join("plots/map_error_vs_time.png").is_file() && a.join("plots/map_error_vs_time.svg").is_file());
     let report = std::fs::read_to_string(a.join("report.md")).unwrap();
     assert!(report.contains("built while walking") && report.contains("map RMS error (in)"), "{report}");
 }
@@ -176,5 +216,247 @@ fn bad_walks_are_refused_with_one_line() {
     let map = SMALL_WALK.replace("runs = 3", "runs = 3\nmap = \"guessed\"");
     let f = write(d, "map.toml", &map);
     fails(d, &["run", &f, "--out", "o"], &["map.toml", "map", "guessed"]);
+    let attitude = SMALL_WALK.replace("runs = 3", "runs = 3\nattitude = \"tilted\"");
+    let f = write(d, "attitude.toml", &attitude);
+    fails(d, &["run", &f, "--out", "o"], &["attitude.toml", "attitude", "tilted"]);
+    for (name, extra, expect) in [
+        ("weighting.toml", "built_weighting = \"variance\"", "applies only with `map` = \"built\""),
+        ("minobs.toml", "min_observations = 2", "applies only with `map` = \"built\""),
+        ("zero.toml", "map = \"built\"\nmin_observations = 0", "must be in 1..="),
+        (
+            "range.toml",
+            "map = \"built\"\nbuilt_weighting = \"variance\"\ncriterion = \"range\"",
+            "needs `criterion` = \"height\"",
+        ),
+        ("unknown.toml", "map = \"built\"\nbuilt_weighting = \"kalman\"", "kalman"),
+    ] {
+        let f = write(d, name, &SMALL_WALK.replace("runs = 3", &format!("runs = 3\n{extra}")));
+        fails(d, &["run", &f, "--out", "o"], &[name, expect]);
+    }
+    let dwell = SMALL_WALK.replace("runs = 3", "runs = 3\nframe_time_s = 2.0");
+    let f = write(d, "dwell.toml", &dwell);
+    fails(d, &["run", &f, "--out", "o"], &["dwell.toml", "frame_time_s", "stop-and-scan"]);
+    let dwell = SMALL_WALK.replace("runs = 3", "runs = 3\nmode = \"stop-and-scan\"\nframe_time_s = -2.0");
+    let f = write(d, "dwell.toml", &dwell);
+    fails(d, &["run", &f, "--out", "o"], &["dwell.toml", "frame_time_s", "-2"]);
     assert!(!d.join("o").exists(), "nothing is written for a bad file");
+}
+
+#[test]
+fn stopping_to_scan_takes_the_same_places_later_and_the_ins_drifts_meanwhile() {
+    let tmp = tempfile::tempdir().unwrap();
+    let go = run_walk(tmp.path(), &SMALL_WALK.replace("runs = 3", "runs = 1"), "go", &[]);
+    let text = SMALL_WALK.replace("runs = 3", "runs = 1\nmode = \"stop-and-scan\"\nframe_time_s = 1.5");
+    let stop = run_walk(tmp.path(), &text, "stop", &[]);
+    assert_eq!(column(&go, "none", "true_x_in"), column(&stop, "none", "true_x_in"));
+    let times = column(&stop, "none", "time_s");
+    for (k, t) in times.iter().enumerate() {
+        assert!((t - k as f64 * 2.0).abs() < 1e-9, "frame {k} at {t} s, not {} s", k * 2);
+    }
+    // The INS only: the same draws over four times the time, so the bias (0.2, 0.1) in/s adds four times as much.
+    let err = |d: &Path| *column(d, "none", "error_in").last().unwrap();
+    assert!(err(&stop) > 2.0 * err(&go), "stop-and-scan {} in, continuous {} in", err(&stop), err(&go));
+    let report = std::fs::read_to_string(stop.join("report.md")).unwrap();
+    assert!(report.contains("stopping 1.5 s at each frame to scan (stop-and-scan)"), "{report}");
+}
+
+/// A frames.csv column by frame for one estimator.
+fn column(dir: &Path, estimator: &str, name: &str) -> Vec<f64> {
+    let mut reader = csv::Reader::from_path(dir.join("frames.csv")).unwrap();
+    let headers = reader.headers().unwrap().clone();
+    let col = |n: &str| headers.iter().position(|h| h == n).unwrap();
+    let (e, c) = (col("estimator"), col(name));
+    reader
+        .records()
+        .map(|r| r.unwrap())
+        .filter(|r| &r[e] == estimator && &r[col("run")] == "0")
+        .map(|r| r[c].parse::<f64>().unwrap())
+        .collect()
+}
+
+#[test]
+fn a_slope_attitude_follows_the_terrain_and_a_fixed_one_stays_level() {
+    let tmp = tempfile::tempdir().unwrap();
+    let fixed = run_walk(tmp.path(), &SMALL_WALK.replace("runs = 3", "runs = 1"), "fixed", &[]);
+    let text = SMALL_WALK.replace("runs = 3", "runs = 1\nattitude = \"slope\"");
+    let slope = run_walk(tmp.path(), &text, "slope", &[]);
+    let (el, roll) = (column(&slope, "none", "true_elevation_deg"), column(&slope, "none", "true_roll_deg"));
+    assert_eq!(el.len(), 24);
+    assert!(column(&fixed, "none", "true_elevation_deg").iter().all(|v| *v == 0.0));
+    assert!(column(&fixed, "none", "true_roll_deg").iter().all(|v| *v == 0.0));
+    // On fBm the body pitches and rolls, differently from frame to frame, by a few degrees.
+    assert!(el.iter().any(|v| *v != el[0]) && roll.iter().any(|v| *v != roll[0]), "{el:?} {roll:?}");
+    assert!(el.iter().chain(&roll).all(|v| v.abs() < 60.0), "{el:?} {roll:?}");
+    assert!(column(&slope, "none", "true_heading_deg").iter().all(|h| (h - 20.0).abs() < 1e-9));
+    let report = std::fs::read_to_string(slope.join("report.md")).unwrap();
+    assert!(report.contains("slope (pitch and roll from the terrain under the vehicle)"), "{report}");
+}
+
+#[test]
+fn a_variance_weighted_built_map_walk_runs_the_same_on_1_and_2_threads() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = SMALL_WALK.replace(
+        "runs = 3",
+        "runs = 2\nmap = \"built\"\ncriterion = \"height\"\nmin_observations = 2\nbuilt_weighting = \"variance\"",
+    );
+    let a = run_walk(tmp.path(), &text, "w1", &["--threads", "1"]);
+    let b = run_walk(tmp.path(), &text, "w2", &["--threads", "2"]);
+    assert_eq!(tables(&a), tables(&b));
+    let unweighted =
+        run_walk(tmp.path(), &text.replace("built_weighting = \"variance\"", "built_weighting = \"none\""), "n", &[]);
+    assert_eq!(column(&a, "none", "error_in"), column(&unweighted, "none", "error_in"), "the same trials");
+    assert_ne!(
+        column(&a, "thesis-grid", "est_x_in"),
+        column(&unweighted, "thesis-grid", "est_x_in"),
+        "the weighting matters"
+    );
+    let report = std::fs::read_to_string(a.join("report.md")).unwrap();
+    assert!(
+        report.contains(
+            "cells observed at least 2 time(s), residuals weighted by the inverse of the cells' filtered variance"
+        ),
+        "{report}"
+    );
+}
+
+/// One row of a `summary.csv`: column -> field.
+type Fields = std::collections::BTreeMap<String, String>;
+
+/// `summary.csv` of a walk: its header and `(estimator, fields)` per row, in file order.
+fn summary_fields(path: &Path) -> (Vec<String>, Vec<(String, Fields)>) {
+    let mut reader = csv::Reader::from_path(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let headers: Vec<String> = reader.headers().unwrap().iter().map(String::from).collect();
+    let rows = reader
+        .records()
+        .map(|r| {
+            let r = r.unwrap();
+            let fields: Fields = headers.iter().cloned().zip(r.iter().map(String::from)).collect();
+            (fields["estimator"].clone(), fields)
+        })
+        .collect();
+    (headers, rows)
+}
+
+/// One summary field as the walk report prints it (`-` or an empty cell for an empty field).
+fn printed(fields: &Fields, column: &str) -> String {
+    let raw = &fields[column];
+    let v = || raw.parse::<f64>().unwrap_or_else(|e| panic!("{column} = {raw:?}: {e}"));
+    match column {
+        _ if raw.is_empty() && column == "median_first_lock_s" => "-".to_string(),
+        _ if raw.is_empty() => String::new(),
+        "runs" => raw.clone(),
+        "divergence_rate" | "locked_fraction" => format!("{:.0}%", 100.0 * v()),
+        "median_first_lock_s" => format!("{:.1}", v()),
+        "evaluations_per_frame" => format!("{:.0}", v()),
+        _ => format!("{:.2}", v()),
+    }
+}
+
+/// A markdown table row of these cells (an empty cell as `| |`).
+fn md_row(cells: &[String]) -> String {
+    cells.iter().map(|c| if c.is_empty() { "| ".to_string() } else { format!("| {c} ") }).collect::<String>() + "|"
+}
+
+/// The README's walking tables and the figures its text quotes are the
+/// walks' summaries as committed to `results/gallery/` (copied from
+/// `results/walk/` after `driftlock run experiments/walk/*.toml`), and
+/// those summaries are in the format a walk writes today.
+#[test]
+fn the_readme_walking_tables_are_the_gallery_summaries() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf();
+    // Whitespace collapsed: a quoted figure may wrap over lines.
+    let readme =
+        std::fs::read_to_string(root.join("README.md")).unwrap().split_whitespace().collect::<Vec<_>>().join(" ");
+    let gallery = |name: &str| summary_fields(&root.join(format!("results/gallery/{name}_summary.csv")));
+    // The format a walk writes now.
+    let tmp = tempfile::tempdir().unwrap();
+    let text = SMALL_WALK.replace("runs = 3", "runs = 1").replace("frames = 24", "frames = 4");
+    let (header_now, _) = summary_fields(&run_walk(tmp.path(), &text, "now", &[]).join("summary.csv"));
+    let mut missing = Vec::new();
+    let mut check = |row: String| {
+        if !readme.contains(&row) {
+            missing.push(row);
+        }
+    };
+    // The stored-map table of walk-fbm: every column but the wall time per frame.
+    let columns = [
+        "runs",
+        "median_final_error_in",
+        "median_max_error_in",
+        "divergence_rate",
+        "locked_fraction",
+        "median_first_lock_s",
+        "p95_error_early_in",
+        "p95_error_late_in",
+        "evaluations_per_frame",
+    ];
+    let mut seen = 0;
+    for name in [
+        "walk-fbm",
+        "walk-dem",
+        "walk-fbm-built",
+        "walk-dem-built",
+        "walk-fbm-built-height",
+        "walk-fbm-built-weighted",
+        "walk-dem-built-height",
+        "walk-dem-built-weighted",
+    ] {
+        let (header, rows) = gallery(name);
+        assert_eq!(header, header_now, "results/gallery/{name}_summary.csv is not in the current format");
+        assert_eq!(rows.len(), 4, "{name}: the baseline and three correctors");
+        let terrain = if name.starts_with("walk-fbm") { "fbm" } else { "DEM" };
+        for (estimator, f) in &rows {
+            let p = |c: &str| printed(f, c);
+            match name {
+                "walk-fbm" => {
+                    let mut cells = vec![estimator.clone()];
+                    cells.extend(columns.iter().map(|c| p(c)));
+                    let row = md_row(&cells);
+                    // The wall time per frame (the last cell) is not a result.
+                    check(row.trim_end_matches('|').to_string());
+                }
+                "walk-dem" if estimator == "none" => {
+                    let early = format!("{:.1}", f["p95_error_early_in"].parse::<f64>().unwrap());
+                    let late = format!("{:.1}", f["p95_error_late_in"].parse::<f64>().unwrap());
+                    check(format!("INS only {early} to {late} in"));
+                }
+                "walk-dem" => check(format!("{estimator} {} to {}", p("p95_error_early_in"), p("p95_error_late_in"))),
+                "walk-fbm-built" | "walk-dem-built" => check(md_row(&[
+                    format!("{terrain}, built"),
+                    estimator.clone(),
+                    p("median_final_error_in"),
+                    p("p95_error_early_in"),
+                    p("p95_error_late_in"),
+                    p("locked_fraction"),
+                    p("divergence_rate"),
+                    p("median_map_rms_error_in"),
+                    p("median_map_mean_error_in"),
+                ])),
+                _ if estimator == "none" => {
+                    if name.ends_with("-height") {
+                        check(format!(
+                            "{terrain} {}, {}, {} in",
+                            p("median_final_error_in"),
+                            p("p95_error_early_in"),
+                            p("p95_error_late_in")
+                        ));
+                    }
+                }
+                _ => check(md_row(&[
+                    terrain.to_string(),
+                    if name.ends_with("-weighted") { "variance" } else { "none" }.to_string(),
+                    estimator.clone(),
+                    p("median_final_error_in"),
+                    p("p95_error_early_in"),
+                    p("p95_error_late_in"),
+                    p("locked_fraction"),
+                    p("divergence_rate"),
+                    p("median_map_rms_error_in"),
+                ])),
+            }
+            seen += 1;
+        }
+    }
+    assert_eq!(seen, 8 * 4);
+    assert!(missing.is_empty(), "the README does not quote these gallery figures:\n{}", missing.join("\n"));
 }

@@ -22,16 +22,84 @@
 //! built so far around the frame's INS position (unobserved cells are
 //! holes, so only observed cells count) and then fused at the corrected
 //! position. How far the built map is from the truth at the end is
-//! [`MapError`].
+//! [`MapError`]. [`BuiltMap::min_observations`] leaves cells observed
+//! fewer times out of the match, and [`BuiltWeighting::Variance`] matches
+//! with the variance-weighted height criterion
+//! ([`crate::weighted::WeightedHeightCriterion`]) instead of the walk's
+//! criterion, so the two variants differ in the weighting only when the
+//! walk's criterion is `height`.
 
 use crate::ins::DeadReckoning;
+use crate::weighted::WeightedHeightCriterion;
 use elevation_map::{ElevationMap, ElevationMapParams};
-use estimators::{CriterionKind, DropoutPolicy, Estimator, FrameInput, Tracker};
+use estimators::{Criterion, CriterionKind, DropoutPolicy, Estimate, Estimator, EstimatorError, FrameInput, Tracker};
 use rand::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use std::time::Instant;
 use terrain_sim::{Pose, PreparedScan, RangeNoise, Scanner, Terrain};
+
+/// The default walking estimator: what a walk corrects with when its file
+/// names no `estimators` (registry name). The thesis's grid search with
+/// the listing's bugs fixed: on the `height` criterion
+/// ([`DEFAULT_CRITERION`]) the cheapest trial of the estimators that leave
+/// the INS position (the estimators bench: `listing-grid` is cheaper but
+/// never moves). The `walk` bench of this crate times one ERIM frame
+/// corrected with it.
+pub const DEFAULT_ESTIMATOR: &str = "thesis-grid";
+
+/// The default walking criterion: what a walk minimises when its file
+/// names no `criterion` (the measured points against the map's bilinear
+/// surface, no re-ranging per evaluation).
+pub const DEFAULT_CRITERION: CriterionKind = CriterionKind::Height;
+
+/// One frame as the correction sees it: the map, the beams and their
+/// measured ranges, and how to match them.
+#[derive(Debug, Clone, Copy)]
+pub struct FrameMatch<'a> {
+    /// The map matched against (the stored map, or a window of a built one).
+    pub map: &'a Terrain,
+    /// The beams for the frame's (known) attitude.
+    pub scan: &'a PreparedScan,
+    /// The frame's measured ranges, one per beam (`None`: a dropout).
+    pub measured: &'a [Option<f64>],
+    /// The vehicle's known z, inches.
+    pub z_in: f64,
+    /// Which criterion to build.
+    pub criterion: CriterionKind,
+    /// How the range criterion counts dropouts.
+    pub dropouts: DropoutPolicy,
+    /// The dead-reckoned displacement since the last frame, inches.
+    pub motion_in: [f64; 2],
+    /// The frame's search seed.
+    pub seed: u64,
+}
+
+/// Corrects one frame: builds the criterion from the measured frame and
+/// folds it into `tracker` (whose search starts at its position plus the
+/// motion). Returns the tracker's estimate (or its error) and the
+/// criterion evaluations the frame made. This is the whole per-frame cost
+/// of a walk besides measuring the frame; the `walk` bench times it.
+pub fn correct_frame(tracker: &mut (dyn Tracker + '_), frame: &FrameMatch) -> (Result<Estimate, EstimatorError>, u64) {
+    let criterion = frame.criterion.build(frame.map, frame.scan, frame.measured, frame.z_in, frame.dropouts);
+    update_with(tracker, criterion.as_ref(), frame.motion_in, frame.seed)
+}
+
+/// Folds a built criterion into `tracker`; returns the estimate (or the error) and the evaluations.
+fn update_with(
+    tracker: &mut (dyn Tracker + '_),
+    criterion: &dyn Criterion,
+    motion_in: [f64; 2],
+    seed: u64,
+) -> (Result<Estimate, EstimatorError>, u64) {
+    let input = FrameInput { criterion, motion_in, seed };
+    let result = tracker.update(&input);
+    let evaluations = match &result {
+        Ok(e) => e.evaluations,
+        Err(_) => criterion.evaluations(),
+    };
+    (result, evaluations)
+}
 
 /// Everything a walk's correction needs besides the estimators.
 #[derive(Debug, Clone)]
@@ -69,8 +137,19 @@ pub struct FrameOutcome {
     pub estimate: [f64; 2],
     /// Criterion evaluations of this frame's update.
     pub evaluations: u64,
+    /// The estimate's 2 x 2 covariance, square inches (a filter's
+    /// posterior, an optimizer's Laplace approximation); `None` for INS
+    /// only, a failed search, an estimator that gives none or one that is
+    /// not finite.
+    pub covariance_in2: Option<[[f64; 2]; 2]>,
     /// Whether the search failed (the INS position was kept).
     pub failed: bool,
+    /// Built map: how far the window this frame was matched against is
+    /// from the truth, over its cells observed at least
+    /// [`BuiltMap::min_observations`] times, before the frame is fused (the
+    /// map's drift as the match sees it); `None` with a stored map, for INS
+    /// only and at frame 0 (nothing built yet).
+    pub map_error: Option<MapError>,
     /// Wall time of the update, seconds.
     pub wall_s: f64,
 }
@@ -108,6 +187,34 @@ pub struct BuiltMap<'a> {
     pub params: &'a ElevationMapParams,
     /// Half the side of the window matched against, cells (the window follows the vehicle, so cost per frame does not grow with the map).
     pub window_cells: usize,
+    /// Cells with fewer observations than this are left out of the match
+    /// (holes); 1 matches every observed cell.
+    pub min_observations: u32,
+    /// How the matched cells count.
+    pub weighting: BuiltWeighting,
+}
+
+/// How the cells of a built map count in the match.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum BuiltWeighting {
+    /// Every matched cell alike: the walk's criterion on the window.
+    #[default]
+    None,
+    /// Each residual weighted by the inverse of its cells' filtered
+    /// variance: the [`WeightedHeightCriterion`] (a height criterion; the
+    /// walk's `criterion` is not used).
+    Variance,
+}
+
+impl BuiltWeighting {
+    /// The name in files and reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            BuiltWeighting::None => "none",
+            BuiltWeighting::Variance => "variance",
+        }
+    }
 }
 
 /// How far a built map is from the truth over its observed cells.
@@ -156,8 +263,17 @@ pub fn run_building(
     Ok((frames, maps.iter().map(|m| m.as_ref().map(|m| MapError::of(m, setup.truth))).collect()))
 }
 
-/// The window of `map` within `half` cells of `at`, as a terrain (unobserved cells are holes).
-fn window(map: &ElevationMap, truth: &Terrain, at: [f64; 2], half: usize) -> Terrain {
+/// The window of `map` within `half` cells of `at`, as a terrain, each
+/// of its cells' filtered variance (cells with fewer than
+/// `min_observations` observations are holes in both: NaN), and the
+/// error of its other cells against `truth`.
+fn window(
+    map: &ElevationMap,
+    truth: &Terrain,
+    at: [f64; 2],
+    half: usize,
+    min_observations: u32,
+) -> (Terrain, Vec<f64>, MapError) {
     let cell = truth.cell_in();
     let (fr, fc) = ((truth.y0_in() - at[1]) / cell, (at[0] - truth.x0_in()) / cell);
     let clamp = |v: f64, n: usize| (v.floor().max(0.0) as usize).min(n);
@@ -165,13 +281,25 @@ fn window(map: &ElevationMap, truth: &Terrain, at: [f64; 2], half: usize) -> Ter
     let (c0, c1) = (clamp(fc - half as f64, map.cols()), clamp(fc + half as f64 + 1.0, map.cols()));
     let (r1, c1) = (r1.max(r0 + 1).min(map.rows()), c1.max(c0 + 1).min(map.cols()));
     let mut alt = Vec::with_capacity((r1 - r0) * (c1 - c0));
+    let mut var = Vec::with_capacity((r1 - r0) * (c1 - c0));
+    let (mut n, mut sum, mut sum_sq) = (0usize, 0.0, 0.0);
     for r in r0..r1 {
         for c in c0..c1 {
-            alt.push(map.altitude(r, c).unwrap_or(f64::NAN));
+            let enough = map.count(r, c) >= min_observations.max(1);
+            let a = map.altitude(r, c).filter(|_| enough);
+            if let (Some(a), Some(t)) = (a, truth.cell_altitude(r, c)) {
+                n += 1;
+                sum += a - t;
+                sum_sq += (a - t) * (a - t);
+            }
+            alt.push(a.unwrap_or(f64::NAN));
+            var.push(map.variance(r, c).filter(|_| enough).unwrap_or(f64::NAN));
         }
     }
+    let d = n.max(1) as f64;
+    let error = MapError { cells: n, mean_in: sum / d, rms_in: (sum_sq / d).sqrt() };
     let (x0, y0) = (truth.x0_in() + c0 as f64 * cell, truth.y0_in() - r0 as f64 * cell);
-    Terrain::from_rows(r1 - r0, c1 - c0, cell, x0, y0, alt)
+    (Terrain::from_rows(r1 - r0, c1 - c0, cell, x0, y0, alt), var, error)
 }
 
 /// The walk, against the stored map or building one per estimator.
@@ -208,27 +336,46 @@ fn walk(
             let window_map = match (&maps[i], built) {
                 // Nothing built yet: frame 0 is only fused.
                 (Some(_), Some(_)) if k == 0 => None,
-                (Some(m), Some(b)) => Some(window(m, setup.truth, ins, b.window_cells)),
+                (Some(m), Some(b)) => Some(window(m, setup.truth, ins, b.window_cells, b.min_observations)),
                 _ => None,
             };
+            let weighted = built.is_some_and(|b| b.weighting == BuiltWeighting::Variance);
             let map = match (&window_map, built) {
-                (Some(w), _) => Some(w),
+                (Some((w, _, _)), _) => Some(w),
                 (None, None) => Some(setup.map),
                 (None, Some(_)) => None,
             };
-            let (estimate, evaluations, failed) = match (estimator, trackers[i].as_mut(), map) {
+            let (estimate, evaluations, covariance_in2, failed) = match (estimator, trackers[i].as_mut(), map) {
                 (Some(estimator), Some(tracker), Some(map)) => {
-                    let criterion = setup.criterion.build(map, scan, &measured, pose.z_in, setup.dropouts);
-                    let frame = FrameInput { criterion: criterion.as_ref(), motion_in: motion, seed };
-                    match tracker.update(&frame) {
-                        Ok(e) => (tracker.position(), e.evaluations, false),
-                        Err(_) => {
+                    let frame = FrameMatch {
+                        map,
+                        scan,
+                        measured: &measured,
+                        z_in: pose.z_in,
+                        criterion: setup.criterion,
+                        dropouts: setup.dropouts,
+                        motion_in: motion,
+                        seed,
+                    };
+                    let corrected = match &window_map {
+                        Some((w, var, _)) if weighted => {
+                            let criterion = WeightedHeightCriterion::new(w, var, scan, &measured, pose.z_in);
+                            update_with(tracker.as_mut(), &criterion, motion, seed)
+                        }
+                        _ => correct_frame(tracker.as_mut(), &frame),
+                    };
+                    match corrected {
+                        (Ok(e), evaluations) => {
+                            let cov = e.covariance.filter(|c| c.iter().flatten().all(|v| v.is_finite()));
+                            (tracker.position(), evaluations, cov, false)
+                        }
+                        (Err(_), evaluations) => {
                             trackers[i] = Some(estimator.tracker(ins, setup.sigma_in));
-                            (ins, criterion.evaluations(), true)
+                            (ins, evaluations, None, true)
                         }
                     }
                 }
-                _ => (ins, 0, false),
+                _ => (ins, 0, None, false),
             };
             if let Some(m) = maps[i].as_mut() {
                 let believed = Pose { x_in: estimate[0], y_in: estimate[1], ..*pose };
@@ -236,7 +383,15 @@ fn walk(
                 let _ = m.fuse_scan(setup.scanner, &believed, &measured);
             }
             positions[i] = estimate;
-            out[i].push(FrameOutcome { ins, estimate, evaluations, failed, wall_s: started.elapsed().as_secs_f64() });
+            out[i].push(FrameOutcome {
+                ins,
+                estimate,
+                evaluations,
+                covariance_in2,
+                failed,
+                map_error: window_map.as_ref().map(|w| w.2),
+                wall_s: started.elapsed().as_secs_f64(),
+            });
         }
     }
     (out, maps)
@@ -300,6 +455,7 @@ mod tests {
             }
         }
         assert!(out[1].iter().all(|f| f.evaluations > 0), "the grid searched every frame");
+        assert!(out.iter().flatten().all(|f| f.map_error.is_none()), "a stored map builds nothing");
     }
 
     #[test]
@@ -329,7 +485,8 @@ mod tests {
         let dr = InsModel::default().dead_reckon(&xy, &times, 3);
         let grid = EstimatorConfig::parse("thesis-grid").unwrap().build().unwrap();
         let params = ElevationMapParams::listing();
-        let built = BuiltMap { params: &params, window_cells: 80 };
+        let built =
+            BuiltMap { params: &params, window_cells: 80, min_observations: 1, weighting: BuiltWeighting::None };
         let (out, errors) =
             run_building(&setup(&terrain, &scanner, &poses, &dr), &[None, Some(grid.as_ref())], built).unwrap();
         assert!(errors[0].is_none(), "the baseline builds no map");
@@ -337,9 +494,40 @@ mod tests {
         // Noise-free ranges fused at the true positions: the map is the terrain up to the march's 1-in steps.
         assert!(e.cells > 300 && e.rms_in < 1.5, "{e:?}");
         assert_eq!(out[1][0].evaluations, 0, "frame 0 has no map to match");
+        // The window matched at each later frame is the terrain too; nothing is built for the baseline or at frame 0.
+        assert!(out[0].iter().all(|f| f.map_error.is_none()) && out[1][0].map_error.is_none());
+        for (k, f) in out[1].iter().enumerate().skip(1) {
+            let w = f.map_error.unwrap_or_else(|| panic!("frame {k} has no map error"));
+            assert!(w.cells > 100 && w.cells <= e.cells && w.rms_in < 1.5, "frame {k}: {w:?}");
+        }
         let last = poses.len() - 1;
         let err = (out[1][last].estimate[0] - xy[last][0]).hypot(out[1][last].estimate[1] - xy[last][1]);
         assert!(err < 3.0, "corrected against the built map: error {err}");
+    }
+
+    #[test]
+    fn the_variance_weighted_built_map_tracks_without_drift_and_min_observations_thins_the_match() {
+        let (terrain, scanner, walk) = world();
+        let (poses, xy, times) = path(&walk);
+        let dr = InsModel::default().dead_reckon(&xy, &times, 3);
+        let grid = EstimatorConfig::parse("thesis-grid").unwrap().build().unwrap();
+        let params = ElevationMapParams::listing();
+        let mut s = setup(&terrain, &scanner, &poses, &dr);
+        s.criterion = CriterionKind::Height;
+        let run = |min_observations, weighting| {
+            let built = BuiltMap { params: &params, window_cells: 80, min_observations, weighting };
+            run_building(&s, &[Some(grid.as_ref())], built).unwrap().0.remove(0)
+        };
+        let last = poses.len() - 1;
+        for weighting in [BuiltWeighting::None, BuiltWeighting::Variance] {
+            let out = run(1, weighting);
+            let err = (out[last].estimate[0] - xy[last][0]).hypot(out[last].estimate[1] - xy[last][1]);
+            assert!(err < 3.0, "{weighting:?}: error {err}");
+            assert!(out[1..].iter().all(|f| !f.failed && f.evaluations > 0), "{weighting:?}");
+        }
+        // No cell is observed a million times: nothing to match, every search after frame 0 fails.
+        let none = run(1_000_000, BuiltWeighting::Variance);
+        assert!(none[1..].iter().all(|f| f.failed), "{:?}", &none[..3]);
     }
 
     #[test]

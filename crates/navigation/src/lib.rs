@@ -3,6 +3,8 @@
 //! - [`trajectory`]: paths over the terrain (straight line, closed loop,
 //!   lawnmower, waypoints from a CSV) walked at a speed and sampled at the
 //!   scanner's frame rate into true poses ([`Walk::poses`]).
+//! - [`attitude`]: each frame's body attitude, fixed or from the terrain
+//!   slope under the vehicle ([`AttitudeMode`]).
 //! - [`ins`]: the INS error model ([`InsModel`]): initial offset, velocity
 //!   random walk, velocity bias, and a heading error (initial and drifting)
 //!   that rotates each dead-reckoned displacement; seeded.
@@ -13,17 +15,26 @@
 //!   position plus the next dead-reckoned displacement. "No estimator" is
 //!   the INS-only baseline.
 //!
+//! - [`weighted`]: the variance-weighted height criterion of a map built
+//!   while walking ([`correct::BuiltWeighting::Variance`]).
+//!
 //! Lengths are inches, times seconds, angles degrees.
 
 #![warn(missing_docs)]
 
+pub mod attitude;
 pub mod correct;
 pub mod ins;
 pub mod trajectory;
+pub mod weighted;
 
-pub use correct::{BuiltMap, FrameOutcome, MapError, WalkSetup};
+pub use attitude::{slope_attitude, AttitudeMode};
+pub use correct::{
+    correct_frame, BuiltMap, BuiltWeighting, FrameMatch, FrameOutcome, MapError, WalkSetup, DEFAULT_CRITERION,
+    DEFAULT_ESTIMATOR,
+};
 pub use ins::{DeadReckoning, InsModel};
-pub use trajectory::{read_waypoints, Trajectory, Walk, DEFAULT_SCAN_RATE_HZ};
+pub use trajectory::{read_waypoints, Trajectory, Walk, WalkMode, DEFAULT_SCAN_RATE_HZ};
 
 /// Why a walk cannot be set up: the one-line message says which value and what is allowed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -65,9 +65,10 @@ impl<'a> WalkPlan<'a> {
     /// Builds the plan: the terrain, the path's poses (all over the terrain) and the estimators.
     pub(crate) fn new(spec: &'a WalkSpec, _checks: &'a [Box<dyn CheckSet>]) -> Result<Self> {
         let walk = walk_of(spec)?;
-        let poses = walk.poses();
         let terrain = spec.terrain.value.build().with_context(|| format!("`terrain` = {:?}", spec.terrain.text))?;
-        check_on_terrain(&terrain, &poses, &spec.trajectory_label)?;
+        check_on_terrain(&terrain, &walk.poses(), &spec.trajectory_label)?;
+        let poses =
+            navigation::attitude::apply(spec.attitude, &walk.poses(), &terrain).map_err(|e| anyhow::anyhow!("{e}"))?;
         let estimators = spec
             .estimators
             .iter()
@@ -100,6 +101,7 @@ impl<'a> WalkPlan<'a> {
 /// The walk of a spec (checked in [`WalkFile::check`]).
 fn walk_of(spec: &WalkSpec) -> Result<Walk> {
     Walk::new(&spec.trajectory, spec.speed_in_s, spec.scan_rate_hz, spec.frames, Pose::level(0.0, 0.0, spec.z_in))
+        .and_then(|w| w.with_mode(spec.mode))
         .map_err(|e| anyhow::anyhow!("{e}"))
 }
 
@@ -168,7 +170,12 @@ impl ExperimentKind for WalkPlan<'_> {
         let (outcomes, maps) = match self.spec.map {
             MapMode::Stored => (navigation::correct::run(&setup, &correctors), vec![None; correctors.len()]),
             MapMode::Built => {
-                let built = BuiltMap { params: &self.map_params, window_cells: self.spec.map_window_cells };
+                let built = BuiltMap {
+                    params: &self.map_params,
+                    window_cells: self.spec.map_window_cells,
+                    min_observations: self.spec.min_observations,
+                    weighting: self.spec.built_weighting,
+                };
                 navigation::correct::run_building(&setup, &correctors, built).map_err(|e| anyhow::anyhow!("{e}"))?
             }
         };
@@ -176,6 +183,7 @@ impl ExperimentKind for WalkPlan<'_> {
             run: index,
             seed,
             truth: &self.truth,
+            poses: &self.poses,
             times_s: &self.times_s,
             distances_in: &self.distances_in,
             tolerance_in: self.spec.tolerance_in,

@@ -9,6 +9,7 @@ use crate::exec::table;
 use crate::sinks::pct;
 use crate::sinks::stats::quantile;
 use anyhow::Result;
+use estimators::uncertainty::nees_mean_band;
 use navigation::Walk;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -59,6 +60,18 @@ pub struct SummaryRow {
     /// Built map: median over runs of the map's mean error (vertical drift) at the end, inches.
     #[serde(with = "fmt::float::opt")]
     pub median_map_mean_error_in: Option<f64>,
+    /// Locked-in frames (over every run) whose estimate has a covariance: the NEES sample.
+    pub nees_frames: u64,
+    /// Mean NEES over those frames (empty: none).
+    #[serde(with = "fmt::float::opt")]
+    pub mean_nees: Option<f64>,
+    /// Lower end of the 95% band of a consistent 2-D estimator's mean NEES
+    /// over that many independent frames (chi-square with 2n degrees of freedom).
+    #[serde(with = "fmt::float::opt")]
+    pub nees_band_lo: Option<f64>,
+    /// Upper end of the band.
+    #[serde(with = "fmt::float::opt")]
+    pub nees_band_hi: Option<f64>,
 }
 
 /// The summary, one row per estimator in experiment order.
@@ -85,6 +98,9 @@ pub fn summarise(rows: &[WalkRow], frames: &[FrameRow]) -> Vec<SummaryRow> {
             let opt_median = |v: Vec<f64>| (!v.is_empty()).then(|| quantile(&v, 0.5));
             let map_rms = opt_median(runs.iter().filter_map(|r| r.map_rms_error_in).collect());
             let map_mean = opt_median(runs.iter().filter_map(|r| r.map_mean_error_in).collect());
+            // As the lock-in kind's uncertainty table: only locked-in estimates, a false fix is not averaged in.
+            let nees: Vec<f64> = mine.iter().filter(|f| f.locked_in).filter_map(|f| f.nees).collect();
+            let band = (!nees.is_empty()).then(|| nees_mean_band(nees.len(), 2, 0.95));
             SummaryRow {
                 estimator_index: i,
                 estimator: runs[0].estimator.clone(),
@@ -103,6 +119,10 @@ pub fn summarise(rows: &[WalkRow], frames: &[FrameRow]) -> Vec<SummaryRow> {
                 },
                 median_map_rms_error_in: map_rms,
                 median_map_mean_error_in: map_mean,
+                nees_frames: nees.len() as u64,
+                mean_nees: (!nees.is_empty()).then(|| nees.iter().sum::<f64>() / nees.len() as f64),
+                nees_band_lo: band.map(|b| b.0),
+                nees_band_hi: band.map(|b| b.1),
             }
         })
         .collect()
@@ -135,24 +155,38 @@ pub fn write_outputs(
     let ins = &spec.ins;
     let _ = writeln!(
         report,
-        "Walk: `{}` terrain; map {}; `{}` path, {} in/s, {} frames at {} Hz ({:.0} s, {:.0} in walked), z = {} in; {} pattern, {} ranging, {} noise, {} criterion; INS sigma {} in. \
+        "Walk: `{}` terrain; map {}; `{}` path, {} in/s, {} frames at {} Hz, {} ({:.0} s, {:.0} in walked), z = {} in, {} attitude; {} pattern, {} ranging, {} noise, {} criterion; INS sigma {} in. \
          INS errors: initial offset {:?} in, velocity random walk {} in/sqrt(s), velocity bias {:?} in/s, heading error {} deg drifting {} deg/h. \
          {} run(s), seed {}. Locked = error within {} in on each axis; diverged = final error above {} in.\n",
         spec.terrain.text,
         match spec.map {
             super::spec::MapMode::Stored => "stored (the terrain itself)".to_string(),
             super::spec::MapMode::Built => format!(
-                "built while walking by each estimator (the listing's filter, fused at its corrected positions, matched within {} cells)",
-                spec.map_window_cells
+                "built while walking by each estimator (the listing's filter, fused at its corrected positions, matched within {} cells, cells observed at least {} time(s), {})",
+                spec.map_window_cells,
+                spec.min_observations,
+                match spec.built_weighting {
+                    navigation::BuiltWeighting::None => "every matched cell alike",
+                    navigation::BuiltWeighting::Variance => "residuals weighted by the inverse of the cells' filtered variance",
+                }
             ),
         },
         spec.trajectory_label,
         spec.speed_in_s,
         spec.frames,
         spec.scan_rate_hz,
+        match spec.mode {
+            navigation::WalkMode::Continuous => "walking continuously".to_string(),
+            navigation::WalkMode::StopAndScan { frame_time_s } =>
+                format!("stopping {frame_time_s} s at each frame to scan (stop-and-scan)"),
+        },
         walk.time_s(spec.frames - 1),
         walk.distance_in(spec.frames - 1),
         spec.z_in,
+        match spec.attitude {
+            navigation::AttitudeMode::Fixed => "fixed level",
+            navigation::AttitudeMode::Slope => "slope (pitch and roll from the terrain under the vehicle)",
+        },
         spec.world.pattern.text,
         spec.world.ranging.name(),
         spec.world.noise.name(),
@@ -169,8 +203,9 @@ pub fn write_outputs(
         spec.divergence_in
     );
     report += &summary_table(&summary, rows);
-    report += &bounded_section(&summary);
+    report += &bounded_section(&summary, frames);
     report += &map_section(&summary);
+    report += &nees_section(&summary);
     for (png, caption) in figures {
         let _ = writeln!(
             report,
@@ -219,7 +254,7 @@ fn map_section(summary: &[SummaryRow]) -> String {
         return String::new();
     }
     let mut s = String::from(
-        "\nThe maps built while walking against the truth at the end (medians over runs; observed cells only):\n\n| estimator | map RMS error (in) | map mean error (in) |\n|---|---:|---:|\n",
+        "\nThe maps built while walking against the truth at the end (medians over runs; observed cells only; while walking, per frame, the window each frame was matched against: `window_map_*` in `frames.csv` and the map error figure):\n\n| estimator | map RMS error (in) | map mean error (in) |\n|---|---:|---:|\n",
     );
     for r in built {
         let _ = writeln!(
@@ -233,10 +268,52 @@ fn map_section(summary: &[SummaryRow]) -> String {
     s
 }
 
+/// How sure the corrections say they are: the mean NEES per estimator
+/// over its locked-in frames with a covariance, against the 95% band of a
+/// consistent estimator (nothing when no estimator gives a covariance).
+fn nees_section(summary: &[SummaryRow]) -> String {
+    let with: Vec<&SummaryRow> = summary.iter().filter(|r| r.nees_frames > 0).collect();
+    if with.is_empty() {
+        return String::new();
+    }
+    let mut s = String::from(
+        "\nHow sure the corrections are: the mean NEES (the true error squared under the estimate's covariance) over the locked-in frames of every run whose estimate has a covariance, against the 95% band of a consistent 2-D estimator's mean over that many independent frames (chi-square with 2n degrees of freedom; the frames of one run are correlated, so the true band is wider). Per frame: `cov_*_in2` and `nees` in `frames.csv`.\n\n| estimator | frames with a covariance | mean NEES [95% band] |\n|---|---:|---|\n",
+    );
+    for r in with {
+        let cell = match (r.mean_nees, r.nees_band_lo, r.nees_band_hi) {
+            (Some(m), Some(lo), Some(hi)) => {
+                let verdict = if m < lo {
+                    " (pessimistic)"
+                } else if m > hi {
+                    " (overconfident)"
+                } else {
+                    " (consistent)"
+                };
+                format!("{} [{lo:.2}, {hi:.2}]{verdict}", nees_text(m))
+            }
+            _ => "-".to_string(),
+        };
+        let _ = writeln!(s, "| {} | {} | {} |", r.estimator, r.nees_frames, cell);
+    }
+    s
+}
+
+/// A mean NEES for the report: two decimals, or three significant digits
+/// in scientific notation from 10^4 on (a collapsed covariance gives
+/// values with hundreds of digits).
+fn nees_text(m: f64) -> String {
+    if m.abs() < 1e4 {
+        format!("{m:.2}")
+    } else {
+        format!("{m:.2e}")
+    }
+}
+
 /// Which estimators keep the error bounded: the late 95th percentile no
 /// more than twice the early one plus the lock tolerance, while the
-/// INS-only error grows.
-fn bounded_section(summary: &[SummaryRow]) -> String {
+/// INS-only error grows; and where each is worst (its largest error over
+/// every run and frame, the first such frame).
+fn bounded_section(summary: &[SummaryRow], frames: &[FrameRow]) -> String {
     let Some(ins) = summary.iter().find(|r| r.estimator_index == 0) else { return String::new() };
     let mut s = format!(
         "\nINS only: the 95th percentile of the error goes from {:.2} in (first 10% of frames) to {:.2} in (last 10%).\n\n",
@@ -245,9 +322,22 @@ fn bounded_section(summary: &[SummaryRow]) -> String {
     for r in summary.iter().filter(|r| r.estimator_index != 0) {
         let bounded =
             r.p95_error_late_in <= 2.0 * r.p95_error_early_in.max(1.0) && r.p95_error_late_in < ins.p95_error_late_in;
+        let worst = frames
+            .iter()
+            .filter(|f| f.estimator_index == r.estimator_index)
+            .fold(None::<&FrameRow>, |w, f| match w {
+                Some(w) if w.error_in >= f.error_in => Some(w),
+                _ => Some(f),
+            })
+            .map_or(String::new(), |w| {
+                format!(
+                    "; worst {:.2} in, run {} frame {} ({:.1} s, at ({:.0}, {:.0}) in)",
+                    w.error_in, w.run, w.frame, w.time_s, w.true_x_in, w.true_y_in
+                )
+            });
         let _ = writeln!(
             s,
-            "- `{}`: {} (95th percentile {:.2} in early, {:.2} in late; divergence rate {}).",
+            "- `{}`: {} (95th percentile {:.2} in early, {:.2} in late; divergence rate {}{worst}).",
             r.estimator,
             if bounded { "bounded" } else { "not bounded" },
             r.p95_error_early_in,
@@ -256,4 +346,85 @@ fn bounded_section(summary: &[SummaryRow]) -> String {
         );
     }
     s + "\n(Bounded: the late 95th percentile at most twice the early one, or 2 in, and below the INS-only one.)\n"
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_bounded_section_names_each_estimators_worst_frame() {
+        let frame = |e: usize, run: u64, k: usize, error_in: f64| FrameRow {
+            estimator_index: e,
+            estimator: if e == 0 { "none".into() } else { "grid".into() },
+            run,
+            frame: k,
+            time_s: k as f64 / 2.0,
+            true_x_in: 100.0 + k as f64,
+            true_y_in: -50.0,
+            error_in,
+            ..Default::default()
+        };
+        let frames = vec![
+            frame(0, 0, 0, 1.0),
+            frame(0, 0, 1, 9.0),
+            frame(1, 0, 0, 0.5),
+            frame(1, 0, 1, 4.0),
+            frame(1, 1, 0, 0.5),
+            frame(1, 1, 1, 13.0),
+            frame(1, 1, 2, 13.0),
+        ];
+        let rows: Vec<WalkRow> = [(0, 0), (1, 0), (1, 1)]
+            .iter()
+            .map(|&(e, run)| {
+                let mine: Vec<FrameRow> =
+                    frames.iter().filter(|f| f.estimator_index == e && f.run == run).cloned().collect();
+                super::super::row::walk_row(run, 1, &mine, 36.0)
+            })
+            .collect();
+        let section = bounded_section(&summarise(&rows, &frames), &frames);
+        assert!(section.contains("; worst 13.00 in, run 1 frame 1 (0.5 s, at (101, -50) in))."), "{section}");
+        assert!(section.starts_with("\nINS only: the 95th percentile"), "{section}");
+    }
+
+    #[test]
+    fn the_mean_nees_counts_locked_frames_with_a_covariance_and_has_the_chi_square_band() {
+        let frame = |e: usize, k: usize, nees: Option<f64>, locked: bool| FrameRow {
+            estimator_index: e,
+            estimator: if e == 0 { "none".into() } else { "grid".into() },
+            frame: k,
+            nees,
+            locked_in: locked,
+            ..Default::default()
+        };
+        let frames = vec![
+            frame(0, 0, None, true),
+            frame(1, 0, Some(1.0), true),
+            frame(1, 1, Some(3.0), true),
+            frame(1, 2, Some(100.0), false),
+            frame(1, 3, None, true),
+        ];
+        let rows: Vec<WalkRow> = (0..2)
+            .map(|e| {
+                super::super::row::walk_row(
+                    0,
+                    1,
+                    &frames.iter().filter(|f| f.estimator_index == e).cloned().collect::<Vec<_>>(),
+                    36.0,
+                )
+            })
+            .collect();
+        let summary = summarise(&rows, &frames);
+        assert_eq!((summary[0].nees_frames, summary[0].mean_nees), (0, None));
+        assert_eq!((summary[1].nees_frames, summary[1].mean_nees), (2, Some(2.0)));
+        let (lo, hi) = nees_mean_band(2, 2, 0.95);
+        assert_eq!((summary[1].nees_band_lo, summary[1].nees_band_hi), (Some(lo), Some(hi)));
+        let section = nees_section(&summary);
+        assert!(section.contains(&format!("| grid | 2 | 2.00 [{lo:.2}, {hi:.2}] (consistent) |")), "{section}");
+        assert!(!section.contains("| none |"), "{section}");
+        assert_eq!(
+            (nees_text(2.0), nees_text(9999.0), nees_text(3.6e95)),
+            ("2.00".into(), "9999.00".into(), "3.60e95".into())
+        );
+    }
 }

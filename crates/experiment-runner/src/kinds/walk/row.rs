@@ -2,6 +2,7 @@
 //! [`FrameRow`] per run, estimator and frame (long format).
 
 use crate::kinds::lockin::locked_in;
+use estimators::uncertainty::nees;
 use navigation::FrameOutcome;
 use serde::{Deserialize, Serialize};
 use terrain_sim::csv_float as fmt;
@@ -30,6 +31,15 @@ pub struct FrameRow {
     /// True y, inches.
     #[serde(with = "fmt::float")]
     pub true_y_in: f64,
+    /// True heading (body azimuth), degrees from +x toward +y.
+    #[serde(with = "fmt::float")]
+    pub true_heading_deg: f64,
+    /// True body elevation, degrees (positive nose up; 0 with a fixed level attitude).
+    #[serde(with = "fmt::float")]
+    pub true_elevation_deg: f64,
+    /// True body roll, degrees (positive left side down).
+    #[serde(with = "fmt::float")]
+    pub true_roll_deg: f64,
     /// The frame's INS x: last corrected position plus the dead-reckoned displacement, inches.
     #[serde(with = "fmt::float")]
     pub ins_x_in: f64,
@@ -47,6 +57,31 @@ pub struct FrameRow {
     pub error_in: f64,
     /// Within the tolerance on each axis.
     pub locked_in: bool,
+    /// The estimate's covariance, xx, square inches (empty where the
+    /// estimator gives none: INS only, a failed search).
+    #[serde(with = "fmt::float::opt")]
+    pub cov_xx_in2: Option<f64>,
+    /// The covariance, xy, square inches.
+    #[serde(with = "fmt::float::opt")]
+    pub cov_xy_in2: Option<f64>,
+    /// The covariance, yy, square inches.
+    #[serde(with = "fmt::float::opt")]
+    pub cov_yy_in2: Option<f64>,
+    /// The normalised estimation error squared of the true error under the
+    /// covariance (empty without one, or where it is not positive definite).
+    #[serde(with = "fmt::float::opt")]
+    pub nees: Option<f64>,
+    /// Built map: cells of the window this frame was matched against
+    /// (observed at least `min_observations` times, before the frame is
+    /// fused); empty with a stored map, for INS only and at frame 0.
+    pub window_map_cells: Option<usize>,
+    /// Built map: RMS of that window minus the truth over those cells,
+    /// inches (empty as `window_map_cells`, or with no cells).
+    #[serde(with = "fmt::float::opt")]
+    pub window_map_rms_error_in: Option<f64>,
+    /// Built map: mean of that window minus the truth, inches (a vertical drift).
+    #[serde(with = "fmt::float::opt")]
+    pub window_map_mean_error_in: Option<f64>,
     /// The search failed and the INS position was kept.
     pub failed: bool,
     /// Criterion evaluations of this frame.
@@ -111,6 +146,8 @@ pub struct RunFrames<'a> {
     pub seed: u64,
     /// True `[x, y]` per frame.
     pub truth: &'a [[f64; 2]],
+    /// True pose per frame (for its attitude).
+    pub poses: &'a [terrain_sim::Pose],
     /// Time per frame, seconds.
     pub times_s: &'a [f64],
     /// Distance per frame, inches.
@@ -139,12 +176,22 @@ impl RunFrames<'_> {
                     distance_in: self.distances_in[k],
                     true_x_in: t[0],
                     true_y_in: t[1],
+                    true_heading_deg: self.poses[k].azimuth_deg,
+                    true_elevation_deg: self.poses[k].elevation_deg,
+                    true_roll_deg: self.poses[k].roll_deg,
                     ins_x_in: o.ins[0],
                     ins_y_in: o.ins[1],
                     est_x_in: o.estimate[0],
                     est_y_in: o.estimate[1],
                     error_in: e[0].hypot(e[1]),
                     locked_in: locked_in(e, self.tolerance_in),
+                    cov_xx_in2: o.covariance_in2.map(|c| c[0][0]),
+                    cov_xy_in2: o.covariance_in2.map(|c| c[0][1]),
+                    cov_yy_in2: o.covariance_in2.map(|c| c[1][1]),
+                    nees: o.covariance_in2.and_then(|c| nees(e, c)).filter(|v| v.is_finite()),
+                    window_map_cells: o.map_error.map(|m| m.cells),
+                    window_map_rms_error_in: o.map_error.filter(|m| m.cells > 0).map(|m| m.rms_in),
+                    window_map_mean_error_in: o.map_error.filter(|m| m.cells > 0).map(|m| m.mean_in),
                     failed: o.failed,
                     evaluations: o.evaluations,
                     wall_ms: o.wall_s * 1e3,
@@ -214,6 +261,63 @@ mod tests {
         let back: Vec<FrameRow> = table::read_rows(&fp, &table::struct_header::<FrameRow>()).unwrap();
         let wback: Vec<WalkRow> = table::read_rows(&wp, &table::struct_header::<WalkRow>()).unwrap();
         assert_eq!((back, wback), (vec![f], vec![w]));
+    }
+
+    #[test]
+    fn frame_rows_carry_the_covariance_and_the_nees_of_the_true_error() {
+        let outcome = |cov| FrameOutcome {
+            ins: [0.0, 0.0],
+            estimate: [12.0, -18.0],
+            evaluations: 3,
+            covariance_in2: cov,
+            failed: false,
+            map_error: None,
+            wall_s: 0.0,
+        };
+        let frames = RunFrames {
+            run: 0,
+            seed: 1,
+            truth: &[[10.0, -20.0], [10.0, -20.0]],
+            poses: &[terrain_sim::Pose::level(10.0, -20.0, -120.0); 2],
+            times_s: &[0.0, 0.5],
+            distances_in: &[0.0, 6.0],
+            tolerance_in: 3.0,
+            divergence_in: 36.0,
+        };
+        let rows = frames.frame_rows(1, "grid", &[outcome(Some([[4.0, 0.0], [0.0, 1.0]])), outcome(None)]);
+        // Error (2, 2): 2^2 / 4 + 2^2 / 1 = 5.
+        assert_eq!((rows[0].cov_xx_in2, rows[0].cov_xy_in2, rows[0].cov_yy_in2), (Some(4.0), Some(0.0), Some(1.0)));
+        assert_eq!(rows[0].nees, Some(5.0));
+        assert_eq!((rows[1].cov_xx_in2, rows[1].nees), (None, None));
+    }
+
+    #[test]
+    fn frame_rows_carry_the_error_of_the_window_matched_against() {
+        let outcome = |map_error| FrameOutcome {
+            ins: [0.0, 0.0],
+            estimate: [10.0, -20.0],
+            evaluations: 3,
+            covariance_in2: None,
+            failed: false,
+            map_error,
+            wall_s: 0.0,
+        };
+        let frames = RunFrames {
+            run: 0,
+            seed: 1,
+            truth: &[[10.0, -20.0]; 3],
+            poses: &[terrain_sim::Pose::level(10.0, -20.0, -120.0); 3],
+            times_s: &[0.0, 0.5, 1.0],
+            distances_in: &[0.0, 6.0, 12.0],
+            tolerance_in: 3.0,
+            divergence_in: 36.0,
+        };
+        let some = |cells| Some(navigation::MapError { cells, mean_in: -0.5, rms_in: 2.0 });
+        let rows = frames.frame_rows(1, "grid", &[outcome(None), outcome(some(40)), outcome(some(0))]);
+        let cols = |r: &FrameRow| (r.window_map_cells, r.window_map_rms_error_in, r.window_map_mean_error_in);
+        assert_eq!(cols(&rows[0]), (None, None, None));
+        assert_eq!(cols(&rows[1]), (Some(40), Some(2.0), Some(-0.5)));
+        assert_eq!(cols(&rows[2]), (Some(0), None, None), "no cell: no error");
     }
 
     #[test]

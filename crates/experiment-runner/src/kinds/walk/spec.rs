@@ -6,7 +6,7 @@ use crate::kinds::lockin::{estimator_choices, EstimatorChoice, EstimatorsFile};
 use crate::spec::{positive, Header, Parsed, WorldSpec};
 use anyhow::{bail, Context, Result};
 use estimators::{CriterionKind, DropoutPolicy};
-use navigation::{InsModel, Trajectory, DEFAULT_SCAN_RATE_HZ};
+use navigation::{AttitudeMode, BuiltWeighting, InsModel, Trajectory, WalkMode, DEFAULT_SCAN_RATE_HZ};
 use serde::Deserialize;
 use std::path::Path;
 use terrain_sim::TerrainSpec;
@@ -27,6 +27,12 @@ pub struct WalkFile {
     /// Half the side of the built map's window matched against, cells (default 80).
     #[serde(default = "eighty")]
     pub map_window_cells: usize,
+    /// Built map: cells observed fewer times are left out of the match (default 1: every observed cell).
+    pub min_observations: Option<u32>,
+    /// Built map: `none` (every matched cell alike, the default) or
+    /// `variance` (residuals weighted by the cells' filtered variance; needs
+    /// `criterion = "height"`).
+    pub built_weighting: Option<BuiltWeighting>,
     /// The path: a table with `kind` = `line`, `circle`, `lawnmower`,
     /// `waypoints` (with `points_in`) or `csv` (with `path`, a CSV of
     /// `x_in,y_in`, relative to the working directory as `dem:` paths are).
@@ -39,9 +45,22 @@ pub struct WalkFile {
     pub scan_rate_hz: f64,
     /// Frames per run.
     pub frames: usize,
+    /// `continuous` (the default: walking while scanning) or
+    /// `stop-and-scan` (the thesis's: the vehicle stands `frame_time_s` at
+    /// each frame, its INS drifting meanwhile; see [`navigation::WalkMode`]).
+    #[serde(default)]
+    pub mode: ModeKey,
+    /// With `mode = "stop-and-scan"`: seconds standing at each frame
+    /// (default 0.5, one ERIM frame at 2 Hz).
+    pub frame_time_s: Option<f64>,
     /// The vehicle's z, inches (default -120: 10 ft above the terrain's zero).
     #[serde(default = "minus_120")]
     pub z_in: f64,
+    /// The body attitude: `fixed` (level, the default) or `slope` (pitch
+    /// and roll from the bilinear terrain gradient under the vehicle);
+    /// the heading follows the path either way.
+    #[serde(default)]
+    pub attitude: AttitudeMode,
     /// The INS error model.
     #[serde(default)]
     pub ins: InsModel,
@@ -51,13 +70,16 @@ pub struct WalkFile {
     /// Scanner and noise.
     #[serde(default)]
     pub world: WorldSpec,
-    /// Criterion.
-    #[serde(default)]
+    /// Criterion (default [`navigation::DEFAULT_CRITERION`], `height`).
+    #[serde(default = "default_criterion")]
     pub criterion: CriterionKind,
     /// Dropout policy of the range criterion.
     #[serde(default)]
     pub dropouts: DropoutPolicy,
-    /// Estimators correcting the INS; the INS-only baseline `none` is always run first.
+    /// Estimators correcting the INS; the INS-only baseline `none` is
+    /// always run first (default: the default walking estimator
+    /// [`navigation::DEFAULT_ESTIMATOR`], `thesis-grid`).
+    #[serde(default = "default_estimators")]
     pub estimators: EstimatorsFile,
     /// Independent runs (INS errors and range noise drawn from the run's seed).
     pub runs: usize,
@@ -69,9 +91,34 @@ pub struct WalkFile {
     pub divergence_in: f64,
 }
 
+fn default_criterion() -> CriterionKind {
+    navigation::DEFAULT_CRITERION
+}
+
+fn default_estimators() -> EstimatorsFile {
+    EstimatorsFile::List(vec![toml::Value::String(navigation::DEFAULT_ESTIMATOR.to_string())])
+}
+
+/// The most observations `min_observations` may ask a cell for.
+pub const MAX_MIN_OBSERVATIONS: u32 = 100_000;
+
 fn eighty() -> usize {
     80
 }
+
+/// The `mode` key: how the vehicle moves between frames.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ModeKey {
+    /// Walking while scanning.
+    #[default]
+    Continuous,
+    /// Stopping at each frame.
+    StopAndScan,
+}
+
+/// The default stop per frame with `mode = "stop-and-scan"`, seconds: one ERIM frame at 2 Hz.
+pub const DEFAULT_FRAME_TIME_S: f64 = 1.0 / DEFAULT_SCAN_RATE_HZ;
 
 /// Where the map matched against comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
@@ -121,6 +168,10 @@ pub struct WalkSpec {
     pub map: MapMode,
     /// Half the side of the built map's window, cells.
     pub map_window_cells: usize,
+    /// Built map: the fewest observations a matched cell has.
+    pub min_observations: u32,
+    /// Built map: how matched cells count.
+    pub built_weighting: BuiltWeighting,
     /// The path.
     pub trajectory: Trajectory,
     /// What the trajectory key said (`line`, `csv:FILE`, ...), for the report.
@@ -131,8 +182,12 @@ pub struct WalkSpec {
     pub scan_rate_hz: f64,
     /// Frames per run.
     pub frames: usize,
+    /// Continuous or stop-and-scan, with the time per stop.
+    pub mode: WalkMode,
     /// The vehicle's z, inches.
     pub z_in: f64,
+    /// Fixed or slope attitude.
+    pub attitude: AttitudeMode,
     /// The INS error model.
     pub ins: InsModel,
     /// Assumed INS sigma, inches.
@@ -160,6 +215,27 @@ impl WalkFile {
         if self.map_window_cells == 0 || self.map_window_cells > 4096 {
             bail!("`map_window_cells` = {}: must be in 1..=4096", self.map_window_cells);
         }
+        if self.map == MapMode::Stored {
+            for (key, given) in [
+                ("min_observations", self.min_observations.is_some()),
+                ("built_weighting", self.built_weighting.is_some()),
+            ] {
+                if given {
+                    bail!("`{key}`: applies only with `map` = \"built\" (the map is \"stored\")");
+                }
+            }
+        }
+        let min_observations = self.min_observations.unwrap_or(1);
+        if !(1..=MAX_MIN_OBSERVATIONS).contains(&min_observations) {
+            bail!("`min_observations` = {min_observations}: must be in 1..={MAX_MIN_OBSERVATIONS}");
+        }
+        let built_weighting = self.built_weighting.unwrap_or_default();
+        if built_weighting == BuiltWeighting::Variance && self.criterion != CriterionKind::Height {
+            bail!(
+                "`built_weighting` = \"variance\" weights the height criterion's residuals: needs `criterion` = \"height\", not \"{}\"",
+                self.criterion.name()
+            );
+        }
         positive("sigma_in", self.sigma_in)?;
         limits::check_length("sigma_in", self.sigma_in)?;
         if !self.z_in.is_finite() {
@@ -179,7 +255,14 @@ impl WalkFile {
             }
             limits::check_length(what, v)?;
         }
-        // The walk itself (speed, rate, a path long enough), before anything is built.
+        let mode = match (self.mode, self.frame_time_s) {
+            (ModeKey::Continuous, Some(t)) => {
+                bail!("`frame_time_s` = {t}: applies only with `mode` = \"stop-and-scan\" (the mode is \"continuous\")")
+            }
+            (ModeKey::Continuous, None) => WalkMode::Continuous,
+            (ModeKey::StopAndScan, t) => WalkMode::StopAndScan { frame_time_s: t.unwrap_or(DEFAULT_FRAME_TIME_S) },
+        };
+        // The walk itself (speed, rate, a path long enough, the stop), before anything is built.
         navigation::Walk::new(
             &trajectory,
             self.speed_in_s,
@@ -187,6 +270,7 @@ impl WalkFile {
             self.frames,
             terrain_sim::Pose::level(0.0, 0.0, self.z_in),
         )
+        .and_then(|w| w.with_mode(mode))
         .map_err(|e| anyhow::anyhow!("{e}"))?;
         if let EstimatorsFile::List(l) = &self.estimators {
             limits::check_list("estimators", l.len())?;
@@ -218,12 +302,16 @@ impl WalkFile {
             terrain: self.terrain,
             map: self.map,
             map_window_cells: self.map_window_cells,
+            min_observations,
+            built_weighting,
             trajectory,
             trajectory_label,
             speed_in_s: self.speed_in_s,
             scan_rate_hz: self.scan_rate_hz,
             frames: self.frames,
+            mode,
             z_in: self.z_in,
+            attitude: self.attitude,
             ins: self.ins,
             sigma_in: self.sigma_in,
             world: self.world,
