@@ -1,10 +1,11 @@
 //! The frame likelihood both filters use.
 
-use crate::core::{BeamResidual, Criterion, HeadingFrame, ParamError};
+use crate::core::{BeamResidual, Criterion, HeadingFrame, ParamError, ResidualKind};
 use crate::heading::at_heading;
 use crate::search::{non_negative, positive};
-use crate::uncertainty::{frame_terms, Checks, FrameTerms, NoiseModel};
-use terrain_sim::RangeVariance;
+use crate::uncertainty::{frame_terms, range_sensitivity, Checks, FrameTerms, NoiseModel};
+use nalgebra::Vector3;
+use terrain_sim::{RangeVariance, Ray};
 
 /// The likelihood of a frame at a position: the density of each measured
 /// range under a Gaussian-uniform mixture,
@@ -15,14 +16,18 @@ use terrain_sim::RangeVariance;
 ///
 /// with `r_i` the beam's residual, `g_i` its gain (1 for the range
 /// residual; for the height residual `|d_z + grad h . d_xy|` at the tip,
-/// taken once per frame at the prior mean, so that `r_i / g_i` is the
-/// residual in range units: the data are ranges, and the density of the
-/// derived height residual would carry a position-dependent `-ln g_i` that
-/// biases the fix, while a gain taken at each hypothesis jumps where the
-/// tip crosses a patch edge and makes the likelihood rough), `var_i` the noise model's variance of the
+/// taken at one position for a whole grid or cloud, where the filter's mass
+/// is ([`FrameLikelihood::recentre`]), so that `r_i / g_i` is the residual
+/// in range units: the data are ranges, and the density of the derived
+/// height residual would carry a position-dependent `-ln g_i` that biases
+/// the fix, while a gain taken at each hypothesis jumps where the tip
+/// crosses a patch edge and makes the likelihood rough), `var_i` the noise
+/// model's variance of the
 /// residual (`g_i^2 (sigma0^2 + sigma1^2 R_i^2 + q) + m + model_variance`,
 /// see `uncertainty`: `q` for march quantization, `m` for blocky tips
-/// against the bilinear map), `eps` the outlier fraction and `W` the width
+/// against the bilinear map; for the height residual the range-noise part
+/// is `E[F(R + e)^2]` over the noise, see [`FrameLikelihood::recentre`]),
+/// `eps` the outlier fraction and `W` the width
 /// of the uniform outlier density. A measured beam that has no prediction at the
 /// position (off the map, a hole, past the maximum range) counts as an
 /// outlier, `max(eps, 0.001) / W`; a beam the scanner dropped carries no
@@ -81,6 +86,9 @@ pub(crate) struct FrameLikelihood<'c> {
     buffer: Vec<BeamResidual>,
     /// Each beam's gain at the reference position (empty without beam residuals).
     gains: Vec<f64>,
+    /// The height residual's variance of each beam at the reference position
+    /// (empty for other residuals): see [`FrameLikelihood::recentre`].
+    height_variances: Vec<f64>,
     /// `ln(1 - eps) - ln(2 pi) / 2`, `ln(eps / W)`, the missing-beam term.
     log_inlier: f64,
     log_outlier: f64,
@@ -95,23 +103,81 @@ impl<'c> FrameLikelihood<'c> {
     /// gain jumps where its tip crosses a patch edge of the bilinear map,
     /// which would make the likelihood rough.
     pub(crate) fn new(model: &Likelihood, criterion: &'c dyn Criterion, xy: [f64; 2]) -> Self {
-        let terms = criterion.frame().map_or_else(FrameTerms::default, |v| frame_terms(&v, xy));
         let eps = model.outlier_fraction;
-        let mut buffer = Vec::new();
-        let gains = if criterion.beam_residuals(xy, &mut buffer) {
-            buffer.iter().map(|b| b.gain).collect()
-        } else {
-            Vec::new()
-        };
-        FrameLikelihood {
+        let mut likelihood = FrameLikelihood {
             model: *model,
             criterion,
-            terms,
-            buffer,
-            gains,
+            terms: FrameTerms::default(),
+            buffer: Vec::new(),
+            gains: Vec::new(),
+            height_variances: Vec::new(),
             log_inlier: (1.0 - eps).ln() - 0.5 * std::f64::consts::TAU.ln(),
             log_outlier: if eps > 0.0 { (eps / model.outlier_range_in).ln() } else { f64::NEG_INFINITY },
             log_missing: (eps.max(1e-3) / model.outlier_range_in).ln(),
+        };
+        likelihood.recentre(xy);
+        likelihood
+    }
+
+    /// Takes the variance terms and the gains again with the vehicle at
+    /// `xy` (one evaluation). A height residual's gain `|d_z + grad h .
+    /// d_xy|` is the slope under the tip where the beam really hit: taken
+    /// at a position inches off the truth it is another spot's slope, and a
+    /// beam whose gain there is small gets its residual divided by it (the
+    /// posterior too narrow by orders of magnitude). The filters take the
+    /// gains where their mass is: each refined grid's centre, and again at
+    /// the posterior mean when that lies far from it.
+    ///
+    /// A height residual's gain is the incidence `D` of the beam ranged
+    /// noise-free on the bilinear surface from `xy` (as in the Fisher
+    /// information), not the slope under the measured tip: the tip lies
+    /// inches along the beam from the hit at long range (sigma_R is 2 in at
+    /// 200 in), where the slope is another one, and `1 / D^2` taken there
+    /// overstates a beam's information wherever the tip lands on a shallower
+    /// slope (Jensen: the mean NEES was 3.5 instead of 2 on fBm). A beam
+    /// without such a hit keeps its tip's gain.
+    pub(crate) fn recentre(&mut self, xy: [f64; 2]) {
+        let view = self.criterion.frame();
+        self.terms = view.as_ref().map_or_else(FrameTerms::default, |v| frame_terms(v, xy));
+        self.gains.clear();
+        if self.criterion.beam_residuals(xy, &mut self.buffer) {
+            self.gains.extend(self.buffer.iter().map(|b| b.gain));
+        }
+        self.height_variances.clear();
+        let Some(view) = view.filter(|v| v.residual == ResidualKind::Height) else { return };
+        let position = Vector3::new(xy[0], xy[1], view.z_in);
+        let measured = view.scan.rays().iter().zip(view.measured).filter(|(_, m)| m.is_some());
+        for ((ray, m), gain) in measured.zip(self.gains.iter_mut()) {
+            let world = Ray { origin: ray.origin + position, direction: ray.direction };
+            let (range, hit) = match range_sensitivity(view.map, &world, view.scan.max_range_in()) {
+                Some(s) => {
+                    *gain = s.incidence;
+                    (s.range_in, true)
+                }
+                None => (m.unwrap_or(0.0), false),
+            };
+            let b = BeamResidual { residual: None, range_in: range, gain: 1.0 };
+            let extra = self.terms.map_model_in2 + self.model.noise.model_variance_in2;
+            let range_var = self.terms.variance(&self.model.noise, &b) - extra;
+            // E[F(t + e)^2], e ~ N(0, range_var), by three-point Gauss-Hermite:
+            // the height residual of a tip moved along the beam by the noise,
+            // on the bilinear surface itself (its slope changes and kinks over
+            // the inches a long beam's tip moves).
+            let spread = (3.0 * range_var).sqrt();
+            let height = |t: f64| {
+                let p = world.at(t);
+                view.map.altitude_bilinear(p.x, p.y).map(|h| -p.z - h)
+            };
+            let second = if hit {
+                match (height(range + spread), height(range - spread)) {
+                    (Some(a), Some(b)) => Some((a * a + b * b) / 6.0),
+                    _ => None,
+                }
+            } else {
+                None
+            };
+            let linear = *gain * *gain * range_var;
+            self.height_variances.push(second.map_or(linear, |v| v.max(linear)) + extra);
         }
     }
 
@@ -147,14 +213,18 @@ impl<'c> FrameLikelihood<'c> {
             buffer
                 .iter()
                 .zip(self.gains.iter().chain(std::iter::repeat(&1.0)))
-                .map(|(b, &g)| match b.residual {
+                .enumerate()
+                .map(|(i, (b, &g))| match b.residual {
                     Some(r) => {
                         // In range units: the data are ranges, so the density is
                         // the measured range's (the Jacobian of r = gain R cancels
                         // a position-dependent ln gain that would bias the fix).
                         let g = g.max(1e-3);
-                        let b = BeamResidual { gain: g, ..*b };
-                        self.log_density(r / g, self.terms.variance(&self.model.noise, &b) / (g * g))
+                        let v = match self.height_variances.get(i) {
+                            Some(&v) => v,
+                            None => self.terms.variance(&self.model.noise, &BeamResidual { gain: g, ..*b }),
+                        };
+                        self.log_density(r / g, v / (g * g))
                     }
                     None => self.log_missing,
                 })

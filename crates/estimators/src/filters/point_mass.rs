@@ -146,7 +146,9 @@ impl EstimatorParams for PointMassParams {
 /// 2. *Correct, on grids that follow the mass*: the first grid is the
 ///    prior's (for the first frame, the prior mean +- `window_scale`
 ///    sigmas). On a grid, the log prior and the frame's log-likelihood are
-///    evaluated at every node (one criterion evaluation per node). The
+///    evaluated at every node (one criterion evaluation per node), with
+///    the height residuals' gains taken at the grid's centre (the prior
+///    mean for the first grid). The
 ///    posterior is resolved on the grid when its standard deviation along
 ///    each principal axis is at least one node spacing and its effective
 ///    number of nodes `1 / sum w^2` at least 10. If it is, it is the
@@ -162,7 +164,10 @@ impl EstimatorParams for PointMassParams {
 ///    the grids shrink by about `(cells - 1) / (2 grid_std_scale)` per
 ///    level, so the cost grows with the log of the window, not its square.
 ///    After `max_levels` grids the last one's untempered posterior stands
-///    ([`Status::IterationLimit`]).
+///    ([`Status::IterationLimit`]). When the final posterior's mean lies
+///    more than one of its standard deviations (Mahalanobis) from where the
+///    gains were taken, they are taken again at the mean and the last grid
+///    is evaluated once more.
 /// 3. Between grids the prior is evaluated at the new nodes: the
 ///    previous frame's posterior interpolated bilinearly in log mass inside
 ///    its grid, mixed with a weight 1e-3 Gaussian of four times its
@@ -472,8 +477,14 @@ impl PointMassTracker<'_> {
             Prior::Grid(post) => post.grid.clone(),
         };
         let (mut w, mut levels, mut status) = (Vec::new(), 0, Status::Converged);
-        let (log_prior, log_lik) = loop {
+        // Where the likelihood's gains were taken (module docs of `likelihood`).
+        let mut gain_point = start;
+        let (log_prior, mut log_lik) = loop {
             levels += 1;
+            if levels > 1 {
+                gain_point = grid.centre;
+                likelihood.recentre(gain_point);
+            }
             let log_prior: Vec<f64> = grid.nodes().map(|x| self.prior.log_density(x)).collect();
             let log_lik: Vec<f64> = grid.nodes().map(|x| likelihood.log_likelihood(x)).collect();
             let tempered = |beta: f64, w: &mut Vec<f64>| {
@@ -509,7 +520,17 @@ impl PointMassTracker<'_> {
             grid = Grid::around(&m, p.grid_std_scale, p.cells, p.min_spacing_in);
             search.record(m.mean, search.phi(m.mean), grid.spacing[0].max(grid.spacing[1]));
         };
-        let log_post: Vec<f64> = log_prior.iter().zip(&log_lik).map(|(a, b)| a + b).collect();
+        let mut log_post: Vec<f64> = log_prior.iter().zip(&log_lik).map(|(a, b)| a + b).collect();
+        normalise(&log_post, &mut w);
+        let m = Moments::of(grid.nodes(), &w);
+        let away = [m.mean[0] - gain_point[0], m.mean[1] - gain_point[1]];
+        if gaussian_log_density(away, [0.0, 0.0], m.cov) < gaussian_log_density([0.0, 0.0], [0.0, 0.0], m.cov) - 0.5 {
+            // The gains were taken more than one posterior sigma from the mean:
+            // once more at the mean, on the same grid.
+            likelihood.recentre(m.mean);
+            log_lik = grid.nodes().map(|x| likelihood.log_likelihood(x)).collect();
+            log_post = log_prior.iter().zip(&log_lik).map(|(a, b)| a + b).collect();
+        }
         let posterior = Posterior::new(grid, &log_post, &mut w);
         let mean = posterior.moments.mean;
         let phi = search.phi(mean);

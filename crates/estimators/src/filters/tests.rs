@@ -390,3 +390,47 @@ mod terrain {
         }
     }
 }
+
+/// The height likelihood's variance: one noisy exact-bilinear frame on
+/// fBm terrain, the prior centred 12 in off the truth (sigma 12 in), the
+/// point-mass posterior's NEES averaged over seeded frames, poses and
+/// directions lies in its 99% chi-square band (1.95 here). With the height
+/// residual's gain `|d_z + grad h . d_xy|` taken only at the prior mean,
+/// 12 in off, a beam whose tip sat on a shallow slope there was scaled by
+/// the wrong gain (up to 1 / 0.001) and the posterior was far too narrow
+/// (mean NEES 41.7 here; 116 in the global-bayesian suite, growing with the
+/// offset); with the gain at the grid's centre but the linear variance
+/// `D^2 sigma_R^2` it was 3.4 (3.2 with `D` of the noise-free hit): the tip
+/// of a long beam moves inches along it with the noise, over the bilinear
+/// surface's changing slope.
+#[test]
+fn the_height_posterior_is_consistent_from_an_offset_prior() {
+    use crate::criteria::{CriterionKind, DropoutPolicy};
+    use crate::uncertainty::{nees, nees_mean_band};
+    use terrain_sim::{Pose, RangeNoise, Ranging, ScanPattern, Scanner, TerrainSpec};
+    let map = TerrainSpec::parse("fbm").unwrap().build().unwrap();
+    let pm = PointMassParams::default().check().unwrap();
+    let scanner = Scanner::new(ScanPattern::thesis(), Ranging::ExactBilinear);
+    let mut total = 0.0;
+    let trials = 48;
+    for k in 0..trials {
+        let pose = Pose {
+            x_in: 150.0 + 24.0 * (k % 4) as f64,
+            y_in: -303.125 + 20.0 * (k / 4 % 3) as f64,
+            ..Pose::reference()
+        };
+        let scan = scanner.prepare(&pose);
+        let mut m = scan.ranges(&map, pose.position());
+        RangeNoise::default().apply(&mut m, 29, k as u64);
+        let c = CriterionKind::Height.build(&map, &scan, &m, pose.z_in, DropoutPolicy::MeanScaled);
+        let angle = k as f64 * 2.399_963;
+        let start = [pose.x_in + 12.0 * angle.cos(), pose.y_in + 12.0 * angle.sin()];
+        let e = pm.estimate(&SearchInput { criterion: &*c, start, sigma_in: 12.0, seed: k as u64 }).unwrap();
+        let error = [e.position[0] - pose.x_in, e.position[1] - pose.y_in];
+        assert!(error[0].hypot(error[1]) < 3.0, "trial {k}: error {error:?}");
+        total += nees(error, e.covariance.unwrap()).unwrap();
+    }
+    let mean = total / trials as f64;
+    let (lo, hi) = nees_mean_band(trials, 2, 0.99);
+    assert!((lo..=hi).contains(&mean), "mean NEES {mean} outside [{lo}, {hi}]");
+}
