@@ -1,8 +1,13 @@
 //! `exhaustive`: Phi everywhere in a window, the global-minimum bound.
 
-use crate::core::{Estimate, Estimator, EstimatorError, EstimatorParams, ParamError, SearchInput, Status};
+use crate::core::{
+    Criterion, Estimate, Estimator, EstimatorError, EstimatorParams, HeadingEstimate, ParamError, SearchInput, Status,
+};
+use crate::heading::{heading_frame, heading_lattice};
 use crate::search::{in_range, positive, Search};
+use crate::uncertainty::{assess, Checks};
 use serde::{Deserialize, Serialize};
+use terrain_sim::PreparedScan;
 
 /// Parameters of [`Exhaustive`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -19,11 +24,23 @@ pub struct ExhaustiveParams {
     /// Most window points; a wider window is sampled more coarsely so that
     /// it fits (default 250000).
     pub max_points: u64,
+    /// With a heading search: headings within +- this many INS heading
+    /// sigmas of the INS heading (default 3).
+    pub heading_window_scale: f64,
+    /// With a heading search: the heading lattice's spacing, degrees (default 0.25).
+    pub heading_resolution_deg: f64,
 }
 
 impl Default for ExhaustiveParams {
     fn default() -> Self {
-        ExhaustiveParams { window_scale: 3.0, resolution_in: 1.0, refine_in: 0.25, max_points: 250_000 }
+        ExhaustiveParams {
+            window_scale: 3.0,
+            resolution_in: 1.0,
+            refine_in: 0.25,
+            max_points: 250_000,
+            heading_window_scale: 3.0,
+            heading_resolution_deg: 0.25,
+        }
     }
 }
 
@@ -33,6 +50,7 @@ impl EstimatorParams for ExhaustiveParams {
         "Phi on every point of a +-window_scale sigma window at resolution_in, then a refine_in grid around the best: the global-minimum bound";
     // A 1 in window grid refined at 0.25 in.
     const BOWL_TOLERANCE_IN: Option<f64> = Some(0.2);
+    const HEADING: bool = true;
     type Estimator = Exhaustive;
 
     fn check(&self) -> Result<Exhaustive, ParamError> {
@@ -47,6 +65,8 @@ impl EstimatorParams for ExhaustiveParams {
             ));
         }
         in_range(Self::NAME, "max_points", self.max_points, 9, 100_000_000)?;
+        positive(Self::NAME, "heading_window_scale", self.heading_window_scale)?;
+        positive(Self::NAME, "heading_resolution_deg", self.heading_resolution_deg)?;
         // The refine grid at the given resolution (at any sigma) fits max_points too.
         let m = (self.resolution_in / self.refine_in).round();
         if (2.0 * m + 1.0).powi(2) > self.max_points as f64 {
@@ -100,6 +120,17 @@ impl ExhaustiveParams {
 /// the spacing grows until it fits.
 ///
 /// Evaluations: `(2n + 1)^2 + (2m + 1)^2 - 1` with `m = round(resolution / refine)`.
+///
+/// With a heading search (the criterion's frame carries a
+/// [`HeadingFrame`](crate::HeadingFrame) with `sigma_deg > 0`), heading is an
+/// outer loop over rotated scans as in `branch-and-bound`: the window is
+/// searched at the INS heading, then at the offsets `-d, +d, -2d, ...`
+/// (`d = heading_resolution_deg`, out to `heading_window_scale` sigmas); a
+/// later heading's best wins with a smaller Phi, or an equal one nearer the
+/// start (branch-and-bound's order); the refine grid is searched at
+/// the winning heading, whose offset is the estimate's `heading`. Phi, the
+/// covariance and the checks are those at that heading; the evaluations
+/// count every heading's, `(2n + 1)^2` per extra heading.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Exhaustive {
     params: ExhaustiveParams,
@@ -113,9 +144,10 @@ impl Exhaustive {
 }
 
 /// The best point of the square grid `centre + (i, j) spacing`, `|i|, |j| <= n`,
-/// starting from `best` (already evaluated), with ties to the point nearest `anchor`.
+/// starting from `best` (already evaluated), with ties to the point nearest
+/// `anchor`; `phi` evaluates the criterion.
 fn scan_square(
-    search: &Search,
+    phi: impl Fn([f64; 2]) -> f64,
     centre: [f64; 2],
     spacing: f64,
     n: i64,
@@ -129,7 +161,7 @@ fn scan_square(
             if p == best.0 {
                 continue;
             }
-            let g = search.phi(p);
+            let g = phi(p);
             if g < best.1 || (g == best.1 && distance(p) < distance(best.0)) {
                 best = (p, g);
             }
@@ -154,15 +186,48 @@ impl Estimator for Exhaustive {
             resolution = half / n as f64;
         }
         let (mut search, phi0) = Search::start(input, resolution)?;
-        let coarse = scan_square(&search, input.start, resolution, n, input.start, (input.start, phi0));
+        let mut coarse = scan_square(|x| search.phi(x), input.start, resolution, n, input.start, (input.start, phi0));
+        // Heading as an outer loop over rotated scans (INS heading first).
+        let heading = heading_frame(input.criterion);
+        let offsets = heading.map_or_else(
+            || vec![0.0],
+            |h| heading_lattice(p.heading_window_scale * h.sigma_deg, p.heading_resolution_deg),
+        );
+        let scans: Vec<PreparedScan> =
+            heading.map_or_else(Vec::new, |h| offsets[1..].iter().map(|&d| h.scan_at(d)).collect());
+        let rotated: Vec<Box<dyn Criterion + '_>> = scans.iter().filter_map(|s| input.criterion.on_scan(s)).collect();
+        let distance = |p: [f64; 2]| (p[0] - input.start[0]).hypot(p[1] - input.start[1]);
+        let mut rank = 0;
+        for (k, c) in rotated.iter().enumerate() {
+            let at = |x: [f64; 2]| c.value(x).phi;
+            let p0 = at(input.start);
+            let best = scan_square(at, input.start, resolution, n, input.start, (input.start, p0));
+            if best.1 < coarse.1 || (best.1 == coarse.1 && distance(best.0) < distance(coarse.0)) {
+                (coarse, rank) = (best, k + 1);
+            }
+        }
         search.record(coarse.0, coarse.1, resolution);
         let m = (resolution / p.refine_in).round() as i64;
-        let fine =
-            if m > 1 { scan_square(&search, coarse.0, resolution / m as f64, m, input.start, coarse) } else { coarse };
+        let fine = match (m > 1, rank) {
+            (false, _) => coarse,
+            (true, 0) => scan_square(|x| search.phi(x), coarse.0, resolution / m as f64, m, input.start, coarse),
+            (true, r) => {
+                let c = &rotated[r - 1];
+                scan_square(|x| c.value(x).phi, coarse.0, resolution / m as f64, m, input.start, coarse)
+            }
+        };
         if fine.0 != coarse.0 {
             search.record(fine.0, fine.1, resolution / m as f64);
         }
-        Ok(search.finish(fine.0, fine.1, 2, Status::Converged, None))
+        if heading.is_none() {
+            return Ok(search.finish(fine.0, fine.1, 2, Status::Converged, None));
+        }
+        search.add_evaluations(rotated.iter().map(|c| c.evaluations()).sum());
+        let mut e = search.finish_unchecked(fine.0, fine.1, 2, Status::Converged);
+        let best: &dyn Criterion = if rank == 0 { input.criterion } else { &*rotated[rank - 1] };
+        assess(best, &mut e, &Checks::DEFAULT, true);
+        e.heading = Some(HeadingEstimate { offset_deg: offsets[rank], variance_deg2: None });
+        Ok(e)
     }
 }
 

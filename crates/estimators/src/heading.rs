@@ -131,7 +131,7 @@ mod tests {
                 assert!(error[0].hypot(error[1]) < 0.5, "{}: error {error:?}", entry.name);
             }
         }
-        for name in ["branch-and-bound", "nelder-mead", "particle"] {
+        for name in ["branch-and-bound", "exhaustive", "nelder-mead", "particle"] {
             assert!(tested.contains(&name), "{tested:?}");
         }
     }

@@ -31,6 +31,8 @@ fn both<'a>(
         resolution_in: p.resolution_in,
         refine_in: p.refine_in,
         max_points: p.max_points,
+        heading_window_scale: p.heading_window_scale,
+        heading_resolution_deg: p.heading_resolution_deg,
     };
     let (a, b) = (criterion(), criterion());
     let ex = e.check().unwrap().estimate(&SearchInput { criterion: &*a, start, sigma_in: sigma, seed: 0 }).unwrap();
@@ -193,7 +195,9 @@ fn heading_case(noisy: bool) -> (Estimate, (f64, [f64; 2], f64), u64) {
     let mut evaluations = 0;
     for (rank, offset) in crate::heading::heading_lattice(1.5, 0.25).into_iter().enumerate() {
         let rotated_scan = heading.scan_at(offset);
-        let rotated = c.on_scan(&rotated_scan).unwrap();
+        // Without the heading frame: exhaustive would search heading on it.
+        let rotated =
+            CriterionKind::Height.build(&map, &rotated_scan, &measured, truth.z_in, DropoutPolicy::MeanScaled);
         let e = exhaustive.estimate(&SearchInput { criterion: &*rotated, start, sigma_in: sigma, seed: 0 }).unwrap();
         evaluations += e.evaluations;
         let key = (e.phi, (e.position[0] - start[0]).hypot(e.position[1] - start[1]), rank, e.position, offset);
@@ -202,6 +206,10 @@ fn heading_case(noisy: bool) -> (Estimate, (f64, [f64; 2], f64), u64) {
         }
     }
     let best = best.unwrap();
+    // Exhaustive's own heading search finds the same (heading, position).
+    let e = exhaustive.estimate(&SearchInput { criterion: &*c, start, sigma_in: sigma, seed: 0 }).unwrap();
+    assert_eq!((e.position, e.phi.to_bits()), (best.3, best.0.to_bits()), "exhaustive with heading: {e:?}");
+    assert_eq!(e.heading.unwrap().offset_deg, best.4);
     (bb, (best.0, best.3, best.4), evaluations)
 }
 

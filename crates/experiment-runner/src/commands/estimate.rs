@@ -33,6 +33,12 @@ pub struct EstimateArgs {
     /// Successive frames; each search starts from the last estimate.
     #[arg(long, default_value_t = 1)]
     pub scans: u32,
+    /// INS heading error, degrees: the INS heading is the true heading plus this.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub heading_error: f64,
+    /// INS heading sigma for the estimators that search heading, degrees (0: heading held).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub heading_sigma: f64,
     /// Lock-in tolerance on each axis, inches.
     #[arg(long, default_value_t = 3.0, allow_hyphen_values = true)]
     pub tolerance: f64,
@@ -72,6 +78,12 @@ pub fn run(args: EstimateArgs) -> Result<()> {
         crate::sinks::figures::check_plot_path(p)?;
     }
     let offset = parse_pair(&args.offset, "--offset")?;
+    if !(args.heading_error.is_finite() && args.heading_error.abs() <= 180.0) {
+        bail!("--heading-error {}: must be a number of degrees in [-180, 180]", args.heading_error);
+    }
+    if !(args.heading_sigma.is_finite() && (0.0..=90.0).contains(&args.heading_sigma)) {
+        bail!("--heading-sigma {}: must be a number of degrees in [0, 90]", args.heading_sigma);
+    }
     for v in offset {
         crate::exec::limits::check_length("--offset", v)?;
     }
@@ -90,6 +102,8 @@ pub fn run(args: EstimateArgs) -> Result<()> {
         dropouts,
         true_pose: world.pose,
         offset_in: offset,
+        heading_error_deg: args.heading_error,
+        heading_sigma_deg: args.heading_sigma,
         sigma_in: args.sigma,
         scans: args.scans,
         seed: world.seed,
@@ -127,6 +141,8 @@ fn to_json(config: &EstimatorConfig, args: &EstimateArgs, o: &TrialOutcome) -> R
         "error_norm_in": o.error_norm_in,
         "error_per_scan_in": o.per_scan.iter().map(|s| s.error_in[0].hypot(s.error_in[1])).collect::<Vec<_>>(),
         "locked_in": o.locked_in,
+        "ins_heading_error_deg": args.heading_error,
+        "heading_error_deg": o.heading_error_deg,
         "tolerance_in": args.tolerance,
         "evaluations": o.evaluations,
         "iterations": o.iterations,

@@ -60,6 +60,8 @@ pub fn check_estimator_at(label: &str, estimator: &estimators::EstimatorConfig, 
             resolution_in: p.resolution_in,
             refine_in: p.refine_in,
             max_points: p.max_points,
+            heading_window_scale: p.heading_window_scale,
+            heading_resolution_deg: p.heading_resolution_deg,
         },
         _ => return Ok(()),
     };

@@ -98,6 +98,8 @@ impl<'a> LockInPlan<'a> {
             dropouts: self.spec.dropouts,
             true_pose: self.poses[t.terrain][t.pose],
             offset_in: t.offset,
+            heading_error_deg: t.heading_error_deg,
+            heading_sigma_deg: self.spec.heading_sigma_deg,
             sigma_in: t.sigma_in,
             scans: self.spec.scans,
             seed: t.seed,

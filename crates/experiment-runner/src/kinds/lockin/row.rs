@@ -37,6 +37,9 @@ pub struct TrialRow {
     /// Offset y component, inches.
     #[serde(with = "fmt::float")]
     pub offset_dy_in: f64,
+    /// INS heading error (INS heading minus true heading), degrees.
+    #[serde(with = "fmt::float")]
+    pub ins_heading_error_deg: f64,
     /// Repetition within the axis point.
     pub rep: usize,
     /// Estimator index within the experiment.
@@ -78,6 +81,11 @@ pub struct TrialRow {
     /// Error norm, inches.
     #[serde(with = "fmt::float")]
     pub error_norm_in: f64,
+    /// The estimate's heading minus the true heading, degrees (empty where
+    /// the estimator held heading at the INS value: then the heading error
+    /// is `ins_heading_error_deg`).
+    #[serde(with = "fmt::float::opt")]
+    pub heading_error_deg: Option<f64>,
     /// Within the tolerance on each axis after the last scan.
     pub locked_in: bool,
     /// Criterion evaluations over all scans.
@@ -257,6 +265,7 @@ impl TrialRow {
             direction_deg: t.direction_deg,
             offset_dx_in: t.offset[0],
             offset_dy_in: t.offset[1],
+            ins_heading_error_deg: t.heading_error_deg,
             rep: t.rep,
             estimator_index: index,
             estimator: label.to_string(),
@@ -273,6 +282,7 @@ impl TrialRow {
             error_dx_in: err[0],
             error_dy_in: err[1],
             error_norm_in: err[0].hypot(err[1]),
+            heading_error_deg: outcome.and_then(|o| o.heading_error_deg),
             locked_in: locked_in(err, ctx.tolerance_in),
             evaluations,
             iterations,

@@ -80,6 +80,14 @@ pub struct LockInFile {
     /// Extra trials per axis point at the reference pose.
     #[serde(default)]
     pub reference_trials: usize,
+    /// INS heading errors, degrees (INS heading minus true heading; default
+    /// `[0]`): an axis of the sweep, like the offsets.
+    #[serde(default = "zero_list")]
+    pub heading_errors_deg: Vec<f64>,
+    /// The INS heading sigma the estimators that search heading assume,
+    /// degrees (default 0: every estimator holds heading at the INS value).
+    #[serde(default)]
+    pub heading_sigma_deg: f64,
     /// Estimators.
     pub estimators: EstimatorsFile,
     /// Frames per trial.
@@ -97,6 +105,9 @@ fn thesis_list() -> Vec<Parsed<TerrainSpec>> {
 }
 fn truth() -> Parsed<StoredMap> {
     Parsed { text: "truth".into(), value: StoredMap::Truth }
+}
+fn zero_list() -> Vec<f64> {
+    vec![0.0]
 }
 fn eight() -> DirectionsFile {
     DirectionsFile::Even(8)
@@ -165,6 +176,11 @@ pub struct LockInSpec {
     pub offsets: Offsets,
     /// Extra trials per axis point at the reference pose, after `trials`.
     pub reference_trials: usize,
+    /// INS heading errors, degrees (INS minus truth): an axis of the sweep.
+    pub heading_errors_deg: Vec<f64>,
+    /// INS heading sigma for the estimators that search heading, degrees
+    /// (0: heading held at the INS value).
+    pub heading_sigma_deg: f64,
     /// Estimators with their labels.
     pub estimators: Vec<EstimatorChoice>,
     /// Frames per trial; each search starts from the last estimate.
@@ -239,6 +255,18 @@ impl LockInFile {
                 Offsets::Magnitudes { values: self.offsets_in.clone(), directions }
             }
         };
+        if self.heading_errors_deg.is_empty() {
+            bail!("`heading_errors_deg` is empty: give at least one heading error (default [0])");
+        }
+        limits::check_list("heading_errors_deg", self.heading_errors_deg.len())?;
+        for h in &self.heading_errors_deg {
+            if !(h.is_finite() && h.abs() <= 180.0) {
+                bail!("`heading_errors_deg` = {h}: must be a number of degrees in [-180, 180]");
+            }
+        }
+        if !(self.heading_sigma_deg.is_finite() && (0.0..=90.0).contains(&self.heading_sigma_deg)) {
+            bail!("`heading_sigma_deg` = {}: must be a number of degrees in [0, 90]", self.heading_sigma_deg);
+        }
         if self.trials == 0 {
             bail!("`trials` = 0: must be at least 1");
         }
@@ -262,6 +290,7 @@ impl LockInFile {
             }
         };
         let reps = self.trials as u128 + self.reference_trials as u128;
+        let points = points * self.heading_errors_deg.len() as u128;
         let units = (self.terrains.len() as u128) * (self.sigmas_in.len() as u128) * points * reps;
         limits::check_units(
             units,
@@ -299,6 +328,8 @@ impl LockInFile {
             sigmas_in: self.sigmas_in,
             offsets,
             reference_trials: self.reference_trials,
+            heading_errors_deg: self.heading_errors_deg,
+            heading_sigma_deg: self.heading_sigma_deg,
             estimators,
             scans: self.scans,
             trials: self.trials,

@@ -1,7 +1,7 @@
 //! A lock-in experiment expanded into its trials, in a fixed order.
 //!
 //! Trials are numbered terrain by terrain, then sigma, then offset point,
-//! then repetition. Trial `i`'s seed is `mix_seed(experiment_seed, i)`; its
+//! then INS heading error, then repetition. Trial `i`'s seed is `mix_seed(experiment_seed, i)`; its
 //! direction (for evenly spaced directions) is `r mod N` of repetition `r`,
 //! or a uniform draw from its seed for `"random"`; its pose is
 //! `poses[(r / N) mod P]` (`poses[r mod P]` for random directions and for
@@ -30,6 +30,8 @@ pub struct TrialPoint {
     pub direction_deg: f64,
     /// The offset `[dx, dy]`, inches.
     pub offset: [f64; 2],
+    /// INS heading error (INS minus truth), degrees.
+    pub heading_error_deg: f64,
     /// Repetition within the axis point.
     pub rep: usize,
     /// The trial's seed.
@@ -71,7 +73,9 @@ pub fn trials(c: &LockInSpec, poses_per_terrain: &[usize]) -> Vec<TrialPoint> {
     for (t, &n_all) in poses_per_terrain.iter().enumerate() {
         let n_poses = if c.reference_trials > 0 { n_all - 1 } else { n_all };
         for &sigma_in in &c.sigmas_in {
-            for &(magnitude, grid) in &points {
+            for (&(magnitude, grid), &heading_error_deg) in
+                points.iter().flat_map(|p| c.heading_errors_deg.iter().map(move |h| (p, h)))
+            {
                 for rep in 0..c.trials + c.reference_trials {
                     let seed = mix_seed(c.header.seed, index);
                     let at_reference = rep >= c.trials;
@@ -96,6 +100,7 @@ pub fn trials(c: &LockInSpec, poses_per_terrain: &[usize]) -> Vec<TrialPoint> {
                         offset_in: magnitude,
                         direction_deg,
                         offset,
+                        heading_error_deg,
                         rep,
                         seed,
                     });

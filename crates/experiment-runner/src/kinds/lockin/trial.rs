@@ -6,7 +6,9 @@
 
 use crate::seeds::mix_seed;
 use estimators::uncertainty::{fisher_information, nees, Information, NoiseModel};
-use estimators::{CriterionKind, DropoutPolicy, Estimate, Estimator, FrameInput, Status, TrajectoryPoint};
+use estimators::{
+    CriterionKind, DropoutPolicy, Estimate, Estimator, FrameInput, HeadingFrame, Status, TrajectoryPoint,
+};
 use serde::Serialize;
 use std::time::Instant;
 use terrain_sim::{NoiseKind, Pose, PreparedScan, RangeNoise, Scanner, Terrain};
@@ -36,6 +38,13 @@ pub struct TrialSetup<'a> {
     pub true_pose: Pose,
     /// INS error: INS position minus true position, inches.
     pub offset_in: [f64; 2],
+    /// INS heading error: INS heading minus true heading, degrees. The
+    /// frames are measured at the true heading and matched with the beams
+    /// at the INS heading.
+    pub heading_error_deg: f64,
+    /// The INS heading sigma the estimators that search heading assume,
+    /// degrees (0: no heading search, heading held at the INS value).
+    pub heading_sigma_deg: f64,
     /// Assumed INS sigma, inches.
     pub sigma_in: f64,
     /// Number of successive frames.
@@ -48,7 +57,10 @@ pub struct TrialSetup<'a> {
 
 /// Measured frames of a trial, shared by every estimator.
 pub struct TrialFrames {
+    /// The beams at the INS attitude (the true one but for the heading error).
     prepared: PreparedScan,
+    /// The INS attitude.
+    ins_pose: Pose,
     frames: Vec<Vec<Option<f64>>>,
     information: Option<Information>,
 }
@@ -56,16 +68,18 @@ pub struct TrialFrames {
 impl TrialFrames {
     /// Measures `setup.scans` frames from the true pose.
     pub fn measure(setup: &TrialSetup) -> Self {
-        let prepared = setup.scanner.prepare(&setup.true_pose);
+        let true_scan = setup.scanner.prepare(&setup.true_pose);
         let frames = (0..u64::from(setup.scans))
             .map(|k| {
-                let mut r = prepared.ranges(setup.truth, setup.true_pose.position());
+                let mut r = true_scan.ranges(setup.truth, setup.true_pose.position());
                 setup.noise.apply(&mut r, setup.seed, k);
                 r
             })
             .collect();
-        let information = Self::information_of(setup, &prepared);
-        TrialFrames { prepared, frames, information }
+        let information = Self::information_of(setup, &true_scan);
+        let ins_pose = Pose { azimuth_deg: setup.true_pose.azimuth_deg + setup.heading_error_deg, ..setup.true_pose };
+        let prepared = if setup.heading_error_deg == 0.0 { true_scan } else { setup.scanner.prepare(&ins_pose) };
+        TrialFrames { prepared, ins_pose, frames, information }
     }
 
     /// The Fisher information of one frame at the true pose on the stored
@@ -98,6 +112,9 @@ pub struct TrialOutcome {
     pub error_in: [f64; 2],
     /// Euclidean norm of the error.
     pub error_norm_in: f64,
+    /// The last estimate's heading minus the true heading, degrees (`None`
+    /// where the estimator held heading at the INS value).
+    pub heading_error_deg: Option<f64>,
     /// Whether the error is within the tolerance on each axis ([`locked_in`]).
     pub locked_in: bool,
     /// The estimate after each scan, with that scan's evaluations.
@@ -186,15 +203,23 @@ pub fn track(
     let mut trajectory = Vec::new();
     let mut per_scan = Vec::with_capacity(frames.frames.len());
     let mut last = Uncertainty::default();
+    let mut heading_error_deg = None;
     for (k, measured) in frames.frames.iter().enumerate() {
-        let criterion =
-            setup.criterion.build(setup.map, &frames.prepared, measured, setup.true_pose.z_in, setup.dropouts);
+        let z = setup.true_pose.z_in;
+        let criterion = if setup.heading_sigma_deg > 0.0 {
+            let heading =
+                HeadingFrame { scanner: setup.scanner, attitude: frames.ins_pose, sigma_deg: setup.heading_sigma_deg };
+            setup.criterion.build_with_heading(setup.map, &frames.prepared, measured, z, setup.dropouts, heading)
+        } else {
+            setup.criterion.build(setup.map, &frames.prepared, measured, z, setup.dropouts)
+        };
         let frame = FrameInput {
             criterion: criterion.as_ref(),
             motion_in: [0.0, 0.0],
             seed: mix_seed(setup.seed, 1 + k as u64),
         };
         let est = tracker.update(&frame)?;
+        heading_error_deg = est.heading.map(|h| setup.heading_error_deg + h.offset_deg);
         evaluations += est.evaluations;
         iterations += est.iterations;
         status = est.status;
@@ -219,6 +244,7 @@ pub fn track(
         estimate,
         error_in,
         error_norm_in: error_in[0].hypot(error_in[1]),
+        heading_error_deg,
         locked_in: locked_in(error_in, setup.tolerance_in),
         per_scan,
         evaluations,
@@ -228,4 +254,48 @@ pub fn track(
         wall_s: started.elapsed().as_secs_f64(),
         uncertainty: last,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use estimators::EstimatorConfig;
+    use terrain_sim::{Ranging, ScanPattern, TerrainSpec};
+
+    /// A 2 degree INS heading error on a noise-free fBm frame: with a heading
+    /// search (sigma 1 degree) `exhaustive` and `branch-and-bound` find it
+    /// (the 0.25 degree lattice holds -2) and the true position; without one
+    /// every estimator holds heading at the INS value and says so.
+    #[test]
+    fn a_heading_error_is_found_with_a_heading_search_and_held_without() {
+        let map = TerrainSpec::parse("fbm").unwrap().build().unwrap();
+        let scanner = Scanner::new(ScanPattern::thesis(), Ranging::ExactBilinear);
+        let setup = |heading_sigma_deg: f64| TrialSetup {
+            truth: &map,
+            map: &map,
+            scanner: &scanner,
+            noise: RangeNoise::of_kind(NoiseKind::None),
+            criterion: CriterionKind::Height,
+            dropouts: DropoutPolicy::MeanScaled,
+            true_pose: Pose::reference(),
+            offset_in: [2.0, -1.0],
+            heading_error_deg: 2.0,
+            heading_sigma_deg,
+            sigma_in: 1.5,
+            scans: 1,
+            seed: 7,
+            tolerance_in: 3.0,
+        };
+        for name in ["exhaustive", "branch-and-bound"] {
+            let estimator = EstimatorConfig::parse(name).unwrap().build().unwrap();
+            let on = setup(1.0);
+            let o = track(&on, &TrialFrames::measure(&on), estimator.as_ref()).unwrap();
+            assert_eq!(o.heading_error_deg, Some(0.0), "{name}: {o:?}");
+            assert!(o.error_norm_in < 1e-9, "{name}: error {:?}", o.error_in);
+            let off = setup(0.0);
+            let o = track(&off, &TrialFrames::measure(&off), estimator.as_ref()).unwrap();
+            assert_eq!(o.heading_error_deg, None, "{name}: heading held");
+            assert!(o.error_norm_in > 0.1, "{name}: a 2 degree heading error moves the fix: {:?}", o.error_in);
+        }
+    }
 }
