@@ -22,7 +22,7 @@ mod particle;
 mod point_mass;
 
 pub use particle::{Particle, ParticleParams};
-pub use point_mass::{PointMass, PointMassParams};
+pub use point_mass::{PointMass, PointMassParams, PointMassTracker, PosteriorGrid};
 
 use crate::uncertainty::symmetric_eigen;
 

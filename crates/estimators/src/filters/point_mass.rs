@@ -25,7 +25,10 @@ pub struct PointMassParams {
     pub grid_std_scale: f64,
     /// Most grids per frame (default 10).
     pub max_levels: u32,
-    /// Smallest node spacing, inches (default 0.01).
+    /// Smallest node spacing, inches (default 0.001: the thesis terrain's
+    /// steps make a posterior 0.016 in across after one frame and 0.006 in
+    /// after eight, which a floor of 0.01 in could not resolve: its grids ran
+    /// to `max_levels` and the covariance came out too small).
     pub min_spacing_in: f64,
     /// Range noise `sigma0^2`, square inches (default 0.02, the listing's).
     pub sigma0_sq: f64,
@@ -59,7 +62,7 @@ impl Default for PointMassParams {
             cells: 25,
             grid_std_scale: 4.0,
             max_levels: 10,
-            min_spacing_in: 0.01,
+            min_spacing_in: 0.001,
             sigma0_sq: 0.02,
             sigma1_sq: 0.0001,
             model_variance_in2: 0.0,
@@ -194,6 +197,18 @@ impl PointMass {
     /// The validated parameters.
     pub fn params(&self) -> &PointMassParams {
         &self.params
+    }
+
+    /// The tracker [`Estimator::tracker`] boxes, as its own type: its
+    /// [`posterior`](PointMassTracker::posterior) is the grid.
+    pub fn point_mass_tracker(&self, start: [f64; 2], sigma_in: f64) -> PointMassTracker<'_> {
+        PointMassTracker {
+            filter: self,
+            prior: Prior::Gaussian { mean: start, sigma: sigma_in },
+            sigma_in,
+            position: start,
+            started: false,
+        }
     }
 }
 
@@ -451,6 +466,60 @@ fn resolved(grid: &Grid, w: &[f64]) -> bool {
     std[1] >= 1.0
 }
 
+/// The point-mass filter's belief on its grid after a frame
+/// ([`PointMassTracker::posterior`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PosteriorGrid {
+    /// Nodes per axis; node `k = j n + i` is at `centre + (i - c) h_0 a_0 +
+    /// (j - c) h_1 a_1`, `c = (n - 1) / 2`.
+    pub n: usize,
+    /// The grid's centre, inches.
+    pub centre_in: [f64; 2],
+    /// The grid's axes `a_0, a_1` (orthonormal: the principal axes of the
+    /// posterior it was built around).
+    pub axes: [[f64; 2]; 2],
+    /// The node spacings `h_0, h_1` along the axes, inches.
+    pub spacing_in: [f64; 2],
+    /// Each node's position `[x, y]`, inches (the cell centres), in node order.
+    pub centres_in: Vec<[f64; 2]>,
+    /// Each node's posterior mass (summing to 1), in node order.
+    pub masses: Vec<f64>,
+}
+
+impl PosteriorGrid {
+    fn of(post: &Posterior) -> PosteriorGrid {
+        let g = &post.grid;
+        let max = post.log_mass.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let raw: Vec<f64> = post.log_mass.iter().map(|l| (l - max).exp()).collect();
+        let total: f64 = raw.iter().sum();
+        PosteriorGrid {
+            n: g.n,
+            centre_in: g.centre,
+            axes: g.axes,
+            spacing_in: g.spacing,
+            centres_in: g.nodes().collect(),
+            masses: raw.iter().map(|m| m / total).collect(),
+        }
+    }
+
+    /// The node index `k = j n + i` nearest to `p` (inches), `None` outside
+    /// the grid's cells.
+    pub fn node_at(&self, p: [f64; 2]) -> Option<usize> {
+        let d = [p[0] - self.centre_in[0], p[1] - self.centre_in[1]];
+        let half = (self.n - 1) as f64 / 2.0;
+        let a = (d[0] * self.axes[0][0] + d[1] * self.axes[0][1]) / self.spacing_in[0] + half;
+        let b = (d[0] * self.axes[1][0] + d[1] * self.axes[1][1]) / self.spacing_in[1] + half;
+        let (i, j) = (a.round(), b.round());
+        let last = (self.n - 1) as f64;
+        ((0.0..=last).contains(&i) && (0.0..=last).contains(&j)).then(|| j as usize * self.n + i as usize)
+    }
+
+    /// The density of node `k`, per square inch (its mass over the cell area).
+    pub fn density(&self, k: usize) -> f64 {
+        self.masses[k] / (self.spacing_in[0] * self.spacing_in[1])
+    }
+}
+
 /// The point-mass filter's state across frames.
 pub struct PointMassTracker<'e> {
     filter: &'e PointMass,
@@ -462,6 +531,15 @@ pub struct PointMassTracker<'e> {
 }
 
 impl PointMassTracker<'_> {
+    /// The belief after the last frame on its grid: cell centres and masses
+    /// (`None` before the first frame).
+    pub fn posterior(&self) -> Option<PosteriorGrid> {
+        match &self.prior {
+            Prior::Grid(post) => Some(PosteriorGrid::of(post)),
+            Prior::Gaussian { .. } => None,
+        }
+    }
+
     fn correct(&mut self, frame: &FrameInput<'_>) -> Result<Estimate, EstimatorError> {
         let p = &self.filter.params;
         let criterion = frame.criterion;
@@ -592,12 +670,6 @@ impl Estimator for PointMass {
     }
 
     fn tracker<'a>(&'a self, start: [f64; 2], sigma_in: f64) -> Box<dyn Tracker + 'a> {
-        Box::new(PointMassTracker {
-            filter: self,
-            prior: Prior::Gaussian { mean: start, sigma: sigma_in },
-            sigma_in,
-            position: start,
-            started: false,
-        })
+        Box::new(self.point_mass_tracker(start, sigma_in))
     }
 }

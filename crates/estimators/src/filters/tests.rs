@@ -1,5 +1,5 @@
 use super::*;
-use crate::core::{BeamResidual, Criterion, Estimator, EstimatorParams, Evaluation, FrameInput, SearchInput};
+use crate::core::{BeamResidual, Criterion, Estimator, EstimatorParams, Evaluation, FrameInput, SearchInput, Tracker};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::cell::Cell;
@@ -433,4 +433,102 @@ fn the_height_posterior_is_consistent_from_an_offset_prior() {
     let mean = total / trials as f64;
     let (lo, hi) = nees_mean_band(trials, 2, 0.99);
     assert!((lo..=hi).contains(&mean), "mean NEES {mean} outside [{lo}, {hi}]");
+}
+
+/// The grid [`PointMassTracker::posterior`] hands out is the posterior the
+/// estimate summarises: its masses sum to 1, their mean and covariance over
+/// the node positions are the estimate's, and [`PosteriorGrid::node_at`]
+/// finds every node from its own position (and none far outside the grid).
+#[test]
+fn the_posterior_grid_is_the_estimates_posterior() {
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let motions = [[0.0, 0.0], [1.0, 0.5], [0.0, 0.0]];
+    let frames = linear_frames(&mut rng, [100.0, -50.0], &motions);
+    let pm = gaussian_point_mass(0.1);
+    let mut tracker = pm.point_mass_tracker([102.0, -51.0], 3.0);
+    assert!(tracker.posterior().is_none(), "no frame yet");
+    for (k, (f, m)) in frames.iter().zip(motions).enumerate() {
+        let e = tracker.update(&FrameInput { criterion: f, motion_in: m, seed: k as u64 }).unwrap();
+        let g = tracker.posterior().unwrap();
+        assert_eq!((g.centres_in.len(), g.masses.len()), (g.n * g.n, g.n * g.n));
+        let total: f64 = g.masses.iter().sum();
+        assert!((total - 1.0).abs() < 1e-12, "frame {k}: masses sum to {total}");
+        let mean = g.centres_in.iter().zip(&g.masses).fold([0.0; 2], |a, (c, w)| [a[0] + w * c[0], a[1] + w * c[1]]);
+        let cov = g.centres_in.iter().zip(&g.masses).fold([[0.0; 2]; 2], |mut a, (c, w)| {
+            let d = [c[0] - mean[0], c[1] - mean[1]];
+            for i in 0..2 {
+                for j in 0..2 {
+                    a[i][j] += w * d[i] * d[j];
+                }
+            }
+            a
+        });
+        let ec = e.covariance.unwrap();
+        for i in 0..2 {
+            assert!((mean[i] - e.position[i]).abs() < 1e-9 * (1.0 + mean[i].abs()), "frame {k}: {mean:?} vs {e:?}");
+            for j in 0..2 {
+                assert!((cov[i][j] - ec[i][j]).abs() < 1e-9 * ec[0][0].max(ec[1][1]), "frame {k}: {cov:?} vs {ec:?}");
+            }
+        }
+        for (node, c) in g.centres_in.iter().enumerate() {
+            assert_eq!(g.node_at(*c), Some(node), "frame {k}");
+            let area = g.spacing_in[0] * g.spacing_in[1];
+            assert!((g.density(node) * area - g.masses[node]).abs() <= 1e-15);
+        }
+        let far = [g.centre_in[0] + 10.0 * g.n as f64 * g.spacing_in[0].max(g.spacing_in[1]), g.centre_in[1]];
+        assert_eq!(g.node_at(far), None);
+    }
+}
+
+/// The node spacing floor on the thesis terrain (range criterion, eight
+/// noisy exact-bilinear frames). At two of the global-bayesian filters
+/// sweep's poses, (257.06, -336.06) and (114.55, -101.30), the rings' steps
+/// make the posterior under 0.01 in across one principal axis (sd 0.007 in
+/// there). With the old floor of 0.01 in the grids could not shrink to it:
+/// the refinement ran to `max_levels` (`Status::IterationLimit`) and the
+/// last, too coarse grid's posterior was overconfident. In that sweep, rerun
+/// on the thesis terrain alone with `trials = 8` (48 trials, point-mass
+/// only), 10 trials ended at the iteration limit with the 0.01 in floor and
+/// their NEES after eight frames, 3.4 to 11.4, became 1.9 to 5.5 with
+/// 0.001 in; the mean NEES went from 2.85 (above the 95% band of 48 trials,
+/// [1.43, 2.64]) to 2.16. Here, at those two poses from two priors each:
+/// with 0.01 in some frame stops at the iteration limit, with the default
+/// none does, every estimate locks in, and the summed NEES drops.
+#[test]
+fn on_the_thesis_terrain_the_grid_floor_lets_every_frame_resolve() {
+    use crate::core::Status;
+    use crate::criteria::{CriterionKind, DropoutPolicy};
+    use crate::uncertainty::nees;
+    use terrain_sim::{Pose, RangeNoise, Ranging, ScanPattern, Scanner, TerrainSpec};
+    let map = TerrainSpec::default().build().unwrap();
+    let scanner = Scanner::new(ScanPattern::thesis(), Ranging::ExactBilinear);
+    let cases = [([257.060957, -336.057304], [0.0, 0.0]), ([114.553078, -101.297214], [-7.3, 9.5])];
+    let run = |min_spacing_in: f64| {
+        let pm = PointMassParams { min_spacing_in, ..Default::default() }.check().unwrap();
+        let (mut limited, mut total) = (0, 0.0);
+        for (k, (xy, offset)) in cases.iter().enumerate() {
+            let pose = Pose { x_in: xy[0], y_in: xy[1], ..Pose::reference() };
+            let scan = scanner.prepare(&pose);
+            let mut tracker = pm.tracker([pose.x_in + offset[0], pose.y_in + offset[1]], 6.0);
+            let mut last = None;
+            for f in 0..8 {
+                let mut m = scan.ranges(&map, pose.position());
+                RangeNoise::default().apply(&mut m, 31 + k as u64, f);
+                let c = CriterionKind::Range.build(&map, &scan, &m, pose.z_in, DropoutPolicy::MeanScaled);
+                let e = tracker.update(&FrameInput { criterion: &*c, motion_in: [0.0, 0.0], seed: f }).unwrap();
+                limited += usize::from(e.status == Status::IterationLimit);
+                last = Some(e);
+            }
+            let e = last.unwrap();
+            let error = [e.position[0] - pose.x_in, e.position[1] - pose.y_in];
+            assert!(error[0].hypot(error[1]) < 1.0, "floor {min_spacing_in}, case {k}: error {error:?}");
+            total += nees(error, e.covariance.unwrap()).unwrap();
+        }
+        (limited, total)
+    };
+    let fine = run(PointMassParams::default().min_spacing_in);
+    let coarse = run(0.01);
+    assert_eq!(fine.0, 0, "frames at the iteration limit with the default floor: {fine:?}");
+    assert!(coarse.0 > 0, "the 0.01 in floor never bound: {coarse:?}");
+    assert!(fine.1 < coarse.1, "summed NEES {fine:?} with the default floor, {coarse:?} with 0.01 in");
 }
