@@ -202,6 +202,31 @@ fn main() -> Result<(), driftlock_plots::PlotError> {
         .size(1100, 1000)
         .save_png_and_svg(out.join("basin"))?;
 
+    // 6b. Heat maps as panels: a posterior after 1, 2, 4, 8 frames, each
+    //     with its own axes and colour bar.
+    let mut posterior = PanelGrid::new(format!("Posterior after 1, 2, 4, 8 frames\n{sub}"), 4).size(2000, 560);
+    for frames in [1.0f64, 2.0, 4.0, 8.0] {
+        let n = 41;
+        let half = 2.0 / frames.sqrt();
+        let c: Vec<f64> = (0..n).map(|i| -half + 2.0 * half * (i as f64 + 0.5) / n as f64).collect();
+        let values = (0..n * n)
+            .map(|k| {
+                let (x, y) = (c[k % n], c[k / n]);
+                (-frames * (x * x + 2.0 * y * y - x * y) / 0.5).exp()
+            })
+            .collect();
+        posterior = posterior.heat_map(
+            HeatMap::new(n, n, values)
+                .title(format!("after {frames} frame{}", if frames == 1.0 { "" } else { "s" }))
+                .extent(-half, half, -half, half)
+                .x_label("x - true x (in)")
+                .y_label("y - true y (in)")
+                .colorbar_label("density")
+                .point(LabelledPoint::new(0.0, 0.0, "truth").color(palette::WHITE).marker(Marker::Star)),
+        );
+    }
+    posterior.save_png_and_svg(out.join("posterior_panels"))?;
+
     // 7. Tracked cells: every tip fused into the cell (small translucent
     //    points), the tracked beam's own tips marked, the filtered altitude
     //    with its ±1 sd band, the truth as a reference line.

@@ -671,7 +671,7 @@ impl HeatMap {
         Ok(())
     }
 
-    fn draw_map<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> DResult {
+    pub(crate) fn draw_map<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> DResult {
         self.validate()?;
         let (l, _) = self.layout(area.dim_in_pixel(), false);
         let body = split_title(area, &self.title, &title_style())?;

@@ -1,4 +1,5 @@
-//! Several [`LineChart`]s as panels of one figure with a shared legend.
+//! Several [`LineChart`]s (or [`HeatMap`]s) as panels of one figure with a
+//! shared legend.
 
 use plotters::coord::Shift;
 use plotters::prelude::{DrawingArea, DrawingBackend};
@@ -8,6 +9,7 @@ use crate::common::{
     finite_range, legend_rows, split_title, title_height, DResult, Dash, LegendEntry, LegendPosition, Marker,
 };
 use crate::fonts::{panel_title_style, title_style};
+use crate::heatmap::HeatMap;
 use crate::line_chart::LineChart;
 use crate::output::{impl_save, DrawError, Figure};
 use crate::palette::{categorical, CONTEXT};
@@ -38,6 +40,7 @@ pub struct PanelGrid {
     title: String,
     cols: usize,
     panels: Vec<LineChart>,
+    maps: Vec<HeatMap>,
     share_x: bool,
     share_y: bool,
     legend: bool,
@@ -53,6 +56,7 @@ impl PanelGrid {
             title: title.into(),
             cols: cols.max(1),
             panels: Vec::new(),
+            maps: Vec::new(),
             share_x: false,
             share_y: false,
             legend: true,
@@ -83,6 +87,20 @@ impl PanelGrid {
     /// Add a panel.
     pub fn panel(mut self, chart: LineChart) -> Self {
         self.panels.push(chart);
+        self
+    }
+
+    /// Add a heat-map panel (each with its own axes, colour bar and title;
+    /// drawn after the line-chart panels, in the order added).
+    ///
+    /// ```no_run
+    /// use driftlock_plots::{HeatMap, PanelGrid};
+    /// let maps = [1, 2].map(|k| HeatMap::new(2, 2, vec![0.0, 1.0, 2.0, k as f64]).title(format!("frame {k}")));
+    /// PanelGrid::new("Posterior", 2).heat_map(maps[0].clone()).heat_map(maps[1].clone()).save("post.png")?;
+    /// # Ok::<(), driftlock_plots::PlotError>(())
+    /// ```
+    pub fn heat_map(mut self, map: HeatMap) -> Self {
+        self.maps.push(map);
         self
     }
 
@@ -121,12 +139,16 @@ impl PanelGrid {
         self
     }
 
-    fn rows(&self) -> usize {
-        self.panels.len().div_ceil(self.cols).max(1)
+    fn count(&self) -> usize {
+        self.panels.len() + self.maps.len()
     }
 
-    fn grid_cols(&self) -> usize {
-        self.cols.min(self.panels.len().max(1))
+    pub(crate) fn rows(&self) -> usize {
+        self.count().div_ceil(self.cols).max(1)
+    }
+
+    pub(crate) fn grid_cols(&self) -> usize {
+        self.cols.min(self.count().max(1))
     }
 
     /// Panels with consistent colours per series name, shared ranges and
@@ -246,6 +268,9 @@ fn draw_grid<DB: DrawingBackend>(grid: &PanelGrid, area: &DrawingArea<DB, Shift>
     let (panels, _) = grid.prepared(cell_dim);
     for (panel, cell) in panels.iter().zip(cells.iter()) {
         panel.draw_chart(&cell.margin(0, 6, 4, 6), true)?;
+    }
+    for (map, cell) in grid.maps.iter().zip(cells.iter().skip(panels.len())) {
+        map.draw_map(&cell.margin(0, 6, 4, 6))?;
     }
     Ok(())
 }

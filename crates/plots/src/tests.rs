@@ -182,6 +182,23 @@ fn panel_grid_renders_png_and_svg() {
     cleanup(&dir);
 }
 
+/// Heat maps as panels: each with its own title and colour bar label, after
+/// the line-chart panels; the grid counts them in its rows and columns.
+#[test]
+fn panel_grid_of_heat_maps_renders_each_panel() {
+    let maps = ["after 1 frame", "after 2 frames", "after 4 frames"]
+        .map(|t| sample_heatmap().title(t).colorbar_label(format!("density {t}")));
+    let grid = maps.iter().cloned().fold(PanelGrid::new("Posterior panels", 2), PanelGrid::heat_map);
+    assert_eq!((grid.rows(), grid.grid_cols()), (2, 2));
+    let with_chart = PanelGrid::new("Mixed", 4).panel(sample_line_chart()).heat_map(maps[0].clone());
+    assert_eq!((with_chart.rows(), with_chart.grid_cols()), (1, 2));
+    let dir = temp_dir("heat-panels");
+    let svg = grid.save(dir.join("p.svg")).unwrap();
+    check_svg(&svg, &["Posterior panels", "after 1 frame", "after 2 frames", "density after 4 frames"]);
+    cleanup(&dir);
+    render_both(&with_chart, "mixed-panels", "Mixed");
+}
+
 #[test]
 fn line_drawing_renders_with_and_without_axes() {
     render_both(&sample_drawing(), "drawing", "Terrain, oblique wire frame");
