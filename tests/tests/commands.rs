@@ -43,6 +43,57 @@ fn scan_writes_one_row_per_beam_and_rejects_bad_poses() {
     fails(tmp.path(), &["scan", "--terrain", &format!("dem:{short}")], &["short.asc"]);
 }
 
+/// Issue 11's degeneracy check as a user sees it: on `flat` terrain every
+/// estimate is flagged degenerate, on `ridges` the weak axis is named (along
+/// the ridges, -60 degrees from +x); on the thesis terrain neither.
+#[test]
+fn estimate_flags_flat_and_ridges_degenerate_and_names_the_weak_axis() {
+    let tmp = tempfile::tempdir().unwrap();
+    let estimate = |estimator: &str, terrain: &str| {
+        let args = [
+            "estimate",
+            "--estimator",
+            estimator,
+            "--terrain",
+            terrain,
+            "--offset",
+            "3,-2",
+            "--sigma",
+            "6",
+            "--ranging",
+        ];
+        let json = ok(tmp.path(), &[&args[..], &["exact-bilinear", "--format", "json"]].concat());
+        serde_json::from_str::<serde_json::Value>(&json).unwrap()
+    };
+    for estimator in ["exhaustive", "nelder-mead", "point-mass", "branch-and-bound"] {
+        let flat = estimate(estimator, "flat");
+        assert_eq!(flat["degenerate"], true, "{estimator} on flat: {flat}");
+        let ridges = estimate(estimator, "ridges");
+        assert_eq!(ridges["degenerate"], true, "{estimator} on ridges: {ridges}");
+        let axis = ridges["weak_axis_deg"].as_f64().unwrap_or_else(|| panic!("{estimator}: {ridges}"));
+        assert!((axis + 60.0).abs() < 5.0, "{estimator} on ridges: weak axis {axis} deg");
+        let thesis = estimate(estimator, "thesis");
+        assert_eq!((&thesis["degenerate"], &thesis["weak_axis_deg"]), (&false.into(), &serde_json::Value::Null));
+    }
+    let text = ok(
+        tmp.path(),
+        &[
+            "estimate",
+            "--estimator",
+            "exhaustive",
+            "--terrain",
+            "ridges",
+            "--offset",
+            "3,-2",
+            "--sigma",
+            "6",
+            "--format",
+            "text",
+        ],
+    );
+    assert!(text.contains("degenerate: true (weak axis -60."), "{text}");
+}
+
 #[test]
 fn estimate_locks_in_from_the_readme_example() {
     let tmp = tempfile::tempdir().unwrap();

@@ -5,7 +5,7 @@
 
 use driftlock_e2e::{ok, write};
 use elevation_map::{FusedTip, MapCsvRow, ScanCsvRow, TrackedSample};
-use experiment_runner::kinds::lockin::{ScanRow, SummaryRow, TrialRow, UncertaintyRow};
+use experiment_runner::kinds::lockin::{PosteriorRow, ScanRow, SummaryRow, TrialRow, UncertaintyRow};
 use experiment_runner::kinds::mapping::{CellRow, RunRow};
 use experiment_runner::BeamCsvRow;
 use serde::de::DeserializeOwned;
@@ -51,7 +51,7 @@ fn every_table_reads_back_into_the_struct_that_wrote_it() {
     let lockin = write(
         d,
         "l.toml",
-        "kind = \"lock-in\"\nname = \"l\"\nposes = { sample = 2, seed = 1 }\nsigmas_in = [6, 12]\noffsets_in = [0, 6]\ndirections = 2\ntrials = 2\nscans = 2\nestimators = [\"thesis-grid\", \"nelder-mead\"]\n",
+        "kind = \"lock-in\"\nname = \"l\"\nposes = { sample = 2, seed = 1 }\nsigmas_in = [6, 12]\noffsets_in = [0, 6]\ndirections = 2\ntrials = 2\nscans = 2\nestimators = [\"thesis-grid\", \"nelder-mead\"]\n[posterior]\nframes = [1, 2]\noffset_in = [6, 0]\nsigma_in = 6\n",
     );
     let mapping = write(
         d,
@@ -71,6 +71,7 @@ fn every_table_reads_back_into_the_struct_that_wrote_it() {
             ("l", "scans.csv") => round_trip::<ScanRow>(f),
             ("l", "summary.csv") => round_trip::<SummaryRow>(f),
             ("l", "uncertainty.csv") => round_trip::<UncertaintyRow>(f),
+            ("l", "posterior.csv") => round_trip::<PosteriorRow>(f),
             ("m", "runs.csv") => round_trip::<RunRow>(f),
             ("m", "cell_errors.csv") => round_trip::<CellRow>(f),
             ("m", "cells.csv") => round_trip::<TrackedSample>(f),
@@ -82,7 +83,7 @@ fn every_table_reads_back_into_the_struct_that_wrote_it() {
         assert!(n > 0, "{} is empty", f.display());
         seen.push(format!("{kind_dir}/{name}"));
     }
-    assert_eq!(seen.len(), 10, "tables written: {seen:?}");
+    assert_eq!(seen.len(), 11, "tables written: {seen:?}");
     // `driftlock scan --format csv`, from stdout.
     let beams = ok(d, &["scan", "--noise", "gaussian"]);
     let p = d.join("beams.csv");

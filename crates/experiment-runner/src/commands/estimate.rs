@@ -153,6 +153,7 @@ fn to_json(config: &EstimatorConfig, args: &EstimateArgs, o: &TrialOutcome) -> R
         "nees": o.uncertainty.nees,
         "suspect": o.uncertainty.suspect,
         "degenerate": o.uncertainty.degenerate,
+        "weak_axis_deg": o.uncertainty.weak_axis_deg,
         "trajectory": o.trajectory,
     });
     Ok(serde_json::to_string_pretty(&doc)? + "\n")
@@ -169,12 +170,13 @@ fn to_text(config: &EstimatorConfig, args: &EstimateArgs, o: &TrialOutcome) -> S
         )
     };
     let sure = format!(
-        "std: {}\ncrlb_in: {}\nnees: {}\nsuspect: {}\ndegenerate: {}\n",
+        "std: {}\ncrlb_in: {}\nnees: {}\nsuspect: {}\ndegenerate: {}{}\n",
         u.covariance_in2.map_or("none (the estimator gives no covariance)".into(), std),
         u.crlb_in.map_or("none (no range noise, or no information)".into(), |c| format!("({:.3}, {:.3})", c[0], c[1])),
         u.nees.map_or("none".into(), |v| format!("{v:.3}")),
         u.suspect,
         u.degenerate.map_or("unknown".into(), |d| d.to_string()),
+        u.weak_axis_deg.map_or(String::new(), |a| format!(" (weak axis {a:.1} deg from +x)")),
     );
     format!(
         "estimator: {}\ncriterion: {}\nsigma_in: {}\nscans: {}\ntrue_position: ({:.3}, {:.3})\nins_position: ({:.3}, {:.3})\nestimate: ({:.3}, {:.3})\nerror_in: ({:.3}, {:.3})\nerror_norm_in: {:.3}\nlocked_in: {} (tolerance {} in per axis)\nevaluations: {}\niterations: {}\nstatus: {}\n",

@@ -3,6 +3,7 @@
 //! trial, so comparisons are paired. Rows: [`TrialRow`] in `trials.csv`.
 
 mod plots;
+mod posterior;
 mod report;
 mod row;
 mod spec;
@@ -11,6 +12,7 @@ mod sweep;
 mod trial;
 mod uncertainty;
 
+pub use posterior::{PosteriorFile, PosteriorRow, PosteriorSpec};
 pub use row::{ScanRow, TrialRow};
 pub(crate) use spec::{estimator_choices, EstimatorsFile, LockInFile};
 pub use spec::{Directions, EstimatorChoice, LockInSpec, OffsetGrid, Offsets};
@@ -176,6 +178,10 @@ impl ExperimentKind for LockInPlan<'_> {
     fn finish(&self, dir: &Path, rows: &[TrialRow], details: &[ScanRow]) -> Result<()> {
         let mut rows = rows.to_vec();
         TrialRow::attach_scans(&mut rows, details);
+        if let Some(p) = &self.spec.posterior {
+            posterior::write(dir, self.spec, p, &self.terrains[0], &self.scanner, self.noise)?;
+            posterior::draw(dir, self.spec)?;
+        }
         report::write_outputs(dir, self.spec, self.checks, &rows)
     }
 }
@@ -194,5 +200,6 @@ pub(crate) fn redraw(spec: &LockInSpec, checks: &[Box<dyn CheckSet>], dir: &Path
     if !path.is_file() {
         anyhow::bail!("{}: no trials.csv to plot", dir.display());
     }
+    posterior::draw(dir, spec)?;
     report::write_outputs(dir, spec, checks, &read_rows(dir)?)
 }

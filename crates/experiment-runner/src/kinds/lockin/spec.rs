@@ -1,6 +1,7 @@
 //! A `lock-in` experiment file: its keys as written ([`LockInFile`]) and
 //! checked ([`LockInSpec`]), and how `--quick` shrinks it.
 
+use super::posterior::{PosteriorFile, PosteriorSpec};
 use crate::exec::limits;
 use crate::spec::{positive, Header, Parsed, PosesFile, PosesSpec, StoredMap, WorldSpec};
 use anyhow::{bail, Context, Result};
@@ -88,6 +89,10 @@ pub struct LockInFile {
     /// degrees (default 0: every estimator holds heading at the INS value).
     #[serde(default)]
     pub heading_sigma_deg: f64,
+    /// The point-mass posterior after chosen frames at the reference pose
+    /// (`posterior.csv`, `plots/posterior.png`; default none).
+    #[serde(default)]
+    pub posterior: Option<PosteriorFile>,
     /// Estimators.
     pub estimators: EstimatorsFile,
     /// Frames per trial.
@@ -181,6 +186,8 @@ pub struct LockInSpec {
     /// INS heading sigma for the estimators that search heading, degrees
     /// (0: heading held at the INS value).
     pub heading_sigma_deg: f64,
+    /// The point-mass posterior to record, if any.
+    pub posterior: Option<PosteriorSpec>,
     /// Estimators with their labels.
     pub estimators: Vec<EstimatorChoice>,
     /// Frames per trial; each search starts from the last estimate.
@@ -330,6 +337,7 @@ impl LockInFile {
             reference_trials: self.reference_trials,
             heading_errors_deg: self.heading_errors_deg,
             heading_sigma_deg: self.heading_sigma_deg,
+            posterior: self.posterior.map(PosteriorFile::check).transpose()?,
             estimators,
             scans: self.scans,
             trials: self.trials,

@@ -97,6 +97,11 @@ impl TrialFrames {
     pub fn frames(&self) -> &[Vec<Option<f64>>] {
         &self.frames
     }
+
+    /// The beams at the INS attitude the frames are matched with.
+    pub fn scan(&self) -> &PreparedScan {
+        &self.prepared
+    }
 }
 
 /// What one estimator did in one trial.
@@ -152,6 +157,9 @@ pub struct Uncertainty {
     /// The estimator's degeneracy flag at the estimate (`None` where it
     /// cannot tell).
     pub degenerate: Option<bool>,
+    /// The weak axis of a degenerate estimate's information, degrees from
+    /// +x toward +y in `(-90, 90]` (`None` unless it is degenerate).
+    pub weak_axis_deg: Option<f64>,
 }
 
 impl Uncertainty {
@@ -168,6 +176,7 @@ impl Uncertainty {
             nees: est.covariance.and_then(|c| nees(error, c)).filter(|v| v.is_finite()),
             suspect: est.suspect,
             degenerate: est.degeneracy.map(|d| d.degenerate),
+            weak_axis_deg: est.degeneracy.filter(|d| d.degenerate).map(|d| d.weak_axis_deg()).filter(|a| a.is_finite()),
         }
     }
 }
