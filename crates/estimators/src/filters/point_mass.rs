@@ -4,8 +4,10 @@
 use super::likelihood::{checks, likelihood_params, log_add, FrameLikelihood, Likelihood};
 use super::{gaussian_log_density, normalise, Moments};
 use crate::core::{
-    Estimate, Estimator, EstimatorError, EstimatorParams, FrameInput, ParamError, SearchInput, Status, Tracker,
+    Criterion, Estimate, Estimator, EstimatorError, EstimatorParams, FrameInput, HeadingEstimate, ParamError,
+    SearchInput, Status, Tracker,
 };
+use crate::heading::{heading_frame, heading_lattice};
 use crate::search::{in_range, non_negative, positive, Search};
 use crate::uncertainty::assess;
 use serde::{Deserialize, Serialize};
@@ -25,11 +27,18 @@ pub struct PointMassParams {
     pub grid_std_scale: f64,
     /// Most grids per frame (default 10).
     pub max_levels: u32,
-    /// Smallest node spacing, inches (default 0.001: the thesis terrain's
-    /// steps make a posterior 0.016 in across after one frame and 0.006 in
-    /// after eight, which a floor of 0.01 in could not resolve: its grids ran
-    /// to `max_levels` and the covariance came out too small).
+    /// Smallest node spacing, inches (default 0.001: at some poses the
+    /// thesis terrain's rings make the posterior's standard deviation across
+    /// one axis under 0.01 in, 0.007 in at (257.06, -336.06), which a floor
+    /// of 0.01 in could not resolve: its grids ran to `max_levels` and the
+    /// covariance came out too small).
     pub min_spacing_in: f64,
+    /// With a heading search: the bank's headings lie within +- this many
+    /// INS heading sigmas of the INS heading (default 3).
+    pub heading_window_scale: f64,
+    /// With a heading search: the spacing of the bank's heading lattice,
+    /// degrees (default 0.25, as `exhaustive`'s).
+    pub heading_resolution_deg: f64,
     /// Range noise `sigma0^2`, square inches (default 0.02, the listing's).
     pub sigma0_sq: f64,
     /// Range noise `sigma1^2` (default 0.0001, the listing's).
@@ -63,6 +72,8 @@ impl Default for PointMassParams {
             grid_std_scale: 4.0,
             max_levels: 10,
             min_spacing_in: 0.001,
+            heading_window_scale: 3.0,
+            heading_resolution_deg: 0.25,
             sigma0_sq: 0.02,
             sigma1_sq: 0.0001,
             model_variance_in2: 0.0,
@@ -102,9 +113,10 @@ pub(crate) fn check_common(
 impl EstimatorParams for PointMassParams {
     const NAME: &'static str = "point-mass";
     const DESCRIPTION: &'static str =
-        "grid Bayes filter over (x, y): prior N(start, sigma^2) on a cells x cells grid over +-window_scale sigma, Gaussian-uniform mixture likelihood per beam, grids that follow the mass and refine (tempered) until they resolve the posterior; estimate = posterior mean, covariance = posterior covariance";
+        "grid Bayes filter over (x, y): prior N(start, sigma^2) on a cells x cells grid over +-window_scale sigma, Gaussian-uniform mixture likelihood per beam, grids that follow the mass and refine (tempered) until they resolve the posterior; estimate = posterior mean, covariance = posterior covariance; with a heading search, a bank of such grids over a heading lattice (+-heading_window_scale sigma at heading_resolution_deg) weighted by their evidence";
     const IN_ALL: bool = false;
     const SEQUENTIAL: bool = true;
+    const HEADING: bool = true;
     const BOWL_TOLERANCE_IN: Option<f64> = Some(0.05);
     type Estimator = PointMass;
 
@@ -114,6 +126,8 @@ impl EstimatorParams for PointMassParams {
         positive(Self::NAME, "grid_std_scale", self.grid_std_scale)?;
         in_range(Self::NAME, "max_levels", self.max_levels, 1, 100)?;
         positive(Self::NAME, "min_spacing_in", self.min_spacing_in)?;
+        positive(Self::NAME, "heading_window_scale", self.heading_window_scale)?;
+        positive(Self::NAME, "heading_resolution_deg", self.heading_resolution_deg)?;
         let likelihood = likelihood_params(
             Self::NAME,
             self.sigma0_sq,
@@ -187,6 +201,22 @@ impl EstimatorParams for PointMassParams {
 /// test, `degeneracy` from the Fisher information at the mean (see
 /// `uncertainty`). `iterations` is the number of grids; the trajectory runs
 /// from the prior mean through each refined grid's centre to the mean.
+///
+/// With a heading search (the criterion's frame carries a
+/// [`HeadingFrame`](crate::HeadingFrame) with `sigma_deg > 0`) the state is
+/// `(x, y, heading)` on a bank: one such grid belief over `(x, y)` per
+/// heading offset `0, -d, +d, ...` out to `heading_window_scale` sigmas
+/// (`d = heading_resolution_deg`), created at the first such frame from the
+/// belief so far with weights from `N(0, sigma_deg^2)`. Each frame every
+/// heading's belief is predicted and corrected with the criterion on the
+/// scan rotated to that heading, and its weight multiplied by its evidence
+/// `integral prior(x) L(x) dx` (summed on the final grid); headings whose
+/// weight falls below 1e-9 are dropped. The estimate's `position` and
+/// `covariance` are the mixture's, `heading` the weighted mean and variance
+/// of the offsets, `evaluations` every heading's; Phi, status, the checks,
+/// `map_position` and the trajectory are the most probable heading's, whose
+/// grid [`PointMassTracker::posterior`] hands out. A frame without a heading
+/// search continues from that heading's belief.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PointMass {
     params: PointMassParams,
@@ -208,6 +238,7 @@ impl PointMass {
             sigma_in,
             position: start,
             started: false,
+            bank: None,
         }
     }
 }
@@ -528,11 +559,27 @@ pub struct PointMassTracker<'e> {
     position: [f64; 2],
     /// Whether a frame has been folded in (the drift applies between frames).
     started: bool,
+    /// With a heading search: one belief per heading of the lattice, from
+    /// the first frame that asks for one.
+    bank: Option<Vec<Hypothesis>>,
 }
+
+/// One heading of the bank: the offset from the INS heading, the belief
+/// over (x, y) given it, and its log weight (normalised).
+#[derive(Debug, Clone)]
+struct Hypothesis {
+    offset_deg: f64,
+    prior: Prior,
+    log_weight: f64,
+}
+
+/// Hypotheses whose normalised weight falls below this are dropped.
+const BANK_FLOOR: f64 = 1e-9;
 
 impl PointMassTracker<'_> {
     /// The belief after the last frame on its grid: cell centres and masses
-    /// (`None` before the first frame).
+    /// (`None` before the first frame; with a heading search, the most
+    /// probable heading's).
     pub fn posterior(&self) -> Option<PosteriorGrid> {
         match &self.prior {
             Prior::Grid(post) => Some(PosteriorGrid::of(post)),
@@ -541,98 +588,240 @@ impl PointMassTracker<'_> {
     }
 
     fn correct(&mut self, frame: &FrameInput<'_>) -> Result<Estimate, EstimatorError> {
-        let p = &self.filter.params;
-        let criterion = frame.criterion;
-        let start = self.prior.mean();
-        let input = SearchInput { criterion, start, sigma_in: self.sigma_in, seed: frame.seed };
-        let (mut search, _) = Search::start(&input, 0.0)?;
-        let mut likelihood = FrameLikelihood::new(&self.filter.likelihood, criterion, start);
-        let mut grid = match &self.prior {
-            Prior::Gaussian { mean, sigma } => {
-                let m = Moments { mean: *mean, cov: [[sigma * sigma, 0.0], [0.0, sigma * sigma]] };
-                Grid::around(&m, p.window_scale, p.cells, p.min_spacing_in)
-            }
-            Prior::Grid(post) => post.grid.clone(),
-        };
-        let (mut w, mut levels, mut status) = (Vec::new(), 0, Status::Converged);
-        // Where the likelihood's gains were taken (module docs of `likelihood`).
-        let mut gain_point = start;
-        let (log_prior, mut log_lik) = loop {
-            levels += 1;
-            if levels > 1 {
-                gain_point = grid.centre;
-                likelihood.recentre(gain_point);
-            }
-            let log_prior: Vec<f64> = grid.nodes().map(|x| self.prior.log_density(x)).collect();
-            let log_lik: Vec<f64> = grid.nodes().map(|x| likelihood.log_likelihood(x)).collect();
-            let tempered = |beta: f64, w: &mut Vec<f64>| {
-                let l: Vec<f64> = log_prior.iter().zip(&log_lik).map(|(a, b)| a + beta * b).collect();
-                normalise(&l, w)
-            };
-            if tempered(1.0, &mut w) == f64::NEG_INFINITY {
-                return Err(EstimatorError::NoData { x: start[0], y: start[1] });
-            }
-            if resolved(&grid, &w) {
-                break (log_prior, log_lik);
-            }
-            if levels == p.max_levels {
-                status = Status::IterationLimit;
-                break (log_prior, log_lik);
-            }
-            // The largest beta (on a log scale) whose posterior is resolved.
-            let (mut lo, mut hi) = (-30.0f64, 0.0f64);
-            tempered(lo.exp(), &mut w);
-            if resolved(&grid, &w) {
-                for _ in 0..40 {
-                    let mid = 0.5 * (lo + hi);
-                    tempered(mid.exp(), &mut w);
-                    if resolved(&grid, &w) {
-                        lo = mid;
-                    } else {
-                        hi = mid;
-                    }
-                }
-                tempered(lo.exp(), &mut w);
-            }
-            let m = Moments::of(grid.nodes(), &w);
-            grid = Grid::around(&m, p.grid_std_scale, p.cells, p.min_spacing_in);
-            search.record(m.mean, search.phi(m.mean), grid.spacing[0].max(grid.spacing[1]));
-        };
-        let mut log_post: Vec<f64> = log_prior.iter().zip(&log_lik).map(|(a, b)| a + b).collect();
-        normalise(&log_post, &mut w);
-        let m = Moments::of(grid.nodes(), &w);
-        let away = [m.mean[0] - gain_point[0], m.mean[1] - gain_point[1]];
-        if gaussian_log_density(away, [0.0, 0.0], m.cov) < gaussian_log_density([0.0, 0.0], [0.0, 0.0], m.cov) - 0.5 {
-            // The gains were taken more than one posterior sigma from the mean:
-            // once more at the mean, on the same grid.
-            likelihood.recentre(m.mean);
-            log_lik = grid.nodes().map(|x| likelihood.log_likelihood(x)).collect();
-            log_post = log_prior.iter().zip(&log_lik).map(|(a, b)| a + b).collect();
-        }
-        let posterior = Posterior::new(grid, &log_post, &mut w);
-        let mean = posterior.moments.mean;
-        let phi = search.phi(mean);
-        let step = posterior.grid.spacing[0].max(posterior.grid.spacing[1]);
-        search.record(mean, phi, step);
-        let mut e = search.finish_unchecked(mean, phi, u64::from(levels), status);
-        e.covariance = Some(posterior.moments.cov);
-        e.map_position = Some(posterior.map_node());
-        let multimodality = posterior.multimodality();
-        e.multimodality = Some(multimodality);
-        e.suspect = multimodality > p.multimodal_mass;
-        let checks = checks(&self.filter.likelihood, p.suspect_probability, p.degenerate_std_in);
-        assess(criterion, &mut e, &checks, false);
+        let (e, posterior, _) = correct_on(self.filter, &self.prior, self.sigma_in, frame)?;
         self.prior = Prior::Grid(posterior);
+        self.position = e.position;
+        Ok(e)
+    }
+
+    /// One frame over the heading bank (created at the first such frame from
+    /// the belief so far, each heading weighted by the INS heading prior):
+    /// each heading's belief is predicted and corrected with the frame's
+    /// criterion on the scan rotated to it, and reweighted by its evidence.
+    fn correct_bank(
+        &mut self,
+        frame: &FrameInput<'_>,
+        heading: &crate::core::HeadingFrame<'_>,
+        q: f64,
+    ) -> Result<Estimate, EstimatorError> {
+        let p = &self.filter.params;
+        let mut bank = match self.bank.take() {
+            Some(bank) => bank,
+            None => {
+                let sd = heading.sigma_deg;
+                heading_lattice(p.heading_window_scale * sd, p.heading_resolution_deg)
+                    .into_iter()
+                    .map(|d| Hypothesis {
+                        offset_deg: d,
+                        prior: self.prior.clone(),
+                        log_weight: -0.5 * (d / sd).powi(2),
+                    })
+                    .collect()
+            }
+        };
+        let mut results = Vec::with_capacity(bank.len());
+        let mut first_error = None;
+        for h in &mut bank {
+            predict(&mut h.prior, frame.motion_in, q, p);
+            let scan;
+            let rotated: Box<dyn Criterion + '_>;
+            let criterion: &dyn Criterion = if h.offset_deg == 0.0 {
+                frame.criterion
+            } else {
+                scan = heading.scan_at(h.offset_deg);
+                match frame.criterion.on_scan(&scan) {
+                    Some(c) => {
+                        rotated = c;
+                        &*rotated
+                    }
+                    None => return Err(EstimatorError::NoData { x: self.position[0], y: self.position[1] }),
+                }
+            };
+            let input = FrameInput { criterion, motion_in: frame.motion_in, seed: frame.seed };
+            match correct_on(self.filter, &h.prior, self.sigma_in, &input) {
+                Ok(r) => results.push(Some(r)),
+                Err(err) => {
+                    first_error.get_or_insert(err);
+                    results.push(None);
+                }
+            }
+        }
+        if results.iter().all(Option::is_none) {
+            return Err(first_error.expect("every heading failed"));
+        }
+        // Reweight by the evidence, normalise, drop the negligible headings.
+        let log_w: Vec<f64> = bank
+            .iter()
+            .zip(&results)
+            .map(|(h, r)| r.as_ref().map_or(f64::NEG_INFINITY, |r| h.log_weight + r.2))
+            .collect();
+        let mut w = Vec::new();
+        let log_total = normalise(&log_w, &mut w);
+        let evaluations: u64 = results.iter().flatten().map(|r| r.0.evaluations).sum();
+        let best = (0..w.len()).fold(0, |b, k| if w[k] > w[b] { k } else { b });
+        let mut kept = Vec::new();
+        let (mut mean, mut second) = ([0.0; 2], [[0.0; 2]; 2]);
+        let (mut heading_mean, mut heading_second) = (0.0, 0.0);
+        let mut estimate = None;
+        for (k, (h, r)) in bank.into_iter().zip(results).enumerate() {
+            let Some((e, posterior, _)) = r else { continue };
+            let m = posterior.moments;
+            for (i, row) in second.iter_mut().enumerate() {
+                mean[i] += w[k] * m.mean[i];
+                for (j, v) in row.iter_mut().enumerate() {
+                    *v += w[k] * (m.cov[i][j] + m.mean[i] * m.mean[j]);
+                }
+            }
+            heading_mean += w[k] * h.offset_deg;
+            heading_second += w[k] * h.offset_deg * h.offset_deg;
+            if k == best {
+                self.prior = Prior::Grid(posterior.clone());
+                estimate = Some(e);
+            }
+            if w[k] >= BANK_FLOOR || k == best {
+                kept.push(Hypothesis {
+                    offset_deg: h.offset_deg,
+                    prior: Prior::Grid(posterior),
+                    log_weight: log_w[k] - log_total,
+                });
+            }
+        }
+        let mut e = estimate.expect("the best heading has a result");
+        let cov = [0, 1].map(|i| [0, 1].map(|j| second[i][j] - mean[i] * mean[j]));
+        e.position = mean;
+        e.covariance = Some(cov);
+        e.evaluations = evaluations;
+        e.heading = Some(HeadingEstimate {
+            offset_deg: heading_mean,
+            variance_deg2: Some((heading_second - heading_mean * heading_mean).max(0.0)),
+        });
+        self.bank = Some(kept);
         self.position = mean;
         Ok(e)
     }
 }
 
+/// The prior of the next frame: moved by `motion` and widened by `q`.
+fn predict(prior: &mut Prior, motion: [f64; 2], q: f64, p: &PointMassParams) {
+    match prior {
+        Prior::Gaussian { mean, sigma } => {
+            *mean = [mean[0] + motion[0], mean[1] + motion[1]];
+            *sigma = sigma.hypot(q);
+        }
+        Prior::Grid(post) => post.predict(motion, q, p.grid_std_scale, p.min_spacing_in),
+    }
+}
+
+/// One frame's correction of `prior`: the estimate, the posterior and the
+/// log evidence `ln integral prior(x) L(x) dx` (on the final grid).
+fn correct_on(
+    filter: &PointMass,
+    prior: &Prior,
+    sigma_in: f64,
+    frame: &FrameInput<'_>,
+) -> Result<(Estimate, Posterior, f64), EstimatorError> {
+    let p = &filter.params;
+    let criterion = frame.criterion;
+    let start = prior.mean();
+    let input = SearchInput { criterion, start, sigma_in, seed: frame.seed };
+    let (mut search, _) = Search::start(&input, 0.0)?;
+    let mut likelihood = FrameLikelihood::new(&filter.likelihood, criterion, start);
+    let mut grid = match prior {
+        Prior::Gaussian { mean, sigma } => {
+            let m = Moments { mean: *mean, cov: [[sigma * sigma, 0.0], [0.0, sigma * sigma]] };
+            Grid::around(&m, p.window_scale, p.cells, p.min_spacing_in)
+        }
+        Prior::Grid(post) => post.grid.clone(),
+    };
+    let (mut w, mut levels, mut status) = (Vec::new(), 0, Status::Converged);
+    // Where the likelihood's gains were taken (module docs of `likelihood`).
+    let mut gain_point = start;
+    let (log_prior, mut log_lik) = loop {
+        levels += 1;
+        if levels > 1 {
+            gain_point = grid.centre;
+            likelihood.recentre(gain_point);
+        }
+        let log_prior: Vec<f64> = grid.nodes().map(|x| prior.log_density(x)).collect();
+        let log_lik: Vec<f64> = grid.nodes().map(|x| likelihood.log_likelihood(x)).collect();
+        let tempered = |beta: f64, w: &mut Vec<f64>| {
+            let l: Vec<f64> = log_prior.iter().zip(&log_lik).map(|(a, b)| a + beta * b).collect();
+            normalise(&l, w)
+        };
+        if tempered(1.0, &mut w) == f64::NEG_INFINITY {
+            return Err(EstimatorError::NoData { x: start[0], y: start[1] });
+        }
+        if resolved(&grid, &w) {
+            break (log_prior, log_lik);
+        }
+        if levels == p.max_levels {
+            status = Status::IterationLimit;
+            break (log_prior, log_lik);
+        }
+        // The largest beta (on a log scale) whose posterior is resolved.
+        let (mut lo, mut hi) = (-30.0f64, 0.0f64);
+        tempered(lo.exp(), &mut w);
+        if resolved(&grid, &w) {
+            for _ in 0..40 {
+                let mid = 0.5 * (lo + hi);
+                tempered(mid.exp(), &mut w);
+                if resolved(&grid, &w) {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            tempered(lo.exp(), &mut w);
+        }
+        let m = Moments::of(grid.nodes(), &w);
+        grid = Grid::around(&m, p.grid_std_scale, p.cells, p.min_spacing_in);
+        search.record(m.mean, search.phi(m.mean), grid.spacing[0].max(grid.spacing[1]));
+    };
+    let mut log_post: Vec<f64> = log_prior.iter().zip(&log_lik).map(|(a, b)| a + b).collect();
+    normalise(&log_post, &mut w);
+    let m = Moments::of(grid.nodes(), &w);
+    let away = [m.mean[0] - gain_point[0], m.mean[1] - gain_point[1]];
+    if gaussian_log_density(away, [0.0, 0.0], m.cov) < gaussian_log_density([0.0, 0.0], [0.0, 0.0], m.cov) - 0.5 {
+        // The gains were taken more than one posterior sigma from the mean:
+        // once more at the mean, on the same grid.
+        likelihood.recentre(m.mean);
+        log_lik = grid.nodes().map(|x| likelihood.log_likelihood(x)).collect();
+        log_post = log_prior.iter().zip(&log_lik).map(|(a, b)| a + b).collect();
+    }
+    let log_evidence = normalise(&log_post, &mut w);
+    let posterior = Posterior::new(grid, &log_post, &mut w);
+    let mean = posterior.moments.mean;
+    let phi = search.phi(mean);
+    let step = posterior.grid.spacing[0].max(posterior.grid.spacing[1]);
+    search.record(mean, phi, step);
+    let mut e = search.finish_unchecked(mean, phi, u64::from(levels), status);
+    e.covariance = Some(posterior.moments.cov);
+    e.map_position = Some(posterior.map_node());
+    let multimodality = posterior.multimodality();
+    e.multimodality = Some(multimodality);
+    e.suspect = multimodality > p.multimodal_mass;
+    let checks = checks(&filter.likelihood, p.suspect_probability, p.degenerate_std_in);
+    assess(criterion, &mut e, &checks, false);
+    let area = posterior.grid.cell_area().ln();
+    Ok((e, posterior, log_evidence + area))
+}
+
 impl Tracker for PointMassTracker<'_> {
     fn update(&mut self, frame: &FrameInput<'_>) -> Result<Estimate, EstimatorError> {
         let p = &self.filter.params;
-        let saved = self.prior.clone();
         let q = if self.started { p.process_noise_in } else { 0.0 };
+        if let Some(heading) = heading_frame(frame.criterion) {
+            let saved = (self.prior.clone(), self.bank.clone());
+            let result = self.correct_bank(frame, &heading, q);
+            match result {
+                Ok(_) => self.started = true,
+                Err(_) => (self.prior, self.bank) = saved,
+            }
+            return result;
+        }
+        // Without a heading search the most probable heading's belief goes on.
+        self.bank = None;
+        let saved = self.prior.clone();
         match &mut self.prior {
             Prior::Gaussian { mean, sigma } => {
                 *mean = [mean[0] + frame.motion_in[0], mean[1] + frame.motion_in[1]];
@@ -659,14 +848,12 @@ impl Estimator for PointMass {
     }
 
     fn estimate(&self, input: &SearchInput) -> Result<Estimate, EstimatorError> {
-        let mut tracker = PointMassTracker {
-            filter: self,
-            prior: Prior::Gaussian { mean: input.start, sigma: input.sigma_in },
-            sigma_in: input.sigma_in,
-            position: input.start,
-            started: false,
-        };
-        tracker.correct(&FrameInput { criterion: input.criterion, motion_in: [0.0, 0.0], seed: input.seed })
+        let mut tracker = self.point_mass_tracker(input.start, input.sigma_in);
+        let frame = FrameInput { criterion: input.criterion, motion_in: [0.0, 0.0], seed: input.seed };
+        if heading_frame(input.criterion).is_some() {
+            return tracker.update(&frame);
+        }
+        tracker.correct(&frame)
     }
 
     fn tracker<'a>(&'a self, start: [f64; 2], sigma_in: f64) -> Box<dyn Tracker + 'a> {

@@ -351,10 +351,11 @@ mod terrain {
     /// With a heading error of 1 degree, four noisy frames on fBm terrain
     /// (not the thesis rings, which a rotation about their centre leaves
     /// unchanged, so that heading trades against position along a valley):
-    /// the particle filter's heading posterior narrows over the frames and
-    /// holds the truth.
+    /// the particle filter's heading posterior and the point-mass filter's
+    /// bank over headings narrow over the frames and hold the truth, and
+    /// the position is found.
     #[test]
-    fn the_particle_filter_tracks_a_heading_error() {
+    fn both_filters_track_a_heading_error() {
         use crate::core::HeadingFrame;
         let map = TerrainSpec::parse("fbm").unwrap().build().unwrap();
         let scanner = Scanner::new(ScanPattern::thesis(), Ranging::ExactBilinear);
@@ -370,7 +371,8 @@ mod terrain {
             .collect();
         let h = HeadingFrame { scanner: &scanner, attitude: ins, sigma_deg: 1.0 };
         let pf = ParticleParams::default().check().unwrap();
-        for estimator in [&pf as &dyn Estimator] {
+        let pm = PointMassParams::default().check().unwrap();
+        for estimator in [&pf as &dyn Estimator, &pm] {
             let mut tracker = estimator.tracker([truth.x_in + 3.0, truth.y_in - 2.0], 6.0);
             let mut variances = Vec::new();
             for (k, m) in frames.iter().enumerate() {
@@ -385,6 +387,8 @@ mod terrain {
                     estimator.name()
                 );
                 variances.push(var);
+                let error = [e.position[0] - truth.x_in, e.position[1] - truth.y_in];
+                assert!(error[0].hypot(error[1]) < 1.5, "{} frame {k}: error {error:?}", estimator.name());
             }
             assert!(variances[3] < 0.6 * variances[0], "{}: {variances:?}", estimator.name());
         }
