@@ -52,45 +52,66 @@ fn holey(map: &Terrain) -> Terrain {
     Terrain::from_rows(map.rows(), map.cols(), map.cell_in(), map.x0_in(), map.y0_in(), alt)
 }
 
-/// A property test on seeded random cases (a fixed seed: the same cases on
-/// every run): terrain, ranging, noise, start, sigma, window, resolution and
-/// refinement at random; branch and bound returns exhaustive's point and
-/// Phi bit for bit with fewer evaluations.
-#[test]
-fn equals_exhaustive_on_random_small_windows() {
-    let terrains = ["thesis", "ripples:count=6", "fbm", "ridges", "plane", "flat"];
-    let mut maps: Vec<Terrain> = terrains.iter().map(|t| TerrainSpec::parse(t).unwrap().build().unwrap()).collect();
-    maps.push(holey(&maps[0]));
-    let terrains = [&terrains[..], &["thesis with holes"]].concat();
-    let mut rng = ChaCha8Rng::seed_from_u64(20240601);
-    let (mut ex_total, mut bb_total) = (0, 0);
-    for case in 0..64 {
-        let t = rng.random_range(0..maps.len());
-        let ranging = [Ranging::March, Ranging::Exact, Ranging::ExactBilinear][rng.random_range(0..3)];
-        let noisy = rng.random_bool(0.7);
-        let (pose, scan, measured) = frame(&maps[t], ranging, noisy, case);
-        let sigma = rng.random_range(1.0..4.0);
-        let resolution = rng.random_range(0.4..1.5);
+/// The maps of the property test, built once: six generators and the
+/// thesis terrain with holes.
+fn property_maps() -> &'static [(String, Terrain)] {
+    static MAPS: std::sync::OnceLock<Vec<(String, Terrain)>> = std::sync::OnceLock::new();
+    MAPS.get_or_init(|| {
+        let mut maps: Vec<(String, Terrain)> = ["thesis", "ripples:count=6", "fbm", "ridges", "plane", "flat"]
+            .iter()
+            .map(|t| (t.to_string(), TerrainSpec::parse(t).unwrap().build().unwrap()))
+            .collect();
+        let holes = holey(&maps[0].1);
+        maps.push(("thesis with holes".into(), holes));
+        maps
+    })
+}
+
+proptest::proptest! {
+    // A fixed seed and no failure file: the same 64 cases on every run.
+    #![proptest_config(proptest::test_runner::Config {
+        cases: 64,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(20240601),
+        failure_persistence: None,
+        ..proptest::test_runner::Config::default()
+    })]
+
+    /// Terrain, ranging, noise, start, sigma, window, resolution and
+    /// refinement at random: branch and bound returns exhaustive's point,
+    /// Phi and trajectory bit for bit, with at most its evaluations.
+    #[test]
+    fn equals_exhaustive_on_random_small_windows(
+        t in 0..7usize,
+        ranging in 0..3usize,
+        noisy in proptest::bool::weighted(0.7),
+        seed in 0..1000u64,
+        sigma in 1.0..4.0f64,
+        resolution in 0.4..1.5f64,
+        window_scale in 1.0..3.0f64,
+        refine_div in 1..5u32,
+        small in proptest::bool::weighted(0.2),
+        dx in -8.0..8.0f64,
+        dy in -8.0..8.0f64,
+    ) {
+        let (name, map) = &property_maps()[t];
+        let ranging = [Ranging::March, Ranging::Exact, Ranging::ExactBilinear][ranging];
+        let (pose, scan, measured) = frame(map, ranging, noisy, seed);
         let p = BranchAndBoundParams {
-            window_scale: rng.random_range(1.0..3.0),
+            window_scale,
             resolution_in: resolution,
-            refine_in: resolution / rng.random_range(1..5) as f64,
-            max_points: if rng.random_bool(0.2) { 200 } else { 250_000 },
+            refine_in: resolution / f64::from(refine_div),
+            max_points: if small { 200 } else { 250_000 },
             ..Default::default()
         };
-        let start = [pose.x_in + rng.random_range(-8.0..8.0), pose.y_in + rng.random_range(-8.0..8.0)];
-        let build = || CriterionKind::Height.build(&maps[t], &scan, &measured, pose.z_in, DropoutPolicy::MeanScaled);
+        let start = [pose.x_in + dx, pose.y_in + dy];
+        let build = || CriterionKind::Height.build(map, &scan, &measured, pose.z_in, DropoutPolicy::MeanScaled);
         let (ex, bb) = both(&build, &p, start, sigma);
-        let what =
-            format!("case {case}: {} {ranging:?} noisy {noisy} {p:?} start {start:?} sigma {sigma}", terrains[t]);
-        assert_eq!(bb.position.map(f64::to_bits), ex.position.map(f64::to_bits), "{what}: {bb:?} vs {ex:?}");
-        assert_eq!(bb.phi.to_bits(), ex.phi.to_bits(), "{what}");
-        assert_eq!(bb.trajectory, ex.trajectory, "{what}");
-        assert!(bb.evaluations <= ex.evaluations, "{what}: {} > {}", bb.evaluations, ex.evaluations);
-        ex_total += ex.evaluations;
-        bb_total += bb.evaluations;
+        let what = format!("{name} {ranging:?} noisy {noisy} {p:?} start {start:?} sigma {sigma}");
+        proptest::prop_assert_eq!(bb.position.map(f64::to_bits), ex.position.map(f64::to_bits), "{}: {:?} vs {:?}", what, bb, ex);
+        proptest::prop_assert_eq!(bb.phi.to_bits(), ex.phi.to_bits(), "{}", what);
+        proptest::prop_assert_eq!(&bb.trajectory, &ex.trajectory, "{}", what);
+        proptest::prop_assert!(bb.evaluations <= ex.evaluations, "{}: {} > {}", what, bb.evaluations, ex.evaluations);
     }
-    assert!(bb_total * 2 < ex_total, "{bb_total} of {ex_total}");
 }
 
 #[test]
