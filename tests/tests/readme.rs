@@ -6,7 +6,9 @@
 //! were built with, and `cargo run --release` alone by the bare binary.
 //! Exceptions, said here as the brief asks: `cargo test`, `cargo bench` and
 //! `cargo build` lines are not run (this test is part of the first, and CI
-//! runs it); the estimators-all suite (about 25 minutes on 2 cores), the
+//! runs it), nor `cargo run --release -p CRATE --example NAME` (a library
+//! crate's example: a cargo build, not the binary; its crate's tests cover
+//! what it counts); the estimators-all suite (about 12 minutes on 2 cores), the
 //! global-bayesian suite (about 15), the walk suite (several minutes) and
 //! the thesis suite (3-4; `tests/reference.rs` runs it whole and checks its
 //! results byte for byte) run with `--quick`. The bare `cargo run
@@ -65,7 +67,7 @@ fn have_pandas_and_polars() -> bool {
 
 /// The line as it runs here, or `None` when it is not run (see the module docs).
 fn translate(line: &str, bin: &Path) -> Option<String> {
-    let cargo_other = ["cargo test", "cargo bench", "cargo build", "cargo fmt", "cargo clippy"];
+    let cargo_other = ["cargo test", "cargo bench", "cargo build", "cargo fmt", "cargo clippy", "--example "];
     if cargo_other.iter().any(|c| line.contains(c)) {
         return None;
     }
@@ -142,6 +144,7 @@ fn the_translation_keeps_every_line_and_skips_only_cargo_tools() {
     assert_eq!(translate("cargo run --release", bin).unwrap(), "'/bin/driftlock'");
     assert_eq!(translate("cargo run --release -- list patterns", bin).unwrap(), "'/bin/driftlock' list patterns");
     assert!(translate("cargo test --workspace --release", bin).is_none());
+    assert!(translate("cargo run --release -p terrain-sim --example ranging_work", bin).is_none());
     assert!(translate("cargo run --release -- run experiments/estimators-all.toml", bin).unwrap().ends_with("--quick"));
     let lines = readme_lines("a\n```sh\nfoo   # comment\n# only a comment\n```\n```text\nbar\n```\n");
     assert_eq!(lines, vec!["foo"]);
