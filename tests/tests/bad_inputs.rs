@@ -790,6 +790,51 @@ fn run_lockin_cases() -> Vec<Case> {
             grid("{ min_in = -6, max_in = 6, step_in = 6, stp = 1 }"),
             &["offset_grid.stp", "min_in", "max_in", "step_in"],
         ),
+        e(
+            "uniform-count-0",
+            offsets("offset_uniform = { max_in = 48, count = 0 }"),
+            &["offset_uniform.count", "0", "160801"],
+        ),
+        e(
+            "uniform-too-many",
+            offsets("offset_uniform = { max_in = 48, count = 10000000 }"),
+            &["offset_uniform.count", "10000000"],
+        ),
+        e(
+            "uniform-max-0",
+            offsets("offset_uniform = { max_in = 0, count = 5 }"),
+            &["offset_uniform.max_in", "0", "positive"],
+        ),
+        e(
+            "uniform-max-nan",
+            offsets("offset_uniform = { max_in = nan, count = 5 }"),
+            &["offset_uniform.max_in", "nan"],
+        ),
+        e(
+            "uniform-unknown-key",
+            offsets("offset_uniform = { max_in = 48, count = 5, seed = 1 }"),
+            &["offset_uniform.seed", "max_in", "count"],
+        ),
+        e(
+            "uniform-and-offsets",
+            with("offset_uniform = { max_in = 48, count = 5 }"),
+            &["offsets_in", "offset_grid", "offsets_xy_in", "offset_uniform"],
+        ),
+        e(
+            "sensitivity-tolerance-negative",
+            with("[sensitivity]\ntolerances_in = [0, -1]"),
+            &["sensitivity.tolerances_in", "-1", "non-negative"],
+        ),
+        e(
+            "sensitivity-band-nan",
+            with("[sensitivity]\ndistance_band_in = nan"),
+            &["sensitivity.distance_band_in", "nan", "non-negative"],
+        ),
+        e(
+            "sensitivity-unknown-key",
+            with("[sensitivity]\nresidue = true"),
+            &["sensitivity.residue", "tolerances_in", "residues", "distance_band_in"],
+        ),
         e("xy-nan", xy("[[1, nan]]"), &["offsets_xy_in", "nan", "finite"]),
         e("xy-inf", xy("[[inf, 1]]"), &["offsets_xy_in", "inf", "finite"]),
         e("xy-three-numbers", xy("[[1, 2, 3]]"), &["offsets_xy_in", "3"]),

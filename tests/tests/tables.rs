@@ -5,7 +5,9 @@
 
 use driftlock_e2e::{ok, write};
 use elevation_map::{FusedTip, MapCsvRow, ScanCsvRow, TrackedSample};
-use experiment_runner::kinds::lockin::{PosteriorRow, ScanRow, SummaryRow, TrialRow, UncertaintyRow};
+use experiment_runner::kinds::lockin::{
+    BandRow, PosteriorRow, ResidueRow, ScanRow, SummaryRow, ToleranceRow, TrialRow, UncertaintyRow,
+};
 use experiment_runner::kinds::mapping::{CellRow, RunRow};
 use experiment_runner::BeamCsvRow;
 use serde::de::DeserializeOwned;
@@ -58,7 +60,12 @@ fn every_table_reads_back_into_the_struct_that_wrote_it() {
         "m.toml",
         "kind = \"mapping\"\nname = \"m\"\nscans = 3\nposes = { sample = 1, seed = 1 }\ncells = [\"beam:61\", \"40:60\"]\n",
     );
-    ok(d, &["run", &lockin, &mapping, "--out", "out"]);
+    let starts = write(
+        d,
+        "u.toml",
+        "kind = \"lock-in\"\nname = \"u\"\nsigmas_in = [6]\noffset_uniform = { max_in = 24, count = 40 }\ntrials = 1\nestimators = [\"thesis-grid\"]\n[sensitivity]\ntolerances_in = [0, 0.5, 3]\nresidues = true\ndistance_band_in = 6\n",
+    );
+    ok(d, &["run", &lockin, &mapping, &starts, "--out", "out"]);
     let mut files = Vec::new();
     csvs(&d.join("out"), &mut files);
     files.sort();
@@ -72,6 +79,13 @@ fn every_table_reads_back_into_the_struct_that_wrote_it() {
             ("l", "summary.csv") => round_trip::<SummaryRow>(f),
             ("l", "uncertainty.csv") => round_trip::<UncertaintyRow>(f),
             ("l", "posterior.csv") => round_trip::<PosteriorRow>(f),
+            ("u", "trials.csv") => round_trip::<TrialRow>(f),
+            ("u", "scans.csv") => round_trip::<ScanRow>(f),
+            ("u", "summary.csv") => round_trip::<SummaryRow>(f),
+            ("u", "uncertainty.csv") => round_trip::<UncertaintyRow>(f),
+            ("u", "tolerance.csv") => round_trip::<ToleranceRow>(f),
+            ("u", "residues.csv") => round_trip::<ResidueRow>(f),
+            ("u", "distance_bands.csv") => round_trip::<BandRow>(f),
             ("m", "runs.csv") => round_trip::<RunRow>(f),
             ("m", "cell_errors.csv") => round_trip::<CellRow>(f),
             ("m", "cells.csv") => round_trip::<TrackedSample>(f),
@@ -83,7 +97,7 @@ fn every_table_reads_back_into_the_struct_that_wrote_it() {
         assert!(n > 0, "{} is empty", f.display());
         seen.push(format!("{kind_dir}/{name}"));
     }
-    assert_eq!(seen.len(), 11, "tables written: {seen:?}");
+    assert_eq!(seen.len(), 18, "tables written: {seen:?}");
     // `driftlock scan --format csv`, from stdout.
     let beams = ok(d, &["scan", "--noise", "gaussian"]);
     let p = d.join("beams.csv");

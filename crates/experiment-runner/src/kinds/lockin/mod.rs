@@ -6,6 +6,7 @@ mod plots;
 mod posterior;
 mod report;
 mod row;
+mod sensitivity;
 mod spec;
 mod summary;
 mod sweep;
@@ -14,8 +15,9 @@ mod uncertainty;
 
 pub use posterior::{PosteriorFile, PosteriorRow, PosteriorSpec};
 pub use row::{ScanRow, TrialRow};
+pub use sensitivity::{BandRow, ResidueRow, ToleranceRow};
 pub(crate) use spec::{estimator_choices, EstimatorsFile, LockInFile};
-pub use spec::{Directions, EstimatorChoice, LockInSpec, OffsetGrid, Offsets};
+pub use spec::{Directions, EstimatorChoice, LockInSpec, OffsetGrid, OffsetUniform, Offsets, Sensitivity};
 pub use summary::SummaryRow;
 pub(crate) use sweep::TrialPoint;
 pub use trial::locked_in;

@@ -41,7 +41,7 @@ pub struct PlotContext {
 }
 
 impl PlotContext {
-    fn subtitle(&self) -> String {
+    pub(super) fn subtitle(&self) -> String {
         format!("{} terrain, {}, {} trials per point", self.terrain, self.model, self.trials_per_point)
     }
 

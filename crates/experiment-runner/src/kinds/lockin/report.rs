@@ -4,6 +4,7 @@
 
 use super::plots::{self, PlotContext};
 use super::row::TrialRow;
+use super::sensitivity;
 use super::spec::{LockInSpec, Offsets};
 use super::summary::{self, SummaryRow};
 use super::uncertainty::{self, UncertaintyRow};
@@ -27,6 +28,8 @@ pub fn write_outputs(dir: &Path, c: &LockInSpec, checks: &[Box<dyn CheckSet>], r
         checked += &check.evaluate(dir, Results::LockIn { spec: c, rows })?;
     }
     write_atomic(&dir.join("summary.csv"), &summary::to_csv(&summary)?)?;
+    let sensitive = sensitivity::Outputs::compute(c, rows)?;
+    sensitive.write(dir)?;
     let certainty: Vec<UncertaintyRow> = uncertainty::summarise(rows);
     if !certainty.is_empty() {
         write_atomic(&dir.join("uncertainty.csv"), &uncertainty::to_csv(&certainty)?)?;
@@ -61,6 +64,9 @@ pub fn write_outputs(dir: &Path, c: &LockInSpec, checks: &[Box<dyn CheckSet>], r
         figures.extend(plots::draw_uncertainty(&sure, &ctx, &plots_dir)?);
         let prefix = plots_dir.strip_prefix(dir).unwrap_or(&plots_dir).to_path_buf();
         sections += &terrain_section(terrain, &mine, xy, &ctx);
+        let (extra, extra_figures) = sensitive.section(terrain, &ctx, &plots_dir)?;
+        sections += &extra;
+        figures.extend(extra_figures);
         sections += &uncertainty::section(&certainty, terrain, c.world.ranging.name());
         for (png, caption) in figures {
             let _ = writeln!(
@@ -75,6 +81,9 @@ pub fn write_outputs(dir: &Path, c: &LockInSpec, checks: &[Box<dyn CheckSet>], r
     let offsets = match &c.offsets {
         Offsets::Grid(_) => "offsets on a grid".to_string(),
         Offsets::Points(p) => format!("offsets {p:?} in"),
+        Offsets::Uniform(u) => {
+            format!("{} real-valued offsets drawn uniformly in [-{m}, {m}] in on each axis", u.count, m = u.max_in)
+        }
         Offsets::Magnitudes { values, .. } => format!("offsets {values:?} in"),
     };
     let _ = writeln!(

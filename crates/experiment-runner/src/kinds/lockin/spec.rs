@@ -31,6 +31,37 @@ pub struct OffsetGrid {
     pub step_in: f64,
 }
 
+/// Real-valued starting offsets: `count` points drawn uniformly in the
+/// square `[-max_in, max_in]^2`, in order, from the experiment's seed. Unlike
+/// a grid they do not line up with the map's cells.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OffsetUniform {
+    /// Half-width of the square, inches.
+    pub max_in: f64,
+    /// Number of starting offsets.
+    pub count: usize,
+}
+
+/// What a lock-in report adds on how the starts and the tolerance shape the
+/// rate (the `[sensitivity]` table; every key optional, nothing by default).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Sensitivity {
+    /// Lock-in tolerances to recompute the rate at, inches (0 is the
+    /// thesis's "zero error": within 1e-6 in on each axis): `tolerance.csv`
+    /// and `plots/tolerance.png`.
+    pub tolerances_in: Vec<f64>,
+    /// For `[dx, dy]` offsets: the rate by the start's residue modulo the
+    /// map's cell size (`residues.csv`, `plots/residues*.png`), which shows
+    /// whether starts on a lattice line up with the cells.
+    pub residues: bool,
+    /// Width of the bands of the start's distance (norm of the offset) in
+    /// which the rate is tabulated for `[dx, dy]` offsets, inches (0: no
+    /// table).
+    pub distance_band_in: f64,
+}
+
 /// Estimators as written: `"all"`, one name, or a list of names,
 /// `name:key=value` strings or tables (with an optional `label`).
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -78,6 +109,12 @@ pub struct LockInFile {
     /// Explicit offsets `[[dx, dy], ...]`, inches.
     #[serde(default)]
     pub offsets_xy_in: Vec<[f64; 2]>,
+    /// Real-valued offsets drawn uniformly in a square.
+    #[serde(default)]
+    pub offset_uniform: Option<OffsetUniform>,
+    /// How the starts and the tolerance shape the rate (report extras).
+    #[serde(default)]
+    pub sensitivity: Sensitivity,
     /// Extra trials per axis point at the reference pose.
     #[serde(default)]
     pub reference_trials: usize,
@@ -147,6 +184,8 @@ pub enum Offsets {
     Grid(OffsetGrid),
     /// Listed `[dx, dy]` points.
     Points(Vec<[f64; 2]>),
+    /// Real-valued `[dx, dy]` points drawn uniformly in a square.
+    Uniform(OffsetUniform),
 }
 
 /// One estimator of the sweep, with the label its rows carry.
@@ -196,6 +235,8 @@ pub struct LockInSpec {
     pub trials: usize,
     /// Lock-in tolerance on each axis, inches.
     pub tolerance_in: f64,
+    /// Report extras on starts and tolerance.
+    pub sensitivity: Sensitivity,
 }
 
 impl LockInFile {
@@ -217,9 +258,12 @@ impl LockInFile {
         }
         let ways = usize::from(self.offset_grid.is_some())
             + usize::from(!self.offsets_in.is_empty())
-            + usize::from(!self.offsets_xy_in.is_empty());
+            + usize::from(!self.offsets_xy_in.is_empty())
+            + usize::from(self.offset_uniform.is_some());
         if ways > 1 {
-            bail!("give one of `offsets_in` (with `directions`), `offset_grid` and `offsets_xy_in`, not several");
+            bail!(
+                "give one of `offsets_in` (with `directions`), `offset_grid`, `offsets_xy_in` and `offset_uniform`, not several"
+            );
         }
         for o in &self.offsets_xy_in {
             if !o.iter().all(|v| v.is_finite()) {
@@ -229,8 +273,17 @@ impl LockInFile {
             limits::check_length("offsets_xy_in", o[1])?;
         }
         let offsets = match (self.offset_grid, self.offsets_in.is_empty()) {
+            (None, true) if self.offset_uniform.is_some() => {
+                let u = self.offset_uniform.expect("checked");
+                positive("offset_uniform.max_in", u.max_in)?;
+                limits::check_length("offset_uniform.max_in", u.max_in)?;
+                if u.count == 0 || u.count > 160_801 {
+                    bail!("`offset_uniform.count` = {}: must be in 1..=160801 (a 401 x 401 grid's points)", u.count);
+                }
+                Offsets::Uniform(u)
+            }
             (None, true) if self.offsets_xy_in.is_empty() => {
-                bail!("`offsets_in` is empty: give offset magnitudes, an `offset_grid` or `offsets_xy_in`")
+                bail!("`offsets_in` is empty: give offset magnitudes, an `offset_grid`, `offsets_xy_in` or `offset_uniform`")
             }
             (None, true) => Offsets::Points(self.offsets_xy_in.clone()),
             (Some(_), false) => unreachable!("checked above"),
@@ -284,6 +337,18 @@ impl LockInFile {
             bail!("`tolerance_in` = {}: must be a non-negative number of inches", self.tolerance_in);
         }
         limits::check_length("tolerance_in", self.tolerance_in)?;
+        limits::check_list("sensitivity.tolerances_in", self.sensitivity.tolerances_in.len())?;
+        for t in &self.sensitivity.tolerances_in {
+            if !(t.is_finite() && *t >= 0.0) {
+                bail!("`sensitivity.tolerances_in` = {t}: must be a non-negative number of inches");
+            }
+            limits::check_length("sensitivity.tolerances_in", *t)?;
+        }
+        let band = self.sensitivity.distance_band_in;
+        if !(band.is_finite() && band >= 0.0) {
+            bail!("`sensitivity.distance_band_in` = {band}: must be a non-negative number of inches (0: no table)");
+        }
+        limits::check_length("sensitivity.distance_band_in", band)?;
         if let EstimatorsFile::List(l) = &self.estimators {
             limits::check_list("estimators", l.len())?;
         }
@@ -291,6 +356,7 @@ impl LockInFile {
         let points: u128 = match &offsets {
             Offsets::Magnitudes { values, .. } => values.len() as u128,
             Offsets::Points(p) => p.len() as u128,
+            Offsets::Uniform(u) => u.count as u128,
             Offsets::Grid(g) => {
                 let n = ((g.max_in - g.min_in) / g.step_in + 1e-9).floor() as u128 + 1;
                 n * n
@@ -342,6 +408,7 @@ impl LockInFile {
             scans: self.scans,
             trials: self.trials,
             tolerance_in: self.tolerance_in,
+            sensitivity: self.sensitivity,
         })
     }
 }
@@ -445,6 +512,7 @@ impl LockInSpec {
                 }
             }
             Offsets::Points(p) => p.truncate(3),
+            Offsets::Uniform(u) => u.count = u.count.min(3),
             Offsets::Grid(g) => {
                 while (g.max_in - g.min_in) / g.step_in > 4.0 + 1e-9 {
                     g.step_in *= 2.0;

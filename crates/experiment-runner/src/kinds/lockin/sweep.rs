@@ -8,7 +8,7 @@
 //! `[dx, dy]` offsets). Nothing depends on the order trials are run in, so
 //! neither does any result.
 
-use super::spec::{Directions, LockInSpec, Offsets};
+use super::spec::{Directions, LockInSpec, OffsetUniform, Offsets};
 use crate::seeds::mix_seed;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -54,6 +54,9 @@ pub fn offset_points(c: &LockInSpec) -> Vec<(f64, Option<[f64; 2]>)> {
             pts
         }
         Offsets::Points(p) => p.iter().map(|&d| (d[0].hypot(d[1]), Some(d))).collect(),
+        Offsets::Uniform(u) => {
+            uniform_offsets(c.header.seed, u).into_iter().map(|d| (d[0].hypot(d[1]), Some(d))).collect()
+        }
         Offsets::Magnitudes { values, .. } => values.iter().map(|&m| (m, None)).collect(),
     }
 }
@@ -112,9 +115,35 @@ pub fn trials(c: &LockInSpec, poses_per_terrain: &[usize]) -> Vec<TrialPoint> {
     out
 }
 
+/// The points of an [`OffsetUniform`], drawn in order from the experiment's
+/// seed (their own stream, so adding them moves no other draw).
+pub fn uniform_offsets(seed: u64, u: &OffsetUniform) -> Vec<[f64; 2]> {
+    let mut rng = ChaCha8Rng::seed_from_u64(mix_seed(seed, 0x000F_F5E7));
+    (0..u.count).map(|_| [rng.random_range(-u.max_in..=u.max_in), rng.random_range(-u.max_in..=u.max_in)]).collect()
+}
+
 fn polar(m: f64, deg: f64) -> [f64; 2] {
     let (s, c) = deg.to_radians().sin_cos();
     // Exact zeros for the axis directions keep CSVs tidy.
     let clean = |v: f64| if v.abs() < 1e-12 * m.max(1.0) { 0.0 } else { v };
     [clean(m * c), clean(m * s)]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn uniform_offsets_are_seeded_real_valued_and_inside_the_square() {
+        let u = OffsetUniform { max_in: 48.0, count: 500 };
+        let a = uniform_offsets(7, &u);
+        assert_eq!(a, uniform_offsets(7, &u), "the same seed, the same starts");
+        assert_ne!(a, uniform_offsets(8, &u), "another seed, other starts");
+        assert_eq!(a.len(), 500);
+        assert!(a.iter().flatten().all(|v| v.abs() <= 48.0));
+        // Not on a lattice: hardly any component is a whole number of inches.
+        assert!(a.iter().flatten().filter(|v| v.fract() == 0.0).count() < 2);
+        // Both halves of each axis are used.
+        assert!(a.iter().any(|d| d[0] < -24.0) && a.iter().any(|d| d[1] > 24.0));
+    }
 }
