@@ -995,6 +995,16 @@ fn run_lockin_cases() -> Vec<Case> {
         ),
         e("claims-metric-missing", claims("expect_min = 0.5"), &["claims", "metric"]),
         e(
+            "claims-rate-ratio-without-versus",
+            claims("metric = \"rate-ratio\"\nsigma_in = 12\nexpect_min = 0.5"),
+            &["claims", "c1", "rate-ratio", "versus_sigma_in"],
+        ),
+        e(
+            "claims-versus-on-a-rate",
+            claims("metric = \"lock-rate\"\nversus_sigma_in = 6\nexpect_min = 0.5"),
+            &["claims", "c1", "versus_sigma_in", "rate-ratio"],
+        ),
+        e(
             "claims-metric-mapping-map-rms",
             claims("metric = \"map-rms\"\nexpect_min = 0.5"),
             &["claims", "c1", "map-rms", "mapping", "lock-in"],

@@ -17,7 +17,7 @@ use std::collections::BTreeMap;
 pub(crate) const RESAMPLES: usize = 2000;
 
 fn expected_text(c: &ClaimConfig) -> String {
-    let f = |v: f64| if c.metric.is_rate() { format!("{:.0}%", 100.0 * v) } else { format!("{v} in") };
+    let f = |v: f64| if c.metric.is_rate() { format!("{:.0}%", 100.0 * v) } else { format!("{v}{}", c.metric.unit()) };
     match (c.expect_min, c.expect_max) {
         (Some(a), Some(b)) => format!("{} to {}", f(a), f(b)),
         (Some(a), None) => format!("at least {}", f(a)),
@@ -89,8 +89,10 @@ fn selection_text(c: &ClaimConfig, scans: u32) -> String {
     if let Some(e) = &c.estimator {
         parts.push(e.clone());
     }
-    if let Some(s) = c.sigma_in {
-        parts.push(format!("sigma {s}"));
+    match (c.sigma_in, c.versus_sigma_in) {
+        (Some(s), Some(v)) => parts.push(format!("sigma {s} over sigma {v}")),
+        (Some(s), None) => parts.push(format!("sigma {s}")),
+        _ => {}
     }
     if let Some(o) = c.offset_xy_in {
         parts.push(format!("offset ({}, {})", o[0], o[1]));
@@ -179,6 +181,56 @@ pub(crate) fn rate_figures(per_pose: &[(u64, u64)], seed: u64) -> Figures {
     Figures { value, ci, n, poses, hits: Some(hits), wilson: Some(w), clustered, decided_by }
 }
 
+/// The ratio of two lock-in rates, `a` over `b`, each given as 0/1
+/// outcomes per pose, with a percentile-bootstrap interval: over poses
+/// (both selections resampled with the same draw of poses, since they share
+/// them) when at least [`crate::verdict::MIN_CLUSTERS`] poses have trials in
+/// both, otherwise over trials within each selection.
+pub(crate) fn rate_ratio_figures(
+    a: &BTreeMap<String, Vec<f64>>,
+    b: &BTreeMap<String, Vec<f64>>,
+    n: u64,
+    poses: u64,
+    seed: u64,
+) -> Figures {
+    let pooled = |m: &BTreeMap<String, Vec<f64>>| m.values().flatten().copied().collect::<Vec<f64>>();
+    let (pa, pb) = (pooled(a), pooled(b));
+    let mean = |v: &[f64]| if v.is_empty() { f64::NAN } else { v.iter().sum::<f64>() / v.len() as f64 };
+    let ratio = |ra: f64, rb: f64| if rb > 0.0 { ra / rb } else { f64::NAN };
+    let value = ratio(mean(&pa), mean(&pb));
+    // A resample without a lock-in in the denominator is an unbounded ratio.
+    let resampled = |ra: f64, rb: f64| if rb > 0.0 { ra / rb } else { f64::INFINITY };
+    let shared: Vec<(&Vec<f64>, &Vec<f64>)> = a.iter().filter_map(|(k, va)| b.get(k).map(|vb| (va, vb))).collect();
+    let (ci, decided_by) = if shared.len() >= crate::verdict::MIN_CLUSTERS {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut stats = Vec::with_capacity(RESAMPLES);
+        for _ in 0..RESAMPLES {
+            let (mut ha, mut na, mut hb, mut nb) = (0.0, 0.0, 0.0, 0.0);
+            for _ in 0..shared.len() {
+                let (va, vb) = shared[rng.random_range(0..shared.len())];
+                ha += va.iter().sum::<f64>();
+                na += va.len() as f64;
+                hb += vb.iter().sum::<f64>();
+                nb += vb.len() as f64;
+            }
+            stats.push(resampled(ha / na, hb / nb));
+        }
+        (
+            (quantile(&stats, 0.025), quantile(&stats, 0.975)),
+            format!("pose-clustered bootstrap ({} poses)", shared.len()),
+        )
+    } else if pa.is_empty() || pb.is_empty() {
+        ((f64::NAN, f64::NAN), String::new())
+    } else {
+        let mut ci = bootstrap(&[pa, pb], seed, |g| resampled(mean(&g[0]), mean(&g[1])));
+        if ci.1.is_nan() {
+            ci.1 = f64::INFINITY; // interpolated between unbounded resamples
+        }
+        (ci, "percentile bootstrap over trials (each rate resampled apart)".into())
+    };
+    Figures { value, ci, n, poses, decided_by, ..Figures::none() }
+}
+
 /// A claim's seed offset, from its id (mixed with the experiment's seed).
 fn seed_of(id: &str) -> u64 {
     id.bytes().fold(0x5eed_u64, |h, b| mix_seed(h, u64::from(b)))
@@ -243,44 +295,49 @@ pub fn evaluate_lockin(
         .iter()
         .map(|c| {
             let k = c.scan.unwrap_or(scans) as usize;
-            let mut sel: Vec<&TrialRow> = rows
-                .iter()
-                .filter(|r| {
-                    let (off, sigma) = (r.offset_in, r.sigma_in);
-                    let ratio = match c.band {
-                        Band::Norm => off,
-                        Band::PerAxis => r.offset_dx_in.abs().max(r.offset_dy_in.abs()),
-                    } / sigma;
-                    c.estimator.as_ref().is_none_or(|e| &r.estimator == e)
-                        && c.sigma_in.is_none_or(|s| (sigma - s).abs() < 1e-9)
-                        && c.offset_min_in.is_none_or(|m| off >= m - 1e-9)
-                        && c.offset_max_in.is_none_or(|m| off <= m + 1e-9)
-                        && c.ratio_min.is_none_or(|m| ratio >= m - 1e-9)
-                        && c.ratio_max.is_none_or(|m| ratio <= m + 1e-9)
-                        && c.offset_xy_in.is_none_or(|o| {
-                            (r.offset_dx_in - o[0]).abs() < 1e-9 && (r.offset_dy_in - o[1]).abs() < 1e-9
-                        })
-                        && poses_ok(c.poses, &r.pose_set)
-                })
-                .collect();
+            let select = |sigma_in: Option<f64>| -> Vec<&TrialRow> {
+                rows.iter()
+                    .filter(|r| {
+                        let (off, sigma) = (r.offset_in, r.sigma_in);
+                        let ratio = match c.band {
+                            Band::Norm => off,
+                            Band::PerAxis => r.offset_dx_in.abs().max(r.offset_dy_in.abs()),
+                        } / sigma;
+                        c.estimator.as_ref().is_none_or(|e| &r.estimator == e)
+                            && sigma_in.is_none_or(|s| (sigma - s).abs() < 1e-9)
+                            && c.offset_min_in.is_none_or(|m| off >= m - 1e-9)
+                            && c.offset_max_in.is_none_or(|m| off <= m + 1e-9)
+                            && c.ratio_min.is_none_or(|m| ratio >= m - 1e-9)
+                            && c.ratio_max.is_none_or(|m| ratio <= m + 1e-9)
+                            && c.offset_xy_in.is_none_or(|o| {
+                                (r.offset_dx_in - o[0]).abs() < 1e-9 && (r.offset_dy_in - o[1]).abs() < 1e-9
+                            })
+                            && poses_ok(c.poses, &r.pose_set)
+                    })
+                    .collect()
+            };
+            let mut sel = select(c.sigma_in);
+            let mut versus = if c.metric == Metric::RateRatio { select(c.versus_sigma_in) } else { Vec::new() };
             // Starts already within the tolerance on both axes count as
             // locked in before any search: lock-in rates leave them out.
             let at_start = |r: &TrialRow| {
                 r.offset_dx_in.abs() <= tolerance_in + 1e-9 && r.offset_dy_in.abs() <= tolerance_in + 1e-9
             };
-            let within_tolerance = if c.metric == Metric::LockRate {
-                let k = sel.iter().filter(|r| at_start(r)).count() as u64;
+            let within_tolerance = if matches!(c.metric, Metric::LockRate | Metric::RateRatio) {
+                let k = sel.iter().chain(&versus).filter(|r| at_start(r)).count() as u64;
                 sel.retain(|r| !at_start(r));
+                versus.retain(|r| !at_start(r));
                 k
             } else {
                 0
             };
             let locked = |r: &TrialRow| r.locked_after(k);
             let error = |r: &TrialRow| r.error_after(k);
-            let n = sel.len() as u64;
+            let n = (sel.len() + versus.len()) as u64;
             let claim_seed = mix_seed(seed, seed_of(&c.id));
             let pose_of = |r: &TrialRow| format!("{}/{}/{}", r.terrain, r.pose_set, r.pose);
-            let poses = sel.iter().map(|r| pose_of(r)).collect::<std::collections::BTreeSet<_>>().len() as u64;
+            let poses =
+                sel.iter().chain(&versus).map(|r| pose_of(r)).collect::<std::collections::BTreeSet<_>>().len() as u64;
             let bootstrap_figures = |value: f64, ci: (f64, f64)| Figures {
                 value,
                 ci,
@@ -332,6 +389,17 @@ pub fn evaluate_lockin(
                         bootstrap(&groups, claim_seed, |g| radius50(&offsets, g))
                     };
                     bootstrap_figures(v, ci)
+                }
+                Metric::RateRatio => {
+                    let outcomes = |s: &[&TrialRow]| -> BTreeMap<String, Vec<f64>> {
+                        let mut by: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+                        for r in s {
+                            by.entry(pose_of(r)).or_default().push(if locked(r) { 1.0 } else { 0.0 });
+                        }
+                        by
+                    };
+                    let (a, b) = (outcomes(&sel), outcomes(&versus));
+                    rate_ratio_figures(&a, &b, n, poses, claim_seed)
                 }
                 _ => Figures::none(),
             };
@@ -454,6 +522,56 @@ mod tests {
         // With a tolerance of 1 in only the zero offsets are left out.
         let r = &evaluate_lockin(&[claim("expect_min = 0.8")], &rows, "e", 1, 1, 1.0)[0];
         assert_eq!((r.n, r.within_tolerance), (12, 6));
+    }
+
+    fn ratio_claim(toml: &str) -> ClaimConfig {
+        toml::from_str(&format!(
+            "id = \"r\"\ntext = \"t\"\nthesis = \"t\"\nmetric = \"rate-ratio\"\nsigma_in = 12\nversus_sigma_in = 6\n{toml}"
+        ))
+        .unwrap()
+    }
+
+    #[test]
+    fn a_rate_ratio_divides_the_two_sigmas_rates_and_its_interval_decides() {
+        // One pose: sigma 12 locks 160 of 200, sigma 6 locks 80 of 200: ratio 2.
+        let mut rows = Vec::new();
+        for i in 0..200 {
+            rows.push(trial(0, (10.0, 0.0), i < 160));
+            let mut r = trial(0, (10.0, 0.0), i < 80);
+            r.sigma_in = 6.0;
+            rows.push(r);
+        }
+        let within = |lo: f64, hi: f64| ratio_claim(&format!("expect_min = {lo}\nexpect_max = {hi}"));
+        let r = &evaluate_lockin(&[within(1.5, 3.0)], &rows, "e", 1, 1, 3.0)[0];
+        assert_eq!(r.value, 2.0);
+        assert_eq!(r.n, 400);
+        assert!(r.lo < 2.0 && r.hi > 2.0 && r.lo > 1.6 && r.hi < 2.6, "[{}, {}]", r.lo, r.hi);
+        assert!(r.decided_by.starts_with("percentile bootstrap over trials"), "{}", r.decided_by);
+        assert_eq!(r.verdict, "reproduced");
+        assert_eq!(r.figure(), format!("2.00 [{:.2}, {:.2}]", r.lo, r.hi), "a ratio has no unit");
+        // The same data against a ratio of about 1 (a limit that does not depend on sigma).
+        let r = &evaluate_lockin(&[within(0.67, 1.5)], &rows, "e", 1, 1, 3.0)[0];
+        assert_eq!(r.verdict, "contradicted");
+        // Over six poses the poses are resampled, both rates together; the
+        // interval is seeded: the same twice.
+        let many: Vec<TrialRow> =
+            rows.iter().enumerate().map(|(i, r)| TrialRow { pose: (i / 2) % 6, ..r.clone() }).collect();
+        let a = &evaluate_lockin(&[within(1.5, 3.0)], &many, "e", 1, 7, 3.0)[0];
+        let b = &evaluate_lockin(&[within(1.5, 3.0)], &many, "e", 1, 7, 3.0)[0];
+        assert!(a.decided_by.starts_with("pose-clustered"), "{}", a.decided_by);
+        assert_eq!((a.lo, a.hi), (b.lo, b.hi));
+    }
+
+    #[test]
+    fn a_rate_ratio_needs_both_sigmas() {
+        let mut c = ratio_claim("expect_min = 1");
+        assert!(c.validate(true, 1).is_ok());
+        c.versus_sigma_in = None;
+        assert!(c.validate(true, 1).unwrap_err().to_string().contains("versus_sigma_in"));
+        c.versus_sigma_in = Some(12.0);
+        assert!(c.validate(true, 1).unwrap_err().to_string().contains("would be 1"));
+        let lock = claim("expect_min = 1\nversus_sigma_in = 6");
+        assert!(lock.validate(true, 1).unwrap_err().to_string().contains("only to the rate-ratio"));
     }
 
     #[test]

@@ -40,6 +40,7 @@
 
 mod evaluate;
 mod explain;
+mod metric;
 pub mod observability;
 mod results;
 mod schema;

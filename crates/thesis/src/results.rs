@@ -111,10 +111,11 @@ impl ClaimResult {
         if self.rate {
             return format!("{:.0}% [{:.0}%, {:.0}%]", 100.0 * self.value, 100.0 * self.lo, 100.0 * self.hi);
         }
+        let unit = crate::metric::Metric::unit_of(&self.metric);
         if self.lo.is_nan() {
-            format!("{:.2} in", self.value)
+            format!("{:.2}{unit}", self.value)
         } else {
-            format!("{:.2} in [{:.2}, {:.2}]", self.value, self.lo, self.hi)
+            format!("{:.2}{unit} [{:.2}, {:.2}]", self.value, self.lo, self.hi)
         }
     }
 }

@@ -3,71 +3,7 @@
 use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
 
-/// What a claim measures. Lock-in: `lock-rate` (locked-in fraction after
-/// `scan`, Wilson 95% interval), `stay-rate` (fraction whose final estimate
-/// is the INS position, Wilson), `median-error` (median error norm after
-/// `scan`, inches, bootstrap interval), `radius50` (the offset magnitude at
-/// which the lock-in rate first falls below 50%, interpolated, bootstrap
-/// interval). Mapping (means over runs, t interval): `cell-error` (signed
-/// filtered error at `cell` after `scan`), `cell-abs-error`,
-/// `mean-abs-cell-error` (|error| averaged over the tracked cells),
-/// `raw-sd` (raw altitude scatter over all scans of a run), `map-bias`,
-/// `map-rms`, `position-error` (believed minus true position after `scan`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Metric {
-    /// Locked-in fraction.
-    LockRate,
-    /// Fraction that never left the INS position.
-    StayRate,
-    /// Median error norm.
-    MedianError,
-    /// 50% lock-in radius.
-    Radius50,
-    /// Signed cell error.
-    CellError,
-    /// Absolute cell error.
-    CellAbsError,
-    /// Mean absolute error over the tracked cells.
-    MeanAbsCellError,
-    /// Raw altitude scatter.
-    RawSd,
-    /// Map bias.
-    MapBias,
-    /// Map rms error.
-    MapRms,
-    /// Position error of the believed pose.
-    PositionError,
-}
-
-impl Metric {
-    /// The kebab-case name.
-    pub fn name(&self) -> &'static str {
-        match self {
-            Metric::LockRate => "lock-rate",
-            Metric::StayRate => "stay-rate",
-            Metric::MedianError => "median-error",
-            Metric::Radius50 => "radius50",
-            Metric::CellError => "cell-error",
-            Metric::CellAbsError => "cell-abs-error",
-            Metric::MeanAbsCellError => "mean-abs-cell-error",
-            Metric::RawSd => "raw-sd",
-            Metric::MapBias => "map-bias",
-            Metric::MapRms => "map-rms",
-            Metric::PositionError => "position-error",
-        }
-    }
-
-    /// Whether the metric applies to lock-in sweeps (else to mapping runs).
-    pub fn is_lockin(&self) -> bool {
-        matches!(self, Metric::LockRate | Metric::StayRate | Metric::MedianError | Metric::Radius50)
-    }
-
-    /// Whether the value is a fraction (shown as a percentage).
-    pub fn is_rate(&self) -> bool {
-        matches!(self, Metric::LockRate | Metric::StayRate)
-    }
-}
+pub use crate::metric::Metric;
 
 /// Which true poses a claim covers.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -133,6 +69,10 @@ pub struct ClaimConfig {
     /// Lock-in: the sigma, inches.
     #[serde(default)]
     pub sigma_in: Option<f64>,
+    /// `rate-ratio`: the sigma of the denominator's selection (everything
+    /// else selected as for the numerator), inches.
+    #[serde(default)]
+    pub versus_sigma_in: Option<f64>,
     /// Lock-in: smallest offset magnitude, inches.
     #[serde(default)]
     pub offset_min_in: Option<f64>,
@@ -231,6 +171,21 @@ impl ClaimConfig {
                     bail!("`claims` {id}: `{lo}` = {a} > `{hi}` = {b}: the range is empty");
                 }
             }
+        }
+        match (self.metric == Metric::RateRatio, self.sigma_in, self.versus_sigma_in) {
+            (true, Some(a), Some(b)) => {
+                if !(b.is_finite() && b > 0.0) {
+                    bail!("`claims` {id}: `versus_sigma_in` = {b}: must be a positive number of inches (one of the experiment's sigmas)");
+                }
+                if (a - b).abs() < 1e-9 {
+                    bail!("`claims` {id}: `versus_sigma_in` = {b} is `sigma_in`: the ratio would be 1");
+                }
+            }
+            (true, _, _) => {
+                bail!("`claims` {id}: rate-ratio needs `sigma_in` (numerator) and `versus_sigma_in` (denominator)")
+            }
+            (false, _, Some(_)) => bail!("`claims` {id}: `versus_sigma_in` applies only to the rate-ratio metric"),
+            (false, _, None) => {}
         }
         if let Some(k) = self.scan {
             if k == 0 || k > scans {

@@ -156,6 +156,21 @@ impl Estimator for ThesisGrid {
 mod tests {
     use super::*;
 
+    /// The search's reach, which the thesis suite's claim 3l predicts from:
+    /// on a Phi that falls without end along +x and +y every pass moves, so
+    /// the search goes as far as the listing's counters let it: four passes
+    /// at the full step `s`, then `s/2`, `s/4`, ... (integer steps) while
+    /// `f < s`, on each axis.
+    #[test]
+    fn the_reach_is_four_full_steps_then_the_halving_ones() {
+        let reach = |s: i64| {
+            let (end, _, _) = listing_loop(s, [0.0, 0.0], 0.0, |p, _| -(p[0] + p[1]), |_, _, _| {});
+            end
+        };
+        assert_eq!(reach(6), [28.0, 28.0]); // 4 x 6 + 3 + 1
+        assert_eq!(reach(12), [58.0, 58.0]); // 4 x 12 + 6 + 3 + 1
+    }
+
     #[test]
     fn a_huge_sigma_ends_the_loop_instead_of_dividing_by_zero() {
         // `(int)1e19` saturates to i64::MAX; f doubles up to it, never wraps to 0.
