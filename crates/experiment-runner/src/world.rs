@@ -4,7 +4,7 @@
 use crate::seeds::mix_seed;
 use crate::spec::StoredMap;
 use anyhow::{anyhow, Result};
-use elevation_map::{run_walker, ElevationMapParams, TrackedCell, UnobservedCells, VarianceModel, WalkerConfig};
+use elevation_map::{run_walker, ElevationMap, ElevationMapParams, TrackedCell, VarianceModel, WalkerConfig};
 use terrain_sim::{Pose, RangeNoise, Scanner, Terrain};
 
 /// The filter of a variance model: the model's preset (`listing` and `text`
@@ -52,25 +52,27 @@ pub fn walker_config(
     Ok(walker)
 }
 
-/// The stored map a lock-in trial matches against: the terrain itself, or
-/// N stationary scans at the true pose fused with the listing's filter,
-/// unobserved cells read as altitude 0 (as the thesis's no-pre-stored-map
-/// run initialised them). The fusion's noise seed derives from `seed`.
-pub fn stored_map(
+/// The filter state of a built stored map (`None` for the truth, the map
+/// then being the terrain itself): N stationary scans at the true pose fused
+/// with the listing's filter. Its terrain, unobserved cells read as altitude
+/// 0 (as the thesis's no-pre-stored-map run initialised them), is what a
+/// lock-in trial matches against; with `built:N:fusing` the searches go on
+/// fusing into a copy of it. The fusion's noise seed derives from `seed`.
+pub fn built_map(
     spec: StoredMap,
     truth: &Terrain,
     scanner: &Scanner,
     noise: &RangeNoise,
     pose: &Pose,
     seed: u64,
-) -> Result<Terrain> {
+) -> Result<Option<ElevationMap>> {
     match spec {
-        StoredMap::Truth => Ok(truth.clone()),
-        StoredMap::Built(n) => {
+        StoredMap::Truth => Ok(None),
+        StoredMap::Built(n) | StoredMap::BuiltFusing(n) => {
             let params = map_params(VarianceModel::Listing, None)?;
             let walker = walker_config(scanner, *noise, *pose, n as usize, params, &[], mix_seed(seed, 0x006d_6170))?;
             let result = run_walker(&walker, truth).map_err(|e| anyhow!("{e}"))?;
-            Ok(result.map.to_terrain(UnobservedCells::Zero))
+            Ok(Some(result.map))
         }
     }
 }

@@ -96,6 +96,7 @@ pub fn run(args: EstimateArgs) -> Result<()> {
     let setup = TrialSetup {
         truth: &world.terrain,
         map: &world.terrain,
+        fusing: None,
         scanner: &world.scanner,
         noise: world.noise,
         criterion,

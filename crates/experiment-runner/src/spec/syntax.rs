@@ -101,6 +101,11 @@ pub enum StoredMap {
     Truth,
     /// A map fused from N stationary scans at the true pose, unobserved cells at altitude 0.
     Built(u32),
+    /// The same map, and every search scan of a trial fused into it at the
+    /// estimated position before the next search (`built:N:fusing`, as the
+    /// thesis ran its no-pre-stored-map case; each estimator's trial fuses
+    /// into its own copy).
+    BuiltFusing(u32),
 }
 
 impl Syntax for StoredMap {
@@ -108,9 +113,14 @@ impl Syntax for StoredMap {
         if text == "truth" {
             return Ok(StoredMap::Truth);
         }
-        match text.strip_prefix("built:").and_then(|n| n.parse::<u32>().ok()) {
+        let (body, fusing) = match text.strip_suffix(":fusing") {
+            Some(body) => (body, true),
+            None => (text, false),
+        };
+        match body.strip_prefix("built:").and_then(|n| n.parse::<u32>().ok()) {
+            Some(n @ 1..=1000) if fusing => Ok(StoredMap::BuiltFusing(n)),
             Some(n @ 1..=1000) => Ok(StoredMap::Built(n)),
-            _ => Err(format!("{text:?}: must be \"truth\" or \"built:N\" with N in 1..=1000")),
+            _ => Err(format!("{text:?}: must be \"truth\", \"built:N\" or \"built:N:fusing\" with N in 1..=1000")),
         }
     }
 }
@@ -129,6 +139,10 @@ mod tests {
         assert_eq!((t.map.text.as_str(), t.map.value), ("built:20", StoredMap::Built(20)));
         let e = toml::from_str::<T>("map = \"built:0\"").err().unwrap().to_string();
         assert!(e.contains("built:N") && e.contains("1..=1000"), "{e}");
+        let t: T = toml::from_str("map = \"built:20:fusing\"").unwrap();
+        assert_eq!(t.map.value, StoredMap::BuiltFusing(20));
+        let e = toml::from_str::<T>("map = \"built:20:fused\"").err().unwrap().to_string();
+        assert!(e.contains("built:N:fusing"), "{e}");
     }
 
     #[test]

@@ -26,8 +26,10 @@ pub use uncertainty::UncertaintyRow;
 
 use super::checks::CheckSet;
 use crate::exec::{table, ExperimentKind, UnitRows};
-use crate::world::stored_map;
+use crate::spec::StoredMap;
+use crate::world::built_map;
 use anyhow::{Context, Result};
+use elevation_map::{ElevationMap, UnobservedCells};
 use estimators::Estimator;
 use std::path::Path;
 use terrain_sim::{Pose, RangeNoise, Scanner, Terrain};
@@ -40,6 +42,9 @@ pub(crate) struct LockInPlan<'a> {
     terrains: Vec<Terrain>,
     /// The stored maps, one per terrain and pose (`maps[t][p]`).
     maps: Vec<Vec<Terrain>>,
+    /// With `built:N:fusing`, the filter state of each built map, which every
+    /// trial's searches go on fusing into (a copy each).
+    fusing: Vec<Vec<Option<ElevationMap>>>,
     poses: Vec<Vec<Pose>>,
     scanner: Scanner,
     noise: RangeNoise,
@@ -64,22 +69,36 @@ impl<'a> LockInPlan<'a> {
                 Ok(p)
             })
             .collect::<Result<_>>()?;
-        let maps = terrains
+        let built: Vec<Vec<Option<ElevationMap>>> = terrains
             .iter()
             .zip(&poses)
             .map(|(t, ps)| {
                 ps.iter()
-                    .map(|p| stored_map(spec.map, t, &scanner, &noise, p, spec.header.seed))
+                    .map(|p| built_map(spec.map, t, &scanner, &noise, p, spec.header.seed))
                     .collect::<Result<Vec<_>>>()
             })
             .collect::<Result<_>>()?;
+        let maps = terrains
+            .iter()
+            .zip(&built)
+            .map(|(t, b)| {
+                b.iter()
+                    .map(|m| m.as_ref().map_or_else(|| t.clone(), |m| m.to_terrain(UnobservedCells::Zero)))
+                    .collect()
+            })
+            .collect();
+        let fusing = if matches!(spec.map, StoredMap::BuiltFusing(_)) {
+            built
+        } else {
+            built.iter().map(|b| vec![None; b.len()]).collect()
+        };
         let estimators = spec
             .estimators
             .iter()
             .map(|e| e.config.build().with_context(|| format!("estimator `{}`", e.label)))
             .collect::<Result<_>>()?;
         let trials = sweep::trials(spec, &poses.iter().map(Vec::len).collect::<Vec<_>>());
-        Ok(LockInPlan { spec, checks, terrains, maps, poses, scanner, noise, estimators, trials })
+        Ok(LockInPlan { spec, checks, terrains, maps, fusing, poses, scanner, noise, estimators, trials })
     }
 
     /// The set trial `t`'s pose belongs to.
@@ -96,6 +115,7 @@ impl<'a> LockInPlan<'a> {
         TrialSetup {
             truth: &self.terrains[t.terrain],
             map: &self.maps[t.terrain][t.pose],
+            fusing: self.fusing[t.terrain][t.pose].as_ref(),
             scanner: &self.scanner,
             noise: self.noise,
             criterion: self.spec.criterion,

@@ -143,6 +143,7 @@ fn rows(
     let setup = TrialSetup {
         truth: terrain,
         map: terrain,
+        fusing: None,
         scanner,
         noise,
         criterion,

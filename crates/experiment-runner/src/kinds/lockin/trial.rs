@@ -5,6 +5,7 @@
 //! comparisons between them are paired.
 
 use crate::seeds::mix_seed;
+use elevation_map::{ElevationMap, UnobservedCells};
 use estimators::uncertainty::{fisher_information, nees, Information, NoiseModel};
 use estimators::{
     CriterionKind, DropoutPolicy, Estimate, Estimator, FrameInput, HeadingFrame, Status, TrajectoryPoint,
@@ -26,6 +27,10 @@ pub struct TrialSetup<'a> {
     pub truth: &'a Terrain,
     /// The stored map the estimators match against (usually the truth).
     pub map: &'a Terrain,
+    /// With `built:N:fusing`: the filter state `map` was made from; each
+    /// search's scan is fused into a copy of it at the estimated position
+    /// (unobserved cells read as 0, as in `map`) before the next search.
+    pub fusing: Option<&'a ElevationMap>,
     /// Pattern, ranging (also used for the predictions) and maximum range.
     pub scanner: &'a Scanner,
     /// Range noise of the measured frames.
@@ -213,14 +218,18 @@ pub fn track(
     let mut per_scan = Vec::with_capacity(frames.frames.len());
     let mut last = Uncertainty::default();
     let mut heading_error_deg = None;
+    // The map as fused so far (its filter state and its terrain), with
+    // `built:N:fusing`.
+    let mut fused: Option<(ElevationMap, Terrain)> = setup.fusing.map(|m| (m.clone(), setup.map.clone()));
     for (k, measured) in frames.frames.iter().enumerate() {
         let z = setup.true_pose.z_in;
+        let map = fused.as_ref().map_or(setup.map, |(_, t)| t);
         let criterion = if setup.heading_sigma_deg > 0.0 {
             let heading =
                 HeadingFrame { scanner: setup.scanner, attitude: frames.ins_pose, sigma_deg: setup.heading_sigma_deg };
-            setup.criterion.build_with_heading(setup.map, &frames.prepared, measured, z, setup.dropouts, heading)
+            setup.criterion.build_with_heading(map, &frames.prepared, measured, z, setup.dropouts, heading)
         } else {
-            setup.criterion.build(setup.map, &frames.prepared, measured, z, setup.dropouts)
+            setup.criterion.build(map, &frames.prepared, measured, z, setup.dropouts)
         };
         let frame = FrameInput {
             criterion: criterion.as_ref(),
@@ -234,6 +243,15 @@ pub fn track(
         status = est.status;
         let scan_evaluations = est.evaluations;
         let p = tracker.position();
+        drop(criterion);
+        if let Some((state, terrain)) = fused.as_mut() {
+            // The scan, fused where the search believes the vehicle is.
+            let believed = Pose { x_in: p[0], y_in: p[1], ..frames.ins_pose };
+            state
+                .fuse_scan(setup.scanner, &believed, measured)
+                .expect("a trial's frame has one range per beam of its scanner");
+            *terrain = state.to_terrain(UnobservedCells::Zero);
+        }
         let error = [p[0] - truth[0], p[1] - truth[1]];
         last = Uncertainty::of(&est, error, frames.information.as_ref(), k + 1);
         trajectory.extend(est.trajectory);
@@ -271,6 +289,55 @@ mod tests {
     use estimators::EstimatorConfig;
     use terrain_sim::{Ranging, ScanPattern, TerrainSpec};
 
+    /// With `built:N:fusing` the first search matches the built map as it
+    /// is (nothing fused yet), so its estimate is the frozen map's; each
+    /// later search matches a map with the earlier scans fused in, which
+    /// moves some estimates.
+    #[test]
+    fn fusing_shares_the_first_scan_with_the_frozen_map_and_moves_later_ones() {
+        use crate::spec::StoredMap;
+        let truth = TerrainSpec::default().build().unwrap();
+        let scanner = Scanner::new(ScanPattern::thesis(), Ranging::March);
+        let noise = RangeNoise::of_kind(NoiseKind::Gaussian);
+        let pose = Pose::reference();
+        let state =
+            crate::world::built_map(StoredMap::BuiltFusing(4), &truth, &scanner, &noise, &pose, 1).unwrap().unwrap();
+        let map = state.to_terrain(UnobservedCells::Zero);
+        let estimator = EstimatorConfig::parse("thesis-grid").unwrap().build().unwrap();
+        let mut moved = 0;
+        for (i, offset) in [[5.0, -4.0], [8.0, 6.0], [-10.0, 3.0], [2.0, 9.0]].into_iter().enumerate() {
+            let setup = |fusing: bool| TrialSetup {
+                truth: &truth,
+                map: &map,
+                fusing: fusing.then_some(&state),
+                scanner: &scanner,
+                noise,
+                criterion: CriterionKind::Range,
+                dropouts: DropoutPolicy::PlainSum,
+                true_pose: pose,
+                offset_in: offset,
+                heading_error_deg: 0.0,
+                heading_sigma_deg: 0.0,
+                sigma_in: 6.0,
+                scans: 4,
+                seed: 40 + i as u64,
+                tolerance_in: 3.0,
+            };
+            let (frozen, fusing) = (setup(false), setup(true));
+            let a = track(&frozen, &TrialFrames::measure(&frozen), estimator.as_ref()).unwrap();
+            let b = track(&fusing, &TrialFrames::measure(&fusing), estimator.as_ref()).unwrap();
+            assert_eq!(a.per_scan[0].estimate, b.per_scan[0].estimate, "offset {offset:?}: scan 1 is shared");
+            assert_eq!(a.per_scan[0].evaluations, b.per_scan[0].evaluations);
+            moved += usize::from(
+                a.per_scan
+                    .iter()
+                    .zip(&b.per_scan)
+                    .any(|(x, y)| x.evaluations != y.evaluations || x.estimate != y.estimate),
+            );
+        }
+        assert!(moved > 0, "fusing changed no later search: the scans are not fused");
+    }
+
     /// A 2 degree INS heading error on a noise-free fBm frame: with a heading
     /// search (sigma 1 degree) `exhaustive` and `branch-and-bound` find it
     /// (the 0.25 degree lattice holds -2) and the true position; without one
@@ -282,6 +349,7 @@ mod tests {
         let setup = |heading_sigma_deg: f64| TrialSetup {
             truth: &map,
             map: &map,
+            fusing: None,
             scanner: &scanner,
             noise: RangeNoise::of_kind(NoiseKind::None),
             criterion: CriterionKind::Height,
