@@ -13,13 +13,13 @@
 //! | module | what |
 //! |---|---|
 //! | [`params`] | [`ElevationMapParams`] (builder, serde) -> [`ElevationMapValidParams`] -> [`ElevationMap`] |
-//! | [`variance`] | [`VarianceModel`]: `listing`, `text`, `propagated`; [`GateMode`]; where the text's 0.232 goes |
+//! | [`variance`] | [`VarianceModel`]: `listing`, `text`, `propagated`; [`UnmodelledVariance`] (`walls`: tips across a cell wall); [`GateMode`]; where the text's 0.232 goes |
 //! | [`cell`] | [`Cell`] state, [`kalman_update`], [`UpdateOutcome`] |
 //! | [`map`] | [`ElevationMap`]: `update` (a frame), `update_cell`, `altitude`, `predict`, `to_terrain` |
 //! | [`beams`] | [`FusionBeams`]: a pattern's rays and `sin^2(theta7)` at one attitude |
 //! | [`grid`] | [`MapGeometry`]: the terrain's grid and its cell look-up |
-//! | [`stats`] | [`ErrorStats`]: bias, rms, max error against a truth terrain |
-//! | [`export`] | [`ElevationMap::write_csv`]: `row,col,altitude,variance,count` |
+//! | [`stats`] | [`ErrorStats`]: bias, rms, max error against a truth terrain; [`ConsistencyStats`]: NEES and the `\|z\| > 2` share, [`nees_band_95`] |
+//! | [`export`] | [`ElevationMap::write_csv`]: `row,col,altitude,variance,count`; [`ElevationMap::write_csv_against`] adds the truth, the error and `z` |
 //! | [`walker`] | [`run_walker`] / [`run_walker_with`] / [`try_run_walker_with`]: the stationary or moving walker of Chapter V B |
 //!
 //! ```
@@ -48,7 +48,8 @@
 //! - `tests/`: the Kalman algebra (`kalman_algebra`), unobserved cells, the
 //!   propagated variance and the gate through the map (`map_fusion`), the
 //!   believed pose (`believed_pose`), bitwise determinism (`determinism`) and
-//!   the listing-noise bias (`thesis_noise_bias`).
+//!   the listing-noise bias (`thesis_noise_bias`), the NEES of a filter fed
+//!   its modelled noise and the `walls` term (`consistency`).
 //! - `benches/fusion.rs`: one ERIM frame (16,384 beams) and one thesis frame
 //!   fused per variance model.
 //!
@@ -74,12 +75,12 @@ pub mod walker;
 pub use beams::FusionBeams;
 pub use cell::{kalman_update, Cell, UpdateOutcome};
 pub use error::{ElevationMapError, ElevationMapParamsError, WalkerError};
-pub use export::MapCsvRow;
+pub use export::{MapCsvRow, MapErrorCsvRow};
 pub use grid::MapGeometry;
 pub use map::{BeamFusion, CellEstimate, ElevationMap, FrameReport, UnobservedCells};
 pub use params::{ElevationMapParams, ElevationMapValidParams};
-pub use stats::{ErrorAccumulator, ErrorStats};
-pub use variance::{GateMode, VarianceModel};
+pub use stats::{nees_band_95, ConsistencyStats, ErrorAccumulator, ErrorStats};
+pub use variance::{GateMode, UnmodelledVariance, VarianceModel};
 pub use walker::{
     run_walker, run_walker_with, try_run_walker_with, FusedTip, ScanContext, ScanCsvRow, TrackedCell, TrackedSample,
     WalkerConfig, WalkerResult,

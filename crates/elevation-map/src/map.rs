@@ -5,7 +5,10 @@ use crate::cell::{kalman_update, Cell, UpdateOutcome, PRIOR_ALTITUDE_IN};
 use crate::error::ElevationMapError;
 use crate::grid::MapGeometry;
 use crate::params::{ElevationMapParams, ElevationMapValidParams};
-use crate::variance::{gate_inflation, listing_variance, propagated_variance, text_variance, GateMode, VarianceModel};
+use crate::variance::{
+    gate_inflation, listing_variance, propagated_variance, text_variance, wall_variance, GateMode, UnmodelledVariance,
+    VarianceModel,
+};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use terrain_sim::terrain::TerrainParam;
@@ -344,7 +347,7 @@ impl ElevationMap {
         tip: &Vector3<f64>,
     ) -> f64 {
         let sigma_scan_sq = self.params.range_variance().variance(range_in);
-        match self.params.variance_model() {
+        let modelled = match self.params.variance_model() {
             VarianceModel::Listing => listing_variance(sigma_scan_sq, beams.sin2_theta7(i)),
             VarianceModel::Text => text_variance(sigma_scan_sq, beams.sin2_theta7(i)),
             VarianceModel::Propagated => {
@@ -356,7 +359,60 @@ impl ElevationMap {
                     self.params.horizontal_variance_in2(),
                 )
             }
+        };
+        match self.params.unmodelled() {
+            UnmodelledVariance::None => modelled,
+            UnmodelledVariance::Walls => {
+                modelled + self.wall_variance(row, col, tip, &beams.ray(i).direction, sigma_scan_sq)
+            }
         }
+    }
+
+    /// The `walls` term `W` (see [`crate::variance`]) of a tip at `tip` in
+    /// cell (`row`, `col`) from a beam of unit `direction` whose range has
+    /// variance `range_variance_in2`: per wall, the chance that the true tip
+    /// lies across it times the squared altitude step across it, summed
+    /// over the four walls. The steps come from the stored slope terrain
+    /// when the map has one, else from the map's estimates (the tip's own
+    /// altitude for an unobserved cell); an unobserved or off-grid
+    /// neighbour's squared step is `fallback_slope_sq x cell^2`.
+    pub fn wall_variance(
+        &self,
+        row: usize,
+        col: usize,
+        tip: &Vector3<f64>,
+        direction: &Vector3<f64>,
+        range_variance_in2: f64,
+    ) -> f64 {
+        let g = &self.geometry;
+        let cell = g.cell_in;
+        let height = |r: usize, c: usize| -> Option<f64> {
+            g.index(r, c)?;
+            match &self.slope_terrain {
+                Some(t) => {
+                    let (x, y) = g.cell_centre(r, c);
+                    t.altitude_blocky(x, y)
+                }
+                None => self.altitude(r, c),
+            }
+        };
+        let centre = height(row, col).unwrap_or(-tip.z);
+        let fallback = self.params.fallback_slope_sq() * cell * cell;
+        let step_sq = |r: Option<usize>, c: Option<usize>| {
+            r.zip(c).and_then(|(r, c)| height(r, c)).map_or(fallback, |h| (h - centre) * (h - centre))
+        };
+        let h = self.params.horizontal_variance_in2();
+        let sigma_x = (h + range_variance_in2 * direction.x * direction.x).sqrt();
+        let sigma_y = (h + range_variance_in2 * direction.y * direction.y).sqrt();
+        // Position inside the cell: u from the west wall, v from the north wall (rows run toward -y).
+        let u = ((tip.x - g.x0_in) - col as f64 * cell).clamp(0.0, cell);
+        let v = ((g.y0_in - tip.y) - row as f64 * cell).clamp(0.0, cell);
+        wall_variance(&[
+            (u, sigma_x, step_sq(Some(row), col.checked_sub(1))),
+            (cell - u, sigma_x, step_sq(Some(row), Some(col + 1))),
+            (v, sigma_y, step_sq(row.checked_sub(1), Some(col))),
+            (cell - v, sigma_y, step_sq(Some(row + 1), Some(col))),
+        ])
     }
 
     /// `|grad h|^2` for the propagated model: the stored terrain's bilinear

@@ -4,7 +4,9 @@
 //! map they build, in the `map` module.
 
 use crate::error::ElevationMapParamsError;
-use crate::variance::{GateMode, VarianceModel, DEFAULT_GATE_MIN_COUNT, DEFAULT_GATE_SIGMA, THESIS_SLOPE_SQ};
+use crate::variance::{
+    GateMode, UnmodelledVariance, VarianceModel, DEFAULT_GATE_MIN_COUNT, DEFAULT_GATE_SIGMA, THESIS_SLOPE_SQ,
+};
 use serde::{Deserialize, Serialize};
 use terrain_sim::RangeVariance;
 
@@ -22,6 +24,7 @@ pub struct ElevationMapValidParams {
     gate_sigma: Option<f64>,
     gate_min_count: u32,
     gate_mode: GateMode,
+    unmodelled: UnmodelledVariance,
 }
 
 impl Default for ElevationMapValidParams {
@@ -35,6 +38,7 @@ impl Default for ElevationMapValidParams {
             gate_sigma: Some(DEFAULT_GATE_SIGMA),
             gate_min_count: DEFAULT_GATE_MIN_COUNT,
             gate_mode: GateMode::Reject,
+            unmodelled: UnmodelledVariance::None,
         }
     }
 }
@@ -61,7 +65,8 @@ impl ElevationMapValidParams {
         self.variance_model.process_variance_in2()
     }
 
-    /// Horizontal position variance `sigma_xy^2` per axis of the propagated model.
+    /// Horizontal position variance `sigma_xy^2` per axis of the propagated
+    /// model (and of the `walls` term, whatever the model).
     pub fn horizontal_variance_in2(&self) -> f64 {
         self.horizontal_variance_in2
     }
@@ -84,6 +89,11 @@ impl ElevationMapValidParams {
     /// What the gate does with a measurement beyond it.
     pub fn gate_mode(&self) -> GateMode {
         self.gate_mode
+    }
+
+    /// The variance added for what the model leaves out (default none).
+    pub fn unmodelled(&self) -> UnmodelledVariance {
+        self.unmodelled
     }
 }
 
@@ -173,6 +183,13 @@ impl ElevationMapParams {
         self
     }
 
+    /// Adds a variance term for what the model leaves out (default
+    /// [`UnmodelledVariance::None`]; see [`crate::variance`] for `walls`).
+    pub fn unmodelled(mut self, unmodelled: UnmodelledVariance) -> Self {
+        self.0.unmodelled = unmodelled;
+        self
+    }
+
     /// Validates by reference.
     pub fn check_ref(&self) -> Result<&ElevationMapValidParams, ElevationMapParamsError> {
         let p = &self.0;
@@ -252,6 +269,10 @@ mod tests {
         assert_eq!(p.gate_mode(), GateMode::Reject);
         assert_eq!(p.horizontal_variance_in2(), 1.0);
         assert_eq!(p.prior_variance_in2(), 14_400.0);
+        assert_eq!(p.unmodelled(), UnmodelledVariance::None);
+        for preset in [ElevationMapParams::listing(), ElevationMapParams::text()] {
+            assert_eq!(preset.check().unwrap().unmodelled(), UnmodelledVariance::None);
+        }
     }
 
     #[test]
@@ -304,6 +325,9 @@ mod tests {
         let p: ElevationMapParams = serde_json::from_str(r#"{"gate_sigma":3}"#).unwrap();
         assert_eq!(p.check().unwrap().gate_sigma(), Some(3.0));
         assert!(serde_json::from_str::<ElevationMapParams>(r#"{"gate_sigma":"wide"}"#).is_err());
+        let p: ElevationMapParams = serde_json::from_str(r#"{"unmodelled":"walls"}"#).unwrap();
+        assert_eq!(p.check().unwrap().unmodelled(), UnmodelledVariance::Walls);
+        assert!(serde_json::from_str::<ElevationMapParams>(r#"{"unmodelled":"corners"}"#).is_err());
         let listing = serde_json::to_string(&ElevationMapParams::listing()).unwrap();
         assert!(listing.contains(r#""gate_sigma":"off""#), "{listing}");
         assert_eq!(serde_json::from_str::<ElevationMapParams>(&listing).unwrap(), ElevationMapParams::listing());

@@ -46,6 +46,38 @@
 //! smooth surface adds `grad h . direction_xy` to `dalt/dR`; on the blocky
 //! surface the cell altitude is constant under the tip, so that term is zero
 //! except at cell walls.
+//!
+//! # What every model leaves out: the `walls` term
+//!
+//! Each model treats a tip's altitude error as if the tip were known to lie
+//! in the cell it is assigned to. On the blocky surface it may not: the
+//! tip's horizontal position is uncertain, by the pose's `sigma_xy^2` per
+//! axis and by the range noise along the beam (`direction_xy dR`, which the
+//! propagated model neglects), and a tip that truly lies across a cell wall
+//! measures the neighbour's altitude. With the option
+//! [`UnmodelledVariance::Walls`] every model's `R` gains
+//!
+//! ```text
+//! W = sum over the four walls w of  Phi(-d_w / sigma_w) * Delta_w^2
+//! sigma_w^2 = sigma_xy^2 + sigma_scan^2(R_meas) direction_a^2   (a = x or y, the wall's normal axis)
+//! ```
+//!
+//! where `d_w` is the tip's distance to wall `w`, `Phi` the standard normal
+//! distribution function (so `Phi(-d/sigma)` is the chance the true tip is
+//! across that wall, per axis, Gaussian) and `Delta_w` the altitude step
+//! across it: the stored slope terrain's cells when the map has one, else
+//! the map's own estimates (the measurement itself for a cell not yet
+//! observed), and `fallback_slope_sq x cell^2` for `Delta^2` when the
+//! neighbour is unobserved or off the grid ([`wall_variance`]). `W` is the
+//! second moment of the cell-assignment error, not its variance: the error
+//! is `Delta` with chance `p` and 0 otherwise, mean `p Delta`, so `W`
+//! counts the bias as variance (conservative). Neglected: corners (the two
+//! axes are treated as independent and summed), the correlation between the
+//! range error that moves a tip across a wall and its own altitude error,
+//! and beams that hit a wall's vertical face (their tip lies on the wall,
+//! `d = 0`, `p = 1/2`, for an error spread over `[0, Delta]`, whose second
+//! moment is `Delta^2 / 3`). On flat ground every `Delta` is zero and so is
+//! `W`; far from every wall (`d >> sigma`) it vanishes too.
 
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -167,6 +199,98 @@ pub fn propagated_variance(
     dalt_drange * dalt_drange * sigma_scan_sq_in2 + slope_sq * horizontal_variance_in2
 }
 
+/// What the measurement variance leaves out and can be added back to it
+/// (the module docs give the formula). The default adds nothing, so a map
+/// without the option fuses exactly as before it existed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum UnmodelledVariance {
+    /// Nothing added: `R` is the variance model's.
+    #[default]
+    None,
+    /// `R += W`, the tip landing across a cell wall ([`wall_variance`]).
+    Walls,
+}
+
+/// Names [`UnmodelledVariance`] accepts in configs and on the command line.
+pub const UNMODELLED_NAMES: &[&str] = &["none", "walls"];
+
+impl UnmodelledVariance {
+    /// Parses `none` or `walls`.
+    pub fn parse(text: &str) -> Result<Self, String> {
+        match text {
+            "none" => Ok(UnmodelledVariance::None),
+            "walls" => Ok(UnmodelledVariance::Walls),
+            _ => Err(format!("unknown unmodelled variance `{text}`; valid: {}", UNMODELLED_NAMES.join(", "))),
+        }
+    }
+
+    /// The name `parse` accepts.
+    pub fn name(&self) -> &'static str {
+        match self {
+            UnmodelledVariance::None => "none",
+            UnmodelledVariance::Walls => "walls",
+        }
+    }
+}
+
+impl FromStr for UnmodelledVariance {
+    type Err = String;
+
+    /// [`UnmodelledVariance::parse`].
+    fn from_str(text: &str) -> Result<Self, String> {
+        UnmodelledVariance::parse(text)
+    }
+}
+
+/// Writes [`UnmodelledVariance::name`], which [`UnmodelledVariance::parse`] reads back.
+impl fmt::Display for UnmodelledVariance {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// The standard normal upper tail `1 - Phi(x) = erfc(x / sqrt 2) / 2`
+/// (the Chebyshev fit of `erfc` in Numerical Recipes, `erfcc`: fractional
+/// error below 1.2e-7 everywhere).
+pub fn normal_upper_tail(x: f64) -> f64 {
+    let z = x.abs() / std::f64::consts::SQRT_2;
+    let t = 1.0 / (1.0 + 0.5 * z);
+    let poly = -z * z - 1.265_512_23
+        + t * (1.000_023_68
+            + t * (0.374_091_96
+                + t * (0.096_784_18
+                    + t * (-0.186_288_06
+                        + t * (0.278_868_07
+                            + t * (-1.135_203_98 + t * (1.488_515_87 + t * (-0.822_152_23 + t * 0.170_872_77))))))));
+    let erfc = t * poly.exp();
+    if x >= 0.0 {
+        0.5 * erfc
+    } else {
+        1.0 - 0.5 * erfc
+    }
+}
+
+/// The wall term `W = sum_w Phi(-d_w / sigma_w) Delta_w^2` of the module
+/// docs, one entry per wall: `(d_w, sigma_w, Delta_w^2)` in inches and
+/// square inches. A wall with `sigma_w = 0` counts only when the tip lies
+/// on it (`d_w <= 0`, chance 1/2).
+pub fn wall_variance(walls: &[(f64, f64, f64)]) -> f64 {
+    walls
+        .iter()
+        .map(|&(d, sigma, step_sq)| {
+            let p = if sigma > 0.0 {
+                normal_upper_tail(d / sigma)
+            } else if d <= 0.0 {
+                0.5
+            } else {
+                0.0
+            };
+            p * step_sq
+        })
+        .sum()
+}
+
 /// What the Mahalanobis gate does with a measurement beyond it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
@@ -242,6 +366,46 @@ mod tests {
             let level = -th7.to_radians().sin();
             assert!((analytic - level).abs() > 1e-3, "tilted pose differs from sin(theta7)");
         }
+    }
+
+    #[test]
+    fn unmodelled_names_round_trip_and_default_to_none() {
+        for name in UNMODELLED_NAMES {
+            let u = UnmodelledVariance::parse(name).unwrap();
+            assert_eq!(u.name(), *name);
+            assert_eq!(u.to_string().parse::<UnmodelledVariance>(), Ok(u));
+            assert_eq!(serde_json::to_string(&u).unwrap(), format!("\"{name}\""));
+        }
+        assert_eq!(UnmodelledVariance::default(), UnmodelledVariance::None);
+        assert!(UnmodelledVariance::parse("wall").unwrap_err().contains("none, walls"));
+    }
+
+    #[test]
+    fn the_normal_tail_matches_known_values() {
+        // 1 - Phi(x) for x = 0, 1, 1.96, 2.5, 4 (tables), and its symmetry.
+        for (x, want) in [
+            (0.0, 0.5),
+            (1.0, 0.158_655_253_9),
+            (1.96, 0.024_997_895_15),
+            (2.5, 0.006_209_665_326),
+            (4.0, 3.167_124_183e-5),
+        ] {
+            let got = normal_upper_tail(x);
+            assert!((got - want).abs() <= 2e-7 * want, "x {x}: {got} vs {want}");
+            assert!((normal_upper_tail(-x) - (1.0 - want)).abs() < 2e-7, "x -{x}");
+        }
+    }
+
+    #[test]
+    fn the_wall_term_counts_near_walls_with_a_step_only() {
+        // No step: nothing, however close the wall.
+        assert_eq!(wall_variance(&[(0.0, 1.0, 0.0), (0.1, 3.0, 0.0)]), 0.0);
+        // On the wall: half the squared step; one sigma away: Phi(-1) of it.
+        assert!((wall_variance(&[(0.0, 1.0, 4.0)]) - 2.0).abs() < 1e-7);
+        assert!((wall_variance(&[(2.0, 2.0, 4.0)]) - 4.0 * 0.158_655_25).abs() < 1e-6);
+        // Far away it vanishes; zero sigma counts only on the wall.
+        assert!(wall_variance(&[(30.0, 1.0, 100.0)]) < 1e-100);
+        assert_eq!(wall_variance(&[(0.5, 0.0, 9.0), (0.0, 0.0, 2.0)]), 1.0);
     }
 
     #[test]

@@ -192,6 +192,7 @@ where
             report,
             raw: raw_scan.stats(),
             map_error: map.error_stats(truth),
+            consistency: map.consistency_against(truth),
         });
     }
 

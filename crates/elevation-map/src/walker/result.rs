@@ -3,7 +3,7 @@
 use super::config::WalkerConfig;
 use crate::error::ElevationMapError;
 use crate::map::{ElevationMap, FrameReport};
-use crate::stats::ErrorStats;
+use crate::stats::{ConsistencyStats, ErrorStats};
 use serde::{Deserialize, Serialize};
 use std::io::Write;
 use terrain_sim::csv_float;
@@ -100,6 +100,8 @@ pub struct ScanRecord {
     pub raw: ErrorStats,
     /// The map's error against the truth after this scan.
     pub map_error: ErrorStats,
+    /// The map's normalised errors after this scan (NEES, `|z| > 2` share).
+    pub consistency: ConsistencyStats,
 }
 
 /// The outcome of [`run_walker`](super::run_walker).
