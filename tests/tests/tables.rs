@@ -4,7 +4,7 @@
 //! infer a float column) and no field is `NaN` or `inf`.
 
 use driftlock_e2e::{ok, write};
-use elevation_map::{FusedTip, MapCsvRow, ScanCsvRow, TrackedSample};
+use elevation_map::{FusedTip, MapErrorCsvRow, ScanCsvRow, TrackedSample};
 use experiment_runner::kinds::lockin::{
     BandRow, PosteriorRow, ResidueRow, ScanRow, SummaryRow, ToleranceRow, TrialRow, UncertaintyRow,
 };
@@ -90,7 +90,7 @@ fn every_table_reads_back_into_the_struct_that_wrote_it() {
             ("m", "cell_errors.csv") => round_trip::<CellRow>(f),
             ("m", "cells.csv") => round_trip::<TrackedSample>(f),
             ("m", "scans.csv") => round_trip::<ScanCsvRow>(f),
-            ("m", "map.csv") => round_trip::<MapCsvRow>(f),
+            ("m", "map.csv") => round_trip::<MapErrorCsvRow>(f),
             ("m", "fused_tips.csv") => round_trip::<FusedTip>(f),
             other => panic!("{}: a table this test does not know ({other:?}): add its struct", f.display()),
         };

@@ -7,7 +7,7 @@ use crate::kinds::mapping::{mapping_report, write_walker_files, MappingSetup};
 use crate::spec::Syntax;
 use anyhow::{Context, Result};
 use clap::Args;
-use elevation_map::{TrackedCell, VarianceModel};
+use elevation_map::{TrackedCell, UnmodelledVariance, VarianceModel};
 use std::path::PathBuf;
 
 /// Arguments of `driftlock map`.
@@ -22,6 +22,10 @@ pub struct MapArgs {
     /// Variance model: listing, text or propagated.
     #[arg(long, default_value = "listing", value_parser = clap::builder::PossibleValuesParser::new(elevation_map::variance::VARIANCE_MODEL_NAMES))]
     pub variance: String,
+    /// Variance added for what the model leaves out: none (the default) or
+    /// walls (the tip landing across a cell wall).
+    #[arg(long, default_value = "none", value_parser = clap::builder::PossibleValuesParser::new(elevation_map::variance::UNMODELLED_NAMES))]
+    pub unmodelled: String,
     /// Mahalanobis gate in sigmas (0 = off; default: the model's preset,
     /// off for listing and text, 2.5 for propagated).
     #[arg(long, allow_hyphen_values = true)]
@@ -63,6 +67,7 @@ pub fn run(args: MapArgs) -> Result<()> {
         }
     }
     let variance = VarianceModel::parse(&args.variance).map_err(anyhow::Error::msg)?;
+    let unmodelled = UnmodelledVariance::parse(&args.unmodelled).map_err(anyhow::Error::msg)?;
     let world = args.world.build()?;
     let mut setup = MappingSetup::new(
         world.terrain,
@@ -72,6 +77,7 @@ pub fn run(args: MapArgs) -> Result<()> {
         args.scans,
         variance,
         args.gate,
+        unmodelled,
         &cells,
         world.seed,
     )?;

@@ -94,6 +94,12 @@ impl Syntax for elevation_map::VarianceModel {
     }
 }
 
+impl Syntax for elevation_map::UnmodelledVariance {
+    fn parse_text(text: &str) -> Result<Self, String> {
+        elevation_map::UnmodelledVariance::parse(text)
+    }
+}
+
 /// The stored map a lock-in sweep matches against.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum StoredMap {

@@ -13,7 +13,8 @@ use terrain_sim::csv_float as fmt;
 
 /// A row of `runs.csv`: one walker run after one scan. `true_x_in`,
 /// `true_y_in` are the run's starting true position; `raw_sd_in` and
-/// `raw_mean_in` are over all scans of the run.
+/// `raw_mean_in` are over all scans of the run; `offered` and `rejected`
+/// count the measurements through this scan.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct RunRow {
     /// Run index (the experiment's order).
@@ -26,6 +27,8 @@ pub struct RunRow {
     pub pose_index: usize,
     /// Repeat at the pose.
     pub repeat: usize,
+    /// The filter's unmodelled-variance term (`none`, `walls`).
+    pub unmodelled: String,
     /// Starting true x, inches.
     #[serde(with = "fmt::float")]
     pub true_x_in: f64,
@@ -51,6 +54,17 @@ pub struct RunRow {
     /// Rms error of the map, inches.
     #[serde(with = "fmt::fixed6")]
     pub map_rms_in: f64,
+    /// Mean of `z^2` over the observed cells, `z = error / sqrt(P)`: the
+    /// map's NEES (1 for a consistent filter).
+    #[serde(with = "fmt::fixed6")]
+    pub map_nees: f64,
+    /// Share of the observed cells with `|z| > 2` (0.0455 for a consistent, Gaussian filter).
+    #[serde(with = "fmt::fixed6")]
+    pub map_over_two_fraction: f64,
+    /// Measurements offered to the map through this scan (tips on the map).
+    pub offered: usize,
+    /// Of those, the gate rejected.
+    pub rejected: usize,
     /// Raw altitude scatter over all scans of the run, inches.
     #[serde(with = "fmt::fixed6")]
     pub raw_sd_in: f64,
@@ -77,6 +91,12 @@ pub struct CellRow {
     /// Filtered minus true altitude, inches; empty while unobserved.
     #[serde(with = "fmt::fixed6::opt")]
     pub error_in: Option<f64>,
+    /// The filter's variance P, square inches; empty while unobserved.
+    #[serde(with = "fmt::float::opt")]
+    pub variance_in2: Option<f64>,
+    /// The normalised error `error / sqrt(P)`; empty while unobserved.
+    #[serde(with = "fmt::fixed6::opt")]
+    pub z: Option<f64>,
 }
 
 impl RunRow {
@@ -97,28 +117,33 @@ impl RunRow {
     /// A run's rows, one per scan, with its cell rows.
     pub fn of_run(index: u64, run: &MappingRun, r: &WalkerResult) -> (Vec<RunRow>, Vec<CellRow>) {
         let mut cell_rows = Vec::new();
+        let (mut offered, mut rejected) = (0, 0);
         let rows = r
             .scans
             .iter()
             .map(|s| {
                 let (dx, dy) = (s.believed_pose.x_in - s.true_pose.x_in, s.believed_pose.y_in - s.true_pose.y_in);
-                let cells: Vec<Option<f64>> = r
+                offered += s.report.applied() + s.report.rejected;
+                rejected += s.report.rejected;
+                let states: Vec<(Option<f64>, Option<f64>)> = r
                     .tracked
                     .iter()
                     .map(|t| {
-                        r.samples
-                            .iter()
-                            .find(|x| x.scan == s.scan && x.cell == t.cell)
-                            .and_then(|x| x.filtered_altitude_in.map(|f| f - x.true_altitude_in))
+                        r.samples.iter().find(|x| x.scan == s.scan && x.cell == t.cell).map_or((None, None), |x| {
+                            (x.filtered_altitude_in.map(|f| f - x.true_altitude_in), x.variance_in2)
+                        })
                     })
                     .collect();
-                for (i, (t, e)) in r.tracked.iter().zip(&cells).enumerate() {
+                let cells: Vec<Option<f64>> = states.iter().map(|(e, _)| *e).collect();
+                for (i, (t, &(e, v))) in r.tracked.iter().zip(&states).enumerate() {
                     cell_rows.push(CellRow {
                         run: index,
                         scan: s.scan,
                         cell_index: i,
                         cell: t.cell.clone(),
-                        error_in: *e,
+                        error_in: e,
+                        variance_in2: v,
+                        z: e.zip(v).map(|(e, v)| e / v.sqrt()).filter(|z| z.is_finite()),
                     });
                 }
                 RunRow {
@@ -127,6 +152,7 @@ impl RunRow {
                     pose_set: run.pose_set.to_string(),
                     pose_index: run.pose_index,
                     repeat: run.repeat,
+                    unmodelled: run.unmodelled.name().to_string(),
                     true_x_in: run.pose.x_in,
                     true_y_in: run.pose.y_in,
                     scan: s.scan,
@@ -136,6 +162,10 @@ impl RunRow {
                     map_cells: s.map_error.count,
                     map_bias_in: s.map_error.mean_in,
                     map_rms_in: s.map_error.rms_in,
+                    map_nees: s.consistency.nees,
+                    map_over_two_fraction: s.consistency.over_two_fraction,
+                    offered,
+                    rejected,
                     raw_sd_in: r.raw_scatter.std_in,
                     raw_mean_in: r.raw_scatter.mean_in,
                     cells,
@@ -269,8 +299,15 @@ pub struct WalkerSummary {
     pub terrain: String,
     /// Tracked cells at the end.
     pub tracked: Vec<TrackedDoc>,
+    /// The unmodelled-variance term (`none` in summaries written before it existed).
+    #[serde(default = "none_name")]
+    pub unmodelled: String,
     /// Variance model.
     pub variance: String,
+}
+
+fn none_name() -> String {
+    "none".to_string()
 }
 
 fn nan_if_null<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
@@ -327,6 +364,7 @@ impl WalkerSummary {
                     true_altitude_in: t.true_altitude_in,
                 })
                 .collect(),
+            unmodelled: setup.unmodelled.name().to_string(),
             variance: setup.variance.name().to_string(),
         }
     }
@@ -340,7 +378,8 @@ impl WalkerSummary {
 }
 
 /// Writes the first run's walker files into `dir`: `cells.csv`,
-/// `scans.csv`, `map.csv` and `summary.json`, each atomically.
+/// `scans.csv`, `map.csv` (with each cell's error and normalised error `z`,
+/// [`elevation_map::MapErrorCsvRow`]) and `summary.json`, each atomically.
 pub fn write_walker_files(dir: &Path, setup: &MappingSetup, result: &WalkerResult) -> Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let csv = |f: &dyn Fn(&mut Vec<u8>) -> Result<(), elevation_map::ElevationMapError>| -> Result<Vec<u8>> {
@@ -350,7 +389,7 @@ pub fn write_walker_files(dir: &Path, setup: &MappingSetup, result: &WalkerResul
     };
     write_atomic(&dir.join("cells.csv"), &csv(&|b| result.write_tracked_csv(b))?)?;
     write_atomic(&dir.join("scans.csv"), &csv(&|b| result.write_scans_csv(b))?)?;
-    write_atomic(&dir.join("map.csv"), &csv(&|b| result.map.write_csv(b))?)?;
+    write_atomic(&dir.join("map.csv"), &csv(&|b| result.map.write_csv_against(&setup.truth, b))?)?;
     write_atomic(&dir.join("fused_tips.csv"), &csv(&|b| result.write_fused_csv(b))?)?;
     let doc = WalkerSummary::new(setup, result);
     write_atomic(&dir.join("summary.json"), (serde_json::to_string_pretty(&doc)? + "\n").as_bytes())

@@ -77,7 +77,7 @@ impl ExperimentKind for MappingPlan<'_> {
 
     fn run_unit(&self, index: u64) -> Result<UnitRows<RunRow, CellRow>> {
         let run = &self.runs[index as usize];
-        let (rows, details) = RunRow::of_run(index, run, &self.setup.run_at(run.pose, run.seed)?);
+        let (rows, details) = RunRow::of_run(index, run, &self.setup.run_at(run.pose, run.seed, run.unmodelled)?);
         Ok(UnitRows { rows, details })
     }
 
@@ -109,9 +109,12 @@ fn write_report(
     rows: &[RunRow],
 ) -> Result<()> {
     let several = rows.iter().any(|r| r.run > 0);
+    // Checks judge the first unmodelled term's runs (the only ones unless `unmodelled` lists several).
+    let primary = spec.unmodelled[0].name();
+    let judged: Vec<RunRow> = rows.iter().filter(|r| r.unmodelled == primary).cloned().collect();
     let mut checked = String::new();
     for check in checks {
-        checked += &check.evaluate(dir, Results::Mapping { spec, runs: rows })?;
+        checked += &check.evaluate(dir, Results::Mapping { spec, runs: &judged })?;
     }
     let cells: Vec<String> = spec.tracked().iter().map(ToString::to_string).collect();
     let over_runs = (several || !checks.is_empty()).then_some((rows, &cells[..], checked.as_str(), spec.scans));

@@ -1,12 +1,17 @@
 //! `report.md` of a walker directory: the first run's tracked cells, raw
 //! scatter and map error from `summary.json`, its pictures, and, for an
 //! experiment of several runs (or with checks), the checks and the
-//! statistics over runs from `runs.csv`.
+//! statistics over runs from `runs.csv`, and whether the filter is
+//! consistent: its NEES, the `|z| > 2` share and the gate's rejections, for
+//! the first run from `map.csv` and `scans.csv`, over runs from `runs.csv`.
 
 use super::files::{RunRow, WalkerSummary};
 use super::plots::draw_walker_plots;
 use super::spec::ExpectedSpec;
 use crate::sinks::stats::mean_t;
+use anyhow::Context as _;
+use elevation_map::stats::GAUSSIAN_OVER_TWO;
+use elevation_map::{nees_band_95, ConsistencyStats, MapErrorCsvRow, ScanCsvRow};
 use std::collections::BTreeSet;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -32,6 +37,7 @@ pub fn walker_report(
     s: &WalkerSummary,
     figures: &[(PathBuf, String)],
     expected: Option<&ExpectedSpec>,
+    consistency: &str,
 ) -> String {
     let mut out = format!("# {title}\n\n{description}\n\n{}.\n\n", subtitle(s));
     out += "| tracked cell | elevation (deg) | true altitude (in) | filtered (in) | final error (in) | filter sd (in) | measurements | raw error sd (in) |";
@@ -80,6 +86,7 @@ pub fn walker_report(
         f3(Some(m.rms_in)),
         f3(Some(m.max_abs_in))
     );
+    out += consistency;
     for (png, caption) in figures {
         let _ = writeln!(
             out,
@@ -103,8 +110,13 @@ pub fn mapping_report(
 ) -> anyhow::Result<String> {
     let summary = WalkerSummary::read(dir)?;
     let figures = draw_walker_plots(dir, truth, &subtitle(&summary))?;
-    let report = walker_report(title, description, &summary, &figures, expected);
-    let Some((runs, cells, checked, scans)) = over_runs else { return Ok(report) };
+    let consistency = first_run_consistency(dir, &summary.unmodelled)?;
+    let report = walker_report(title, description, &summary, &figures, expected, &consistency);
+    let Some((all_runs, cells, checked, scans)) = over_runs else { return Ok(report) };
+    // Statistics over runs are the first unmodelled term's; the consistency section has every term.
+    let primary = all_runs.first().map(|r| r.unmodelled.clone()).unwrap_or_default();
+    let runs: Vec<RunRow> = all_runs.iter().filter(|r| r.unmodelled == primary).cloned().collect();
+    let runs = &runs[..];
     // The walker report opens with the first run; put the checks first.
     let (head, rest) =
         report.split_once("\n\n").map_or((report.clone(), String::new()), |(h, r)| (h.to_string(), r.to_string()));
@@ -127,8 +139,22 @@ pub fn mapping_report(
             .collect::<Vec<_>>()
             .join(", ")
     );
+    let terms: Vec<&str> = all_runs.iter().fold(Vec::new(), |mut v, r| {
+        if !v.contains(&r.unmodelled.as_str()) {
+            v.push(r.unmodelled.as_str());
+        }
+        v
+    });
+    if terms.len() > 1 {
+        let _ = writeln!(
+            out,
+            "Every run is repeated with each unmodelled-variance term ({}) on the same scans; the statistics over runs are `{primary}`'s, the consistency section has every term.\n",
+            terms.iter().map(|t| format!("`{t}`")).collect::<Vec<_>>().join(", ")
+        );
+    }
     out += checked;
     out += &runs_statistics(runs, cells, scans, &sets);
+    out += &consistency_section(all_runs, scans, &terms, &sets);
     out += "## First run\n\n";
     out += &rest;
     Ok(out)
@@ -175,6 +201,104 @@ fn runs_statistics(runs: &[RunRow], cells: &[String], scans: u32, sets: &[&str])
             }
         }
         s += "\n";
+    }
+    s += "\n";
+    s
+}
+
+/// `95% band [lo, hi]` for the mean of `n` independent `z^2`, and where a NEES falls against it.
+fn nees_verdict(nees: f64, n: usize) -> (f64, f64, &'static str) {
+    let (lo, hi) = nees_band_95(n);
+    let verdict = if !nees.is_finite() || !lo.is_finite() {
+        "–"
+    } else if nees > hi {
+        "overconfident (above the band)"
+    } else if nees < lo {
+        "underconfident (below the band)"
+    } else {
+        "consistent (inside the band)"
+    };
+    (lo, hi, verdict)
+}
+
+fn percent(part: usize, whole: usize) -> String {
+    if whole == 0 {
+        "–".to_string()
+    } else {
+        format!("{:.1}%", 100.0 * part as f64 / whole as f64)
+    }
+}
+
+/// The first run's consistency paragraph, from `map.csv` (each cell's `z`)
+/// and `scans.csv` (the gate's rejections).
+fn first_run_consistency(dir: &std::path::Path, unmodelled: &str) -> anyhow::Result<String> {
+    fn read<R: serde::de::DeserializeOwned>(path: &std::path::Path) -> anyhow::Result<Vec<R>> {
+        let mut r = csv::Reader::from_path(path).with_context(|| format!("cannot read {}", path.display()))?;
+        r.deserialize().map(|rec| rec.with_context(|| format!("{}: bad row", path.display()))).collect()
+    }
+    let cells: Vec<MapErrorCsvRow> = read(&dir.join("map.csv"))?;
+    let scans: Vec<ScanCsvRow> = read(&dir.join("scans.csv"))?;
+    let c = ConsistencyStats::of(cells.iter().filter_map(|r| r.z));
+    let (lo, hi, verdict) = nees_verdict(c.nees, c.count);
+    let rejected: usize = scans.iter().map(|s| s.rejected).sum();
+    let offered: usize = scans.iter().map(|s| s.initialised + s.updated + s.rejected + s.inflated).sum();
+    Ok(format!(
+        "**Is the filter consistent?** (unmodelled variance `{unmodelled}`) Over the {} observed cells after the last scan, with `z = (filtered - true altitude) / sqrt(P)` per cell (the `z` column of `map.csv`): NEES (mean `z^2`) {} against a 95% band of [{}, {}] for {} independent cells: {verdict}. Neighbouring cells share scans, walls and tips, so their errors are correlated and the band is optimistic (too narrow). {} of the cells have `|z| > 2` ({:.1}% for a consistent Gaussian filter). The gate rejected {rejected} of the {offered} measurements offered to the map ({}).\n\n",
+        c.count,
+        f3(Some(c.nees)),
+        f3(Some(lo)),
+        f3(Some(hi)),
+        c.count,
+        if c.count == 0 { "–".to_string() } else { format!("{:.1}%", 100.0 * c.over_two_fraction) },
+        100.0 * GAUSSIAN_OVER_TWO,
+        percent(rejected, offered),
+    ))
+}
+
+/// `## Is the filter consistent?` over runs: per unmodelled term and pose
+/// set, the NEES pooled over every run's observed cells after the last
+/// scan with its chi-square band, how many runs' own NEES fall in their
+/// band, the pooled `|z| > 2` share and the gate's rejection rate.
+fn consistency_section(runs: &[RunRow], scans: u32, terms: &[&str], sets: &[&str]) -> String {
+    let mut s = format!(
+        "## Is the filter consistent?\n\nPer cell `z = (filtered - true altitude) / sqrt(P)`; a consistent filter has NEES (mean `z^2`) 1 and {:.1}% of its cells beyond `|z| = 2`. After scan {scans}, pooled over the runs' observed cells (`map_nees`, `map_over_two_fraction`, `map_cells` of `runs.csv`). The 95% band is chi-square's for that many independent cells (Wilson-Hilferty); neighbouring cells share scans, walls and tips, so their errors are correlated and the band is optimistic (too narrow): a NEES inside it is necessary for consistency, not proof of it. Gate rejection: measurements the gate rejected over those offered to the map (tips on the map), all scans of all runs.\n\n",
+        100.0 * GAUSSIAN_OVER_TWO
+    );
+    s += "| unmodelled variance | poses | runs | cells | NEES | 95% band | verdict | runs with NEES in their band | `\\|z\\| > 2` | gate rejection |\n|---|---|---:|---:|---:|---|---|---:|---:|---:|\n";
+    for term in terms {
+        for set in sets {
+            let last: Vec<&RunRow> = runs
+                .iter()
+                .filter(|r| r.unmodelled == *term && r.pose_set == *set && r.scan == scans as usize)
+                .filter(|r| r.map_cells > 0 && r.map_nees.is_finite())
+                .collect();
+            if last.is_empty() {
+                continue;
+            }
+            let cells: usize = last.iter().map(|r| r.map_cells).sum();
+            let nees = last.iter().map(|r| r.map_nees * r.map_cells as f64).sum::<f64>() / cells as f64;
+            let over = last.iter().map(|r| r.map_over_two_fraction * r.map_cells as f64).sum::<f64>() / cells as f64;
+            let (lo, hi, verdict) = nees_verdict(nees, cells);
+            let in_band = last
+                .iter()
+                .filter(|r| {
+                    let (l, h) = nees_band_95(r.map_cells);
+                    r.map_nees >= l && r.map_nees <= h
+                })
+                .count();
+            let (offered, rejected) = last.iter().fold((0, 0), |(o, j), r| (o + r.offered, j + r.rejected));
+            let _ = writeln!(
+                s,
+                "| `{term}` | {set} | {} | {cells} | {} | [{}, {}] | {verdict} | {in_band} of {} | {:.1}% | {} |",
+                last.len(),
+                f3(Some(nees)),
+                f3(Some(lo)),
+                f3(Some(hi)),
+                last.len(),
+                100.0 * over,
+                percent(rejected, offered),
+            );
+        }
     }
     s += "\n";
     s

@@ -4,7 +4,7 @@
 use crate::exec::limits;
 use crate::spec::{pose_from_vec, positive, Header, Parsed, PosesFile, PosesSpec, WorldSpec};
 use anyhow::{bail, Context, Result};
-use elevation_map::{TrackedCell, VarianceModel};
+use elevation_map::{TrackedCell, UnmodelledVariance, VarianceModel};
 use estimators::{CriterionKind, DropoutPolicy, EstimatorConfig};
 use serde::Deserialize;
 use terrain_sim::{Pose, TerrainSpec};
@@ -27,6 +27,11 @@ pub struct MappingFile {
     /// Variance model: `listing`, `text`, `propagated`.
     #[serde(default = "listing")]
     pub variance: Parsed<VarianceModel>,
+    /// Variance added for what the model leaves out: `none` (the default)
+    /// or `walls`, or a list of them (`["none", "walls"]`): every run is
+    /// repeated with each, on the same scans.
+    #[serde(default)]
+    pub unmodelled: Option<UnmodelledFile>,
     /// Mahalanobis gate in sigmas: omit for the variance model's preset
     /// (off for `listing` and `text`, 2.5 for `propagated`), 0 for off.
     #[serde(default)]
@@ -52,6 +57,39 @@ pub struct MappingFile {
     /// Published figures the first run's report shows beside its own.
     #[serde(default)]
     pub expected: Option<ExpectedFile>,
+}
+
+/// `unmodelled` as written: one name or a list of names.
+#[derive(Debug, Clone)]
+pub enum UnmodelledFile {
+    /// One term for every run.
+    One(Parsed<UnmodelledVariance>),
+    /// Every run repeated with each term.
+    Many(Vec<Parsed<UnmodelledVariance>>),
+}
+
+/// A name, or a list of names, each parsed with its valid names in the error.
+impl<'de> Deserialize<'de> for UnmodelledFile {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl<'de> serde::de::Visitor<'de> for Visitor {
+            type Value = UnmodelledFile;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                write!(f, "a name ({}) or a list of names", elevation_map::variance::UNMODELLED_NAMES.join(", "))
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<UnmodelledFile, E> {
+                Parsed::new(v).map(UnmodelledFile::One).map_err(E::custom)
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<UnmodelledFile, A::Error> {
+                let mut list = Vec::new();
+                while let Some(item) = seq.next_element::<Parsed<UnmodelledVariance>>()? {
+                    list.push(item);
+                }
+                Ok(UnmodelledFile::Many(list))
+            }
+        }
+        d.deserialize_any(Visitor)
+    }
 }
 
 /// `[expected]` as written: figures from elsewhere (a paper, a thesis) for
@@ -149,6 +187,10 @@ pub struct MappingSpec {
     pub variance: VarianceModel,
     /// Gate override in sigmas (`None`: the model's preset; 0: off).
     pub gate: Option<f64>,
+    /// The unmodelled-variance terms, each run once per term on the same
+    /// scans; the first decides the first run's files and the statistics
+    /// over runs (never empty, `[none]` by default).
+    pub unmodelled: Vec<UnmodelledVariance>,
     /// Tracked cells, with their text.
     pub cells: Vec<Parsed<TrackedCell>>,
     /// True displacement per scan.
@@ -186,6 +228,26 @@ impl MappingFile {
             }
         }
         limits::check_list("cells", self.cells.len())?;
+        let unmodelled = match self.unmodelled {
+            None => vec![UnmodelledVariance::None],
+            Some(UnmodelledFile::One(u)) => vec![u.value],
+            Some(UnmodelledFile::Many(list)) => {
+                if list.is_empty() {
+                    bail!(
+                        "`unmodelled` = []: give at least one of {}",
+                        elevation_map::variance::UNMODELLED_NAMES.join(", ")
+                    );
+                }
+                let mut seen = Vec::new();
+                for u in &list {
+                    if seen.contains(&u.value) {
+                        bail!("`unmodelled`: `{}` is listed twice", u.text);
+                    }
+                    seen.push(u.value);
+                }
+                seen
+            }
+        };
         let correction = match self.correction {
             None => None,
             Some(c) => {
@@ -206,7 +268,7 @@ impl MappingFile {
         let poses = self.poses.as_ref().map(PosesFile::check).transpose()?;
         let pose_count = 1 + poses.as_ref().map_or(0, PosesSpec::len) as u128;
         limits::check_units(
-            pose_count * self.repeats as u128,
+            pose_count * self.repeats as u128 * unmodelled.len() as u128,
             u128::from(self.scans),
             &format!("{pose_count} poses x {} repeats, a row per scan", self.repeats),
         )?;
@@ -247,6 +309,7 @@ impl MappingFile {
             scans: self.scans,
             variance: self.variance.value,
             gate: self.gate,
+            unmodelled,
             cells: self.cells,
             step_in: self.step_in,
             ins_offset_in: self.ins_offset_in,

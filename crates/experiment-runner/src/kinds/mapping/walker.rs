@@ -7,7 +7,9 @@ use super::spec::{CorrectionSpec, MappingSpec};
 use crate::seeds::mix_seed;
 use crate::world::{map_params, walker_config};
 use anyhow::{anyhow, bail, Context, Result};
-use elevation_map::{run_walker, try_run_walker_with, TrackedCell, VarianceModel, WalkerConfig, WalkerResult};
+use elevation_map::{
+    run_walker, try_run_walker_with, TrackedCell, UnmodelledVariance, VarianceModel, WalkerConfig, WalkerResult,
+};
 use estimators::{Estimator, FrameInput};
 use terrain_sim::{Pose, RangeNoise, Scanner, Terrain};
 
@@ -31,6 +33,8 @@ pub struct MappingSetup {
     pub variance: VarianceModel,
     /// The gate in sigmas (`None` = off).
     pub gate: Option<f64>,
+    /// The first run's unmodelled-variance term.
+    pub unmodelled: UnmodelledVariance,
 }
 
 impl MappingSetup {
@@ -44,13 +48,14 @@ impl MappingSetup {
         scans: usize,
         variance: VarianceModel,
         gate: Option<f64>,
+        unmodelled: UnmodelledVariance,
         cells: &[TrackedCell],
         seed: u64,
     ) -> Result<Self> {
-        let map = map_params(variance, gate)?;
+        let map = map_params(variance, gate)?.unmodelled(unmodelled);
         let gate = map.check_ref().map_err(|e| anyhow!("{e}"))?.gate_sigma();
         let walker = walker_config(scanner, noise, pose, scans, map, cells, seed)?;
-        Ok(MappingSetup { truth, walker, correction: None, variance, gate })
+        Ok(MappingSetup { truth, walker, correction: None, variance, gate, unmodelled })
     }
 
     /// A mapping experiment's walker; the tracked cells and the pose are
@@ -66,6 +71,7 @@ impl MappingSetup {
             c.scans as usize,
             c.variance,
             c.gate,
+            c.unmodelled[0],
             &c.tracked(),
             c.header.seed,
         )?;
@@ -109,9 +115,11 @@ impl MappingSetup {
         self.run_walker(&self.walker)
     }
 
-    /// Runs this setup's walker from another true pose with another seed.
-    pub fn run_at(&self, pose: Pose, seed: u64) -> Result<WalkerResult> {
-        let walker = WalkerConfig { true_pose: pose, seed, ..self.walker.clone() };
+    /// Runs this setup's walker from another true pose with another seed
+    /// and the given unmodelled-variance term.
+    pub fn run_at(&self, pose: Pose, seed: u64, unmodelled: UnmodelledVariance) -> Result<WalkerResult> {
+        let map = self.walker.map.unmodelled(unmodelled);
+        let walker = WalkerConfig { true_pose: pose, seed, map, ..self.walker.clone() };
         self.run_walker(&walker)
     }
 
@@ -162,11 +170,15 @@ pub struct MappingRun {
     pub pose: Pose,
     /// Repeat at this pose.
     pub repeat: usize,
-    /// The run's seed (run 0 keeps the experiment seed).
+    /// The run's seed (run 0 of each unmodelled term keeps the experiment
+    /// seed: every term sees the same scans).
     pub seed: u64,
+    /// The unmodelled-variance term of the run's filter.
+    pub unmodelled: UnmodelledVariance,
 }
 
-/// The runs: `pose` x `repeats`, then each of `poses` x `repeats`.
+/// The runs: `pose` x `repeats`, then each of `poses` x `repeats`, all of
+/// that once per unmodelled-variance term (the same seeds each time).
 pub fn mapping_runs(c: &MappingSpec, setup: &MappingSetup) -> Result<Vec<MappingRun>> {
     let scanner = c.world.scanner();
     let mut sets: Vec<(&'static str, Vec<Pose>)> = vec![("reference", vec![setup.walker.true_pose])];
@@ -174,12 +186,15 @@ pub fn mapping_runs(c: &MappingSpec, setup: &MappingSetup) -> Result<Vec<Mapping
         sets.push(("sampled", p.on(&setup.truth, &scanner, 0)?));
     }
     let mut runs = Vec::new();
-    for (set, poses) in sets {
-        for (pi, pose) in poses.into_iter().enumerate() {
-            for repeat in 0..c.repeats {
-                let i = runs.len() as u64;
-                let seed = if i == 0 { c.header.seed } else { mix_seed(c.header.seed, i) };
-                runs.push(MappingRun { pose_set: set, pose_index: pi, pose, repeat, seed });
+    for &unmodelled in &c.unmodelled {
+        let mut i = 0u64;
+        for (set, poses) in &sets {
+            for (pi, pose) in poses.iter().enumerate() {
+                for repeat in 0..c.repeats {
+                    let seed = if i == 0 { c.header.seed } else { mix_seed(c.header.seed, i) };
+                    runs.push(MappingRun { pose_set: set, pose_index: pi, pose: *pose, repeat, seed, unmodelled });
+                    i += 1;
+                }
             }
         }
     }
