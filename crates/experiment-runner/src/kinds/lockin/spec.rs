@@ -100,8 +100,11 @@ pub struct LockInFile {
     /// Offset magnitudes, inches (with `directions`).
     #[serde(default)]
     pub offsets_in: Vec<f64>,
-    /// Offset directions (default 8 evenly spaced).
-    #[serde(default = "eight")]
+    /// Offset directions (default `"random"`: one uniform draw per trial, so
+    /// the starts are real-valued and do not line up with the map's cells;
+    /// N evenly spaced directions put the axis ones at whole-inch residues
+    /// modulo the cell for whole-inch magnitudes).
+    #[serde(default = "random")]
     pub directions: DirectionsFile,
     /// Offsets on a grid.
     #[serde(default)]
@@ -151,8 +154,8 @@ fn truth() -> Parsed<StoredMap> {
 fn zero_list() -> Vec<f64> {
     vec![0.0]
 }
-fn eight() -> DirectionsFile {
-    DirectionsFile::Even(8)
+fn random() -> DirectionsFile {
+    DirectionsFile::Random("random".into())
 }
 fn one_u32() -> u32 {
     1
