@@ -99,6 +99,16 @@ fn a_directory_holding_another_experiment_is_refused_without_force() {
 }
 
 #[test]
+fn a_refused_directory_late_in_the_list_leaves_the_earlier_experiments_unrun() {
+    let tmp = tempfile::tempdir().unwrap();
+    run_small(tmp.path(), "out", &[]);
+    let first = write(tmp.path(), "first.toml", &SMALL.replace("name = \"small\"", "name = \"first\""));
+    let other = write(tmp.path(), "other.toml", &SMALL.replace("seed = 7", "seed = 8"));
+    fails(tmp.path(), &["run", &first, &other, "--out", "out"], &["other.toml", "different experiment", "--force"]);
+    assert!(!tmp.path().join("out/first").exists(), "the first experiment ran before the refusal");
+}
+
+#[test]
 fn bad_experiment_files_give_one_line_and_leave_nothing() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();

@@ -102,6 +102,15 @@ pub fn run(args: RunArgs, extensions: &[&dyn Checks]) -> Result<Vec<PathBuf>> {
     };
     // Plan (build terrains, sample poses, check estimators and walkers) for every experiment before any output.
     let plans = loaded.iter().map(Loaded::plan).collect::<Result<Vec<_>>>()?;
+    // Every destination is checked before the first experiment writes anything.
+    for l in &loaded {
+        crate::exec::refuse_other_experiment(
+            &l.output_dir(&opts.out),
+            &crate::exec::manifest::experiment_hash(&l.text, opts.quick),
+            &opts,
+        )
+        .with_context(|| l.source.clone())?;
+    }
     let mut reports = Vec::new();
     let mut suites: BTreeMap<String, Vec<String>> = BTreeMap::new();
     for (l, plan) in loaded.iter().zip(&plans) {

@@ -404,6 +404,24 @@ const RESULT_FILES: &[&str] = &[
     "cell_errors.csv",
 ];
 
+/// Refuses `dir` when its manifest names a different experiment than
+/// `hash` (unless `--force`). `driftlock run` asks this of every
+/// experiment's directory before it runs the first, so that a refused
+/// directory late in the list leaves the earlier ones untouched.
+pub fn refuse_other_experiment(dir: &Path, hash: &str, opts: &RunOptions) -> Result<()> {
+    if let Some(m) = Manifest::read(dir).ok().flatten() {
+        if m.experiment_sha256 != hash && !opts.force {
+            bail!(
+                "{} holds a different experiment (`{}`, sha256 {}…); use --force to overwrite it or --out for another place",
+                dir.display(),
+                m.experiment,
+                &m.experiment_sha256[..m.experiment_sha256.len().min(12)]
+            );
+        }
+    }
+    Ok(())
+}
+
 /// Prepares `dir` (locked by the caller) for a run identified by `hash`
 /// whose table is `table`: refuses a directory holding another experiment
 /// (or another shard of this one, with `--resume`) unless `--force`; with
@@ -424,15 +442,8 @@ pub fn prepare_dir(dir: &Path, hash: &str, opts: &RunOptions, table: &str) -> Re
                 .collect()
         })
         .unwrap_or_default();
+    refuse_other_experiment(dir, hash, opts)?;
     if let Some(m) = Manifest::read(dir).ok().flatten() {
-        if m.experiment_sha256 != hash && !opts.force {
-            bail!(
-                "{} holds a different experiment (`{}`, sha256 {}…); use --force to overwrite it or --out for another place",
-                dir.display(),
-                m.experiment,
-                &m.experiment_sha256[..m.experiment_sha256.len().min(12)]
-            );
-        }
         if m.experiment_sha256 == hash && opts.resume {
             let want = opts.shard.map(|s| format!("{}/{}", s.k, s.n));
             if m.shard != want && !opts.force {
