@@ -19,6 +19,9 @@ pub enum ElevationMapParamsError {
     /// The gate, when set, must be finite and positive.
     #[error("elevation map: gate_sigma = {0} must be finite and > 0 (or unset to turn the gate off)")]
     GateSigma(f64),
+    /// `range_quantum_in` must be finite and non-negative.
+    #[error("elevation map: range_quantum_in = {0} must be finite and >= 0")]
+    RangeQuantum(f64),
 }
 
 /// Why a map operation failed.

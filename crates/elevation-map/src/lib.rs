@@ -13,7 +13,7 @@
 //! | module | what |
 //! |---|---|
 //! | [`params`] | [`ElevationMapParams`] (builder, serde) -> [`ElevationMapValidParams`] -> [`ElevationMap`] |
-//! | [`variance`] | [`VarianceModel`]: `listing`, `text`, `propagated`; [`UnmodelledVariance`] (`walls`: tips across a cell wall); [`GateMode`]; where the text's 0.232 goes |
+//! | [`variance`] | [`VarianceModel`]: `listing`, `text`, `propagated`; [`UnmodelledVariance`] (`walls`: tips across a cell wall; `cells`: a scan's beams in one cell count as one; `floor`: `P` at or above the systematic tip variance); [`GateMode`]; where the text's 0.232 goes |
 //! | [`cell`] | [`Cell`] state, [`kalman_update`], [`UpdateOutcome`] |
 //! | [`map`] | [`ElevationMap`]: `update` (a frame), `update_cell`, `altitude`, `predict`, `to_terrain` |
 //! | [`beams`] | [`FusionBeams`]: a pattern's rays and `sin^2(theta7)` at one attitude |
@@ -49,7 +49,7 @@
 //!   propagated variance and the gate through the map (`map_fusion`), the
 //!   believed pose (`believed_pose`), bitwise determinism (`determinism`) and
 //!   the listing-noise bias (`thesis_noise_bias`), the NEES of a filter fed
-//!   its modelled noise and the `walls` term (`consistency`).
+//!   its modelled noise and the `walls` term (`consistency`), the `cells` and `floor` terms (`unmodelled_terms`).
 //! - `benches/fusion.rs`: one ERIM frame (16,384 beams) and one thesis frame
 //!   fused per variance model.
 //!

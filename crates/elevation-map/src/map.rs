@@ -6,11 +6,12 @@ use crate::error::ElevationMapError;
 use crate::grid::MapGeometry;
 use crate::params::{ElevationMapParams, ElevationMapValidParams};
 use crate::variance::{
-    gate_inflation, listing_variance, propagated_variance, text_variance, wall_variance, GateMode, UnmodelledVariance,
-    VarianceModel,
+    altitude_range_derivative, cell_correlation_variance, gate_inflation, listing_variance, propagated_variance,
+    systematic_variance, text_variance, wall_bias, wall_variance, GateMode, VarianceModel,
 };
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
 use terrain_sim::terrain::TerrainParam;
 use terrain_sim::{Pose, Scanner, Terrain};
 
@@ -259,7 +260,7 @@ impl ElevationMap {
         if !(altitude_in.is_finite() && variance_in2.is_finite() && variance_in2 > 0.0) {
             return Err(ElevationMapError::InvalidMeasurement { altitude_in, variance_in2 });
         }
-        Ok(self.apply(idx, altitude_in, variance_in2))
+        Ok(self.apply(idx, altitude_in, variance_in2, 0.0))
     }
 
     /// Fuses a frame: each beam with a range gives the altitude of its tip
@@ -292,20 +293,46 @@ impl ElevationMap {
             });
         }
         let position = believed.position();
+        let tip_of = |i: usize, range_in: f64| {
+            let ray = beams.ray(i);
+            position + ray.origin + ray.direction * range_in
+        };
+        // The `cells` and `floor` terms look at the whole frame first: per
+        // cell, the tips landing on it and the sum of their systematic variances.
+        let unmodelled = self.params.unmodelled();
+        let mut frame_cells: HashMap<usize, (u32, f64)> = HashMap::new();
+        if unmodelled.cells() || unmodelled.floor() {
+            for (i, range) in ranges.iter().enumerate() {
+                let Some(range_in) = range.filter(|r| r.is_finite()) else { continue };
+                let tip = tip_of(i, range_in);
+                let Some((row, col)) = self.geometry.cell_at(tip.x, tip.y) else { continue };
+                let s =
+                    if unmodelled.floor() { self.systematic_variance(beams, i, range_in, row, col, &tip) } else { 0.0 };
+                let e = frame_cells.entry(row * self.geometry.cols + col).or_insert((0, 0.0));
+                e.0 += 1;
+                e.1 += s;
+            }
+        }
         let mut report = FrameReport { beams: ranges.len(), ..FrameReport::default() };
         for (i, range) in ranges.iter().enumerate() {
             let Some(range_in) = range.filter(|r| r.is_finite()) else {
                 report.dropouts += 1;
                 continue;
             };
-            let ray = beams.ray(i);
-            let tip = position + ray.origin + ray.direction * range_in;
+            let tip = tip_of(i, range_in);
             let altitude_in = -tip.z;
             let mut fusion =
                 BeamFusion { beam: i, range_in, tip, altitude_in, cell: None, variance_in2: None, outcome: None };
             if let Some((row, col)) = self.geometry.cell_at(tip.x, tip.y) {
-                let r = self.measurement_variance(beams, i, range_in, row, col, &tip).max(MIN_MEASUREMENT_VARIANCE_IN2);
-                let outcome = self.apply(row * self.geometry.cols + col, altitude_in, r);
+                let idx = row * self.geometry.cols + col;
+                let mut r = self.measurement_variance(beams, i, range_in, row, col, &tip);
+                let (in_cell, systematic_sum) = frame_cells.get(&idx).copied().unwrap_or((1, 0.0));
+                if unmodelled.cells() {
+                    r = cell_correlation_variance(r, in_cell);
+                }
+                let floor = if unmodelled.floor() { systematic_sum / f64::from(in_cell) } else { 0.0 };
+                let r = r.max(MIN_MEASUREMENT_VARIANCE_IN2);
+                let outcome = self.apply(idx, altitude_in, r, floor);
                 match outcome {
                     UpdateOutcome::Initialised => report.initialised += 1,
                     UpdateOutcome::Updated => report.updated += 1,
@@ -360,12 +387,33 @@ impl ElevationMap {
                 )
             }
         };
-        match self.params.unmodelled() {
-            UnmodelledVariance::None => modelled,
-            UnmodelledVariance::Walls => {
-                modelled + self.wall_variance(row, col, tip, &beams.ray(i).direction, sigma_scan_sq)
-            }
+        if self.params.unmodelled().walls() {
+            modelled + self.wall_variance(row, col, tip, &beams.ray(i).direction, sigma_scan_sq)
+        } else {
+            modelled
         }
+    }
+
+    /// The `floor` term's systematic variance `S` (see [`crate::variance`])
+    /// of beam `i`'s tip at measured range `range_in` in cell (`row`, `col`):
+    /// the range quantum through the beam geometry plus the squared
+    /// cell-assignment bias [`wall_bias`](Self::wall_bias).
+    pub fn systematic_variance(
+        &self,
+        beams: &FusionBeams,
+        i: usize,
+        range_in: f64,
+        row: usize,
+        col: usize,
+        tip: &Vector3<f64>,
+    ) -> f64 {
+        let direction = &beams.ray(i).direction;
+        let sigma_scan_sq = self.params.range_variance().variance(range_in);
+        systematic_variance(
+            altitude_range_derivative(direction),
+            self.params.range_quantum_in(),
+            self.wall_bias(row, col, tip, direction, sigma_scan_sq),
+        )
     }
 
     /// The `walls` term `W` (see [`crate::variance`]) of a tip at `tip` in
@@ -384,6 +432,32 @@ impl ElevationMap {
         direction: &Vector3<f64>,
         range_variance_in2: f64,
     ) -> f64 {
+        wall_variance(&self.walls_of(row, col, tip, direction, range_variance_in2))
+    }
+
+    /// The `floor` term's cell-assignment bias bound `B = sum_w
+    /// Phi(-d_w / sigma_w) |Delta_w|` of a tip, with the walls, distances,
+    /// spreads and steps of [`wall_variance`](Self::wall_variance).
+    pub fn wall_bias(
+        &self,
+        row: usize,
+        col: usize,
+        tip: &Vector3<f64>,
+        direction: &Vector3<f64>,
+        range_variance_in2: f64,
+    ) -> f64 {
+        wall_bias(&self.walls_of(row, col, tip, direction, range_variance_in2))
+    }
+
+    /// `(d_w, sigma_w, Delta_w^2)` of the cell's four walls for a tip.
+    fn walls_of(
+        &self,
+        row: usize,
+        col: usize,
+        tip: &Vector3<f64>,
+        direction: &Vector3<f64>,
+        range_variance_in2: f64,
+    ) -> [(f64, f64, f64); 4] {
         let g = &self.geometry;
         let cell = g.cell_in;
         let height = |r: usize, c: usize| -> Option<f64> {
@@ -407,12 +481,12 @@ impl ElevationMap {
         // Position inside the cell: u from the west wall, v from the north wall (rows run toward -y).
         let u = ((tip.x - g.x0_in) - col as f64 * cell).clamp(0.0, cell);
         let v = ((g.y0_in - tip.y) - row as f64 * cell).clamp(0.0, cell);
-        wall_variance(&[
+        [
             (u, sigma_x, step_sq(Some(row), col.checked_sub(1))),
             (cell - u, sigma_x, step_sq(Some(row), Some(col + 1))),
             (v, sigma_y, step_sq(row.checked_sub(1), Some(col))),
             (cell - v, sigma_y, step_sq(Some(row + 1), Some(col))),
-        ])
+        ]
     }
 
     /// `|grad h|^2` for the propagated model: the stored terrain's bilinear
@@ -434,13 +508,14 @@ impl ElevationMap {
         sx.map_or(fallback, |s| s * s) + sy.map_or(fallback, |s| s * s)
     }
 
-    /// One measurement into cell `idx`: prior or process noise, gate, update.
-    fn apply(&mut self, idx: usize, z: f64, r: f64) -> UpdateOutcome {
+    /// One measurement into cell `idx`: prior or process noise, gate,
+    /// update, and the variance held at or above `floor` (0 for none).
+    fn apply(&mut self, idx: usize, z: f64, r: f64, floor: f64) -> UpdateOutcome {
         let q = self.params.process_variance_in2();
         let cell = &mut self.cells[idx];
         if !cell.is_observed() {
             let (zhat, p) = kalman_update(PRIOR_ALTITUDE_IN, self.params.prior_variance_in2() + q, z, r);
-            (cell.altitude_in, cell.variance_in2, cell.count) = (zhat, p, 1);
+            (cell.altitude_in, cell.variance_in2, cell.count) = (zhat, p.max(floor), 1);
             return UpdateOutcome::Initialised;
         }
         let p_minus = cell.variance_in2 + q;
@@ -461,7 +536,8 @@ impl ElevationMap {
                 }
             }
         }
-        (cell.altitude_in, cell.variance_in2) = kalman_update(cell.altitude_in, p_minus, z, r_used);
+        let (zhat, p) = kalman_update(cell.altitude_in, p_minus, z, r_used);
+        (cell.altitude_in, cell.variance_in2) = (zhat, p.max(floor));
         cell.count = cell.count.saturating_add(1);
         outcome
     }

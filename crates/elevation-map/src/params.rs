@@ -25,6 +25,12 @@ pub struct ElevationMapValidParams {
     gate_min_count: u32,
     gate_mode: GateMode,
     unmodelled: UnmodelledVariance,
+    #[serde(skip_serializing_if = "is_zero")]
+    range_quantum_in: f64,
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 impl Default for ElevationMapValidParams {
@@ -39,6 +45,7 @@ impl Default for ElevationMapValidParams {
             gate_min_count: DEFAULT_GATE_MIN_COUNT,
             gate_mode: GateMode::Reject,
             unmodelled: UnmodelledVariance::None,
+            range_quantum_in: 0.0,
         }
     }
 }
@@ -94,6 +101,12 @@ impl ElevationMapValidParams {
     /// The variance added for what the model leaves out (default none).
     pub fn unmodelled(&self) -> UnmodelledVariance {
         self.unmodelled
+    }
+
+    /// The ranging method's range quantisation step `q`, inches, that the
+    /// `floor` term's systematic variance uses (default 0: unquantised).
+    pub fn range_quantum_in(&self) -> f64 {
+        self.range_quantum_in
     }
 }
 
@@ -190,6 +203,15 @@ impl ElevationMapParams {
         self
     }
 
+    /// Sets the range quantisation step `q` of the ranging method, inches
+    /// (1 for the march, 0 for exact ranging; default 0), which the `floor`
+    /// term's systematic variance `(dalt/dR)^2 q^2 / 12` uses. Without
+    /// `floor` it changes nothing.
+    pub fn range_quantum_in(mut self, q: f64) -> Self {
+        self.0.range_quantum_in = q;
+        self
+    }
+
     /// Validates by reference.
     pub fn check_ref(&self) -> Result<&ElevationMapValidParams, ElevationMapParamsError> {
         let p = &self.0;
@@ -212,6 +234,9 @@ impl ElevationMapParams {
             if !(g.is_finite() && g > 0.0) {
                 return Err(ElevationMapParamsError::GateSigma(g));
             }
+        }
+        if !(p.range_quantum_in.is_finite() && p.range_quantum_in >= 0.0) {
+            return Err(ElevationMapParamsError::RangeQuantum(p.range_quantum_in));
         }
         Ok(p)
     }
@@ -306,6 +331,13 @@ mod tests {
             ElevationMapParams::new().fallback_slope_sq(-0.1).check(),
             Err(ElevationMapParamsError::FallbackSlope(_))
         ));
+        for q in [-1.0, f64::NAN, f64::INFINITY] {
+            assert!(matches!(
+                ElevationMapParams::new().range_quantum_in(q).check(),
+                Err(ElevationMapParamsError::RangeQuantum(_))
+            ));
+        }
+        assert_eq!(ElevationMapParams::new().range_quantum_in(1.0).check().unwrap().range_quantum_in(), 1.0);
         let rv = RangeVariance { sigma0_sq: -1.0, sigma1_sq: 0.0 };
         assert!(matches!(
             ElevationMapParams::new().range_variance(rv).check(),
@@ -328,6 +360,10 @@ mod tests {
         let p: ElevationMapParams = serde_json::from_str(r#"{"unmodelled":"walls"}"#).unwrap();
         assert_eq!(p.check().unwrap().unmodelled(), UnmodelledVariance::Walls);
         assert!(serde_json::from_str::<ElevationMapParams>(r#"{"unmodelled":"corners"}"#).is_err());
+        let p: ElevationMapParams = serde_json::from_str(r#"{"unmodelled":"walls+cells+floor"}"#).unwrap();
+        assert_eq!(p.check().unwrap().unmodelled(), UnmodelledVariance::WallsCellsFloor);
+        // A zero quantum is not written, so the default's serialization is unchanged.
+        assert!(!serde_json::to_string(&ElevationMapParams::new()).unwrap().contains("range_quantum"));
         let listing = serde_json::to_string(&ElevationMapParams::listing()).unwrap();
         assert!(listing.contains(r#""gate_sigma":"off""#), "{listing}");
         assert_eq!(serde_json::from_str::<ElevationMapParams>(&listing).unwrap(), ElevationMapParams::listing());

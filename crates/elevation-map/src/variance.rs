@@ -78,6 +78,42 @@
 //! `d = 0`, `p = 1/2`, for an error spread over `[0, Delta]`, whose second
 //! moment is `Delta^2 / 3`). On flat ground every `Delta` is zero and so is
 //! `W`; far from every wall (`d >> sigma`) it vanishes too.
+//!
+//! # Several beams in one cell: the `cells` term
+//!
+//! The filter treats every measurement as independent. Several beams of one
+//! scan that land in one cell are not: they share the cell's walls, its
+//! slope error and the pose, so their errors are correlated. With
+//! [`UnmodelledVariance::Cells`] each of the `n` measurements a frame
+//! gives a cell is fused with `n R` ([`cell_correlation_variance`]): if
+//! their errors are fully correlated, the `n` together are worth one
+//! measurement (for equal `R`, exactly one of variance `R`); a cell hit by
+//! one beam is unchanged. `n` counts the frame's tips on the cell at the
+//! believed pose before any is fused. Neglected: partial correlation (the
+//! range noise of different beams is independent, so for it this
+//! undercounts the information; conservative).
+//!
+//! # Errors that repeat from scan to scan: the `floor` term
+//!
+//! A stationary walker sees the same geometry every scan, so the part of a
+//! tip's error that depends only on the geometry repeats and does not
+//! average out as `P = R / n` assumes. Two parts are modelled
+//! ([`systematic_variance`]): the range quantisation of the ranging method
+//! (the march's ranges are whole inches minus 0.5, an error uniform over
+//! `[-1/2, 1/2)` in, `q = 1`; exact ranging `q = 0`), turned into altitude by
+//! `dalt/dR`, `(dalt/dR)^2 q^2 / 12`; and the tip's mean cell-assignment
+//! error `B = sum_w Phi(-d_w / sigma_w) |Delta_w|` ([`wall_bias`], with
+//! the `walls` term's `d`, `sigma` and `Delta`; `|Delta|` makes it an upper
+//! bound, the walls' signs being ignored), `B^2`. With
+//! [`UnmodelledVariance::Floor`], after each update of a cell
+//! `P = max(P, F)`, `F` the mean of `S` over the frame's tips on the cell
+//! (the tips' systematic errors treated as fully correlated, as the `cells`
+//! term treats them): no number of repeated scans brings `P` below the
+//! variance of what they all share. The map is given `q` by
+//! [`ElevationMapParams::range_quantum_in`](crate::ElevationMapParams::range_quantum_in)
+//! (default 0). Neglected: systematic errors the geometry does not predict
+//! (the march's warm start, a pose error), and that a moving walker's scans
+//! do not share them (there the floor is conservative).
 
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -200,40 +236,136 @@ pub fn propagated_variance(
 }
 
 /// What the measurement variance leaves out and can be added back to it
-/// (the module docs give the formula). The default adds nothing, so a map
-/// without the option fuses exactly as before it existed.
+/// (the module docs give each term's formula): `walls` (a tip across a
+/// cell wall), `cells` (several beams in one cell in one scan counted as
+/// one), `floor` (errors that repeat from scan to scan bound `P` below),
+/// alone or combined with `+` in that order (`walls+cells+floor`). The
+/// default adds nothing, so a map without the option fuses exactly as
+/// before it existed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
-#[serde(rename_all = "kebab-case")]
 pub enum UnmodelledVariance {
     /// Nothing added: `R` is the variance model's.
     #[default]
+    #[serde(rename = "none")]
     None,
     /// `R += W`, the tip landing across a cell wall ([`wall_variance`]).
+    #[serde(rename = "walls")]
     Walls,
+    /// `R *= n`, `n` the frame's measurements in the cell ([`cell_correlation_variance`]).
+    #[serde(rename = "cells")]
+    Cells,
+    /// `P >= F` after each update, `F` the frame's systematic tip variance in the cell ([`systematic_variance`]).
+    #[serde(rename = "floor")]
+    Floor,
+    /// `walls` and `cells`.
+    #[serde(rename = "walls+cells")]
+    WallsCells,
+    /// `walls` and `floor`.
+    #[serde(rename = "walls+floor")]
+    WallsFloor,
+    /// `cells` and `floor`.
+    #[serde(rename = "cells+floor")]
+    CellsFloor,
+    /// All three terms.
+    #[serde(rename = "walls+cells+floor")]
+    WallsCellsFloor,
 }
 
-/// Names [`UnmodelledVariance`] accepts in configs and on the command line.
-pub const UNMODELLED_NAMES: &[&str] = &["none", "walls"];
+/// Names [`UnmodelledVariance`] accepts in configs and on the command line
+/// (a combination's terms in any order parse too; these are the names it is written as).
+pub const UNMODELLED_NAMES: &[&str] =
+    &["none", "walls", "cells", "floor", "walls+cells", "walls+floor", "cells+floor", "walls+cells+floor"];
+
+/// The single terms a combination is made of, in their canonical order.
+const UNMODELLED_TERMS: &[&str] = &["walls", "cells", "floor"];
 
 impl UnmodelledVariance {
-    /// Parses `none` or `walls`.
-    pub fn parse(text: &str) -> Result<Self, String> {
-        match text {
-            "none" => Ok(UnmodelledVariance::None),
-            "walls" => Ok(UnmodelledVariance::Walls),
-            _ => Err(format!("unknown unmodelled variance `{text}`; valid: {}", UNMODELLED_NAMES.join(", "))),
+    /// Every value, in the order of [`UNMODELLED_NAMES`].
+    pub const ALL: [UnmodelledVariance; 8] = [
+        UnmodelledVariance::None,
+        UnmodelledVariance::Walls,
+        UnmodelledVariance::Cells,
+        UnmodelledVariance::Floor,
+        UnmodelledVariance::WallsCells,
+        UnmodelledVariance::WallsFloor,
+        UnmodelledVariance::CellsFloor,
+        UnmodelledVariance::WallsCellsFloor,
+    ];
+
+    /// The value with the given terms switched on.
+    pub fn of_terms(walls: bool, cells: bool, floor: bool) -> Self {
+        match (walls, cells, floor) {
+            (false, false, false) => UnmodelledVariance::None,
+            (true, false, false) => UnmodelledVariance::Walls,
+            (false, true, false) => UnmodelledVariance::Cells,
+            (false, false, true) => UnmodelledVariance::Floor,
+            (true, true, false) => UnmodelledVariance::WallsCells,
+            (true, false, true) => UnmodelledVariance::WallsFloor,
+            (false, true, true) => UnmodelledVariance::CellsFloor,
+            (true, true, true) => UnmodelledVariance::WallsCellsFloor,
         }
     }
 
-    /// The name `parse` accepts.
+    /// Parses `none`, a term (`walls`, `cells`, `floor`) or terms joined by
+    /// `+` (each at most once, `none` only alone).
+    pub fn parse(text: &str) -> Result<Self, String> {
+        let err = || format!("unknown unmodelled variance `{text}`; valid: {}", UNMODELLED_NAMES.join(", "));
+        if text == "none" {
+            return Ok(UnmodelledVariance::None);
+        }
+        let mut on = [false; 3];
+        for part in text.split('+') {
+            let Some(i) = UNMODELLED_TERMS.iter().position(|t| *t == part) else { return Err(err()) };
+            if on[i] {
+                return Err(format!("unmodelled variance `{text}`: `{part}` is given twice"));
+            }
+            on[i] = true;
+        }
+        Ok(Self::of_terms(on[0], on[1], on[2]))
+    }
+
+    /// The name `parse` accepts (terms in the order walls, cells, floor).
     pub fn name(&self) -> &'static str {
         match self {
             UnmodelledVariance::None => "none",
             UnmodelledVariance::Walls => "walls",
+            UnmodelledVariance::Cells => "cells",
+            UnmodelledVariance::Floor => "floor",
+            UnmodelledVariance::WallsCells => "walls+cells",
+            UnmodelledVariance::WallsFloor => "walls+floor",
+            UnmodelledVariance::CellsFloor => "cells+floor",
+            UnmodelledVariance::WallsCellsFloor => "walls+cells+floor",
         }
     }
-}
 
+    fn bits(&self) -> usize {
+        match self {
+            UnmodelledVariance::None => 0,
+            UnmodelledVariance::Walls => 1,
+            UnmodelledVariance::Cells => 2,
+            UnmodelledVariance::WallsCells => 3,
+            UnmodelledVariance::Floor => 4,
+            UnmodelledVariance::WallsFloor => 5,
+            UnmodelledVariance::CellsFloor => 6,
+            UnmodelledVariance::WallsCellsFloor => 7,
+        }
+    }
+
+    /// Whether `R` gains the wall term `W`.
+    pub fn walls(&self) -> bool {
+        self.bits() & 1 != 0
+    }
+
+    /// Whether `R` is multiplied by the frame's measurement count in the cell.
+    pub fn cells(&self) -> bool {
+        self.bits() & 2 != 0
+    }
+
+    /// Whether `P` is held at or above the systematic variance floor.
+    pub fn floor(&self) -> bool {
+        self.bits() & 4 != 0
+    }
+}
 impl FromStr for UnmodelledVariance {
     type Err = String;
 
@@ -271,24 +403,51 @@ pub fn normal_upper_tail(x: f64) -> f64 {
     }
 }
 
+/// The chance `Phi(-d / sigma)` that a tip measured `d` inside a wall
+/// truly lies across it, with `sigma` its horizontal standard deviation
+/// across that wall; with `sigma = 0` it is 1/2 on the wall (`d <= 0`) and 0 elsewhere.
+pub fn wall_crossing_chance(d: f64, sigma: f64) -> f64 {
+    if sigma > 0.0 {
+        normal_upper_tail(d / sigma)
+    } else if d <= 0.0 {
+        0.5
+    } else {
+        0.0
+    }
+}
+
 /// The wall term `W = sum_w Phi(-d_w / sigma_w) Delta_w^2` of the module
 /// docs, one entry per wall: `(d_w, sigma_w, Delta_w^2)` in inches and
 /// square inches. A wall with `sigma_w = 0` counts only when the tip lies
 /// on it (`d_w <= 0`, chance 1/2).
 pub fn wall_variance(walls: &[(f64, f64, f64)]) -> f64 {
-    walls
-        .iter()
-        .map(|&(d, sigma, step_sq)| {
-            let p = if sigma > 0.0 {
-                normal_upper_tail(d / sigma)
-            } else if d <= 0.0 {
-                0.5
-            } else {
-                0.0
-            };
-            p * step_sq
-        })
-        .sum()
+    walls.iter().map(|&(d, sigma, step_sq)| wall_crossing_chance(d, sigma) * step_sq).sum()
+}
+
+/// The bound `B = sum_w Phi(-d_w / sigma_w) |Delta_w|` on the mean
+/// cell-assignment error of a tip (the entries as for [`wall_variance`]):
+/// the part of `W` that repeats when the same beam lands at the same place
+/// scan after scan (the module docs' `floor`).
+pub fn wall_bias(walls: &[(f64, f64, f64)]) -> f64 {
+    walls.iter().map(|&(d, sigma, step_sq)| wall_crossing_chance(d, sigma) * step_sq.sqrt()).sum()
+}
+
+/// The `floor` term's systematic variance of one tip's altitude,
+/// `S = (dalt/dR)^2 q^2 / 12 + B^2`: a range quantised to steps of `q`
+/// inches (rounded to the step's middle, as the march's `L - 0.5`) has an
+/// error uniform over `[-q/2, q/2)`, variance `q^2 / 12`, which the beam
+/// geometry turns into altitude; `B` is the tip's cell-assignment bias
+/// ([`wall_bias`]). Both repeat from scan to scan when the geometry does.
+pub fn systematic_variance(dalt_drange: f64, quantum_in: f64, wall_bias_in: f64) -> f64 {
+    dalt_drange * dalt_drange * quantum_in * quantum_in / 12.0 + wall_bias_in * wall_bias_in
+}
+
+/// The `cells` term: `n` measurements of one cell in one frame whose
+/// errors are fully correlated carry the information of one, so each is
+/// fused with `n R` (one measurement, `n = 1`, is unchanged): `n` updates
+/// with `n R` give `P^-1 + n / (n R) = P^-1 + 1 / R`.
+pub fn cell_correlation_variance(variance_in2: f64, in_cell: u32) -> f64 {
+    variance_in2 * f64::from(in_cell.max(1))
 }
 
 /// What the Mahalanobis gate does with a measurement beyond it.
@@ -378,6 +537,19 @@ mod tests {
         }
         assert_eq!(UnmodelledVariance::default(), UnmodelledVariance::None);
         assert!(UnmodelledVariance::parse("wall").unwrap_err().contains("none, walls"));
+        for (i, u) in UnmodelledVariance::ALL.iter().enumerate() {
+            assert_eq!(u.name(), UNMODELLED_NAMES[i]);
+            assert_eq!(UnmodelledVariance::of_terms(u.walls(), u.cells(), u.floor()), *u);
+        }
+        // Terms in any order name the same value; each at most once, `none` alone.
+        assert_eq!(UnmodelledVariance::parse("floor+walls"), Ok(UnmodelledVariance::WallsFloor));
+        assert_eq!(UnmodelledVariance::parse("floor+cells+walls"), Ok(UnmodelledVariance::WallsCellsFloor));
+        assert!(UnmodelledVariance::parse("walls+walls").unwrap_err().contains("twice"));
+        for bad in ["none+walls", "walls+", "+cells", "cells+corners", ""] {
+            assert!(UnmodelledVariance::parse(bad).is_err(), "{bad}");
+        }
+        let u = UnmodelledVariance::CellsFloor;
+        assert!((!u.walls(), u.cells(), u.floor()) == (true, true, true));
     }
 
     #[test]

@@ -51,6 +51,8 @@ fn fed_its_model(params: ElevationMapParams, seed: u64, per_cell: usize) -> (Ter
 fn a_filter_fed_its_modelled_noise_is_consistent() {
     // Flat prior, no gate: each cell's error is exactly N(0, P).
     let params = ElevationMapParams::new().prior_variance_in2(Some(f64::INFINITY)).gate_sigma(None);
+    // The new terms are off by default: this is the filter every term leaves alone.
+    assert_eq!(params.check().unwrap().unmodelled(), UnmodelledVariance::None);
     for seed in [1, 2, 3] {
         let (truth, map, _, _) = fed_its_model(params, seed, 5);
         let c = map.consistency_against(&truth);

@@ -55,6 +55,16 @@ impl Ranging {
             Ranging::ExactBilinear => "exact-bilinear",
         }
     }
+
+    /// The step its noise-free ranges are quantised to, inches: 1 for the
+    /// march (whole inches minus 0.5, so the error is uniform over
+    /// `[-1/2, 1/2)`), 0 for the exact methods.
+    pub fn quantum_in(&self) -> f64 {
+        match self {
+            Ranging::March => 1.0,
+            Ranging::Exact | Ranging::ExactBilinear => 0.0,
+        }
+    }
 }
 
 /// A scanner: which beams, how they are ranged and how far they reach.

@@ -22,8 +22,10 @@ pub struct MapArgs {
     /// Variance model: listing, text or propagated.
     #[arg(long, default_value = "listing", value_parser = clap::builder::PossibleValuesParser::new(elevation_map::variance::VARIANCE_MODEL_NAMES))]
     pub variance: String,
-    /// Variance added for what the model leaves out: none (the default) or
-    /// walls (the tip landing across a cell wall).
+    /// Variance added for what the model leaves out: none (the default),
+    /// walls (the tip landing across a cell wall), cells (a frame's
+    /// measurements of one cell count as one), floor (P held at or above the
+    /// systematic tip variance), or terms joined by + (walls+cells+floor).
     #[arg(long, default_value = "none", value_parser = clap::builder::PossibleValuesParser::new(elevation_map::variance::UNMODELLED_NAMES))]
     pub unmodelled: String,
     /// Mahalanobis gate in sigmas (0 = off; default: the model's preset,

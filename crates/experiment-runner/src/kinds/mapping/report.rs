@@ -155,6 +155,9 @@ pub fn mapping_report(
     out += checked;
     out += &runs_statistics(runs, cells, scans, &sets);
     out += &consistency_section(all_runs, scans, &terms, &sets);
+    if terms.len() > 1 {
+        out += &nees_against_scan(all_runs, scans, &terms, &sets);
+    }
     out += "## First run\n\n";
     out += &rest;
     Ok(out)
@@ -298,6 +301,64 @@ fn consistency_section(runs: &[RunRow], scans: u32, terms: &[&str], sets: &[&str
                 100.0 * over,
                 percent(rejected, offered),
             );
+        }
+    }
+    s += "\n";
+    s
+}
+
+/// The scans [`nees_against_scan`] shows: 1, 2, 5, 10, 20, 40, 80, ... up
+/// to the last, and the last.
+fn shown_scans(scans: u32) -> Vec<usize> {
+    let mut v: Vec<usize> = [1, 2, 5, 10, 20].into_iter().filter(|&k| k < scans as usize).collect();
+    let mut k = 40;
+    while k < scans as usize {
+        v.push(k);
+        k *= 2;
+    }
+    v.push(scans as usize);
+    v
+}
+
+/// `## NEES against scan`: per unmodelled term and pose set, the NEES
+/// pooled over the runs' observed cells after each shown scan, and the
+/// map's rms error (mean over runs) after the first and the last scan. A NEES that grows with scans while the error
+/// stays says `P` shrinks faster than the error: the error repeats.
+fn nees_against_scan(runs: &[RunRow], scans: u32, terms: &[&str], sets: &[&str]) -> String {
+    let shown = shown_scans(scans);
+    let mut s = String::from(
+        "## NEES against scan\n\nThe pooled NEES (as above) after each scan shown, and the map's rms error (mean over runs, inches) after the first and the last scan (`map_nees`, `map_cells`, `map_rms_in` of `runs.csv`). A NEES that grows from scan to scan while the rms error does not fall says the filter's `P` shrinks (like `1/n`) faster than the error does: the error repeats from scan to scan.\n\n| unmodelled variance | poses |",
+    );
+    for k in &shown {
+        let _ = write!(s, " NEES, scan {k} |");
+    }
+    let _ = write!(s, " rms error, scan 1 | rms error, scan {scans} |\n|---|---|");
+    s += &"---:|".repeat(shown.len() + 2);
+    s += "\n";
+    for term in terms {
+        for set in sets {
+            let at = |k: usize| -> Vec<&RunRow> {
+                runs.iter()
+                    .filter(|r| r.unmodelled == *term && r.pose_set == *set && r.scan == k)
+                    .filter(|r| r.map_cells > 0 && r.map_nees.is_finite())
+                    .collect()
+            };
+            if at(scans as usize).is_empty() {
+                continue;
+            }
+            let _ = write!(s, "| `{term}` | {set} |");
+            for &k in &shown {
+                let rows = at(k);
+                let cells: usize = rows.iter().map(|r| r.map_cells).sum();
+                let nees = rows.iter().map(|r| r.map_nees * r.map_cells as f64).sum::<f64>() / cells as f64;
+                let _ = write!(s, " {} |", f3((cells > 0).then_some(nees)));
+            }
+            for k in [1, scans as usize] {
+                let rows = at(k);
+                let rms = rows.iter().map(|r| r.map_rms_in).sum::<f64>() / rows.len() as f64;
+                let _ = write!(s, " {} |", f3((!rows.is_empty()).then_some(rms)));
+            }
+            s += "\n";
         }
     }
     s += "\n";

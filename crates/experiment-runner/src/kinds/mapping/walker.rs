@@ -52,7 +52,8 @@ impl MappingSetup {
         cells: &[TrackedCell],
         seed: u64,
     ) -> Result<Self> {
-        let map = map_params(variance, gate)?.unmodelled(unmodelled);
+        // The `floor` term needs the ranging's quantum; without it the quantum changes nothing.
+        let map = map_params(variance, gate)?.unmodelled(unmodelled).range_quantum_in(scanner.ranging.quantum_in());
         let gate = map.check_ref().map_err(|e| anyhow!("{e}"))?.gate_sigma();
         let walker = walker_config(scanner, noise, pose, scans, map, cells, seed)?;
         Ok(MappingSetup { truth, walker, correction: None, variance, gate, unmodelled })
