@@ -528,8 +528,8 @@ fn walk_cells<R>(
     mut visit: impl FnMut(usize, usize, f64, f64) -> Option<R>,
 ) -> Option<R> {
     let start = (g0.0 + t0 * dg.0, g0.1 + t0 * dg.1);
-    let mut ix = (start.0.floor() as i64).clamp(0, nx as i64 - 1);
-    let mut iy = (start.1.floor() as i64).clamp(0, ny as i64 - 1);
+    let mut ix = floor_i64(start.0).clamp(0, nx as i64 - 1);
+    let mut iy = floor_i64(start.1).clamp(0, ny as i64 - 1);
     let step_x: i64 = if dg.0 > 0.0 { 1 } else { -1 };
     let step_y: i64 = if dg.1 > 0.0 { 1 } else { -1 };
     let next_boundary = |i: i64, step: i64, g: f64, d: f64| -> f64 {
@@ -594,6 +594,20 @@ fn walk_cells<R>(
         if ix < 0 || iy < 0 || ix >= nx as i64 || iy >= ny as i64 {
             return None;
         }
+    }
+}
+
+/// `x.floor() as i64`, without the call to libm's `floor` that the
+/// baseline x86-64 target makes for it (no SSE4.1 rounding instruction):
+/// truncate, then step down where truncation went up. The same value for
+/// every input, NaN (0) and the infinities (saturated) included.
+#[inline]
+fn floor_i64(x: f64) -> i64 {
+    let t = x as i64;
+    if (t as f64) > x {
+        t.saturating_sub(1)
+    } else {
+        t
     }
 }
 
@@ -780,6 +794,37 @@ mod tests {
     /// from inside and outside the maps, down, level and up, on terrains
     /// with and without holes, through the three casters (and the march
     /// both cold and warm-started).
+    #[test]
+    fn floor_i64_is_floor_as_i64() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        use rand::{Rng, SeedableRng};
+        let mut cases = vec![
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            -1.5,
+            2.999_999_999_999_999_6,
+            -2.000_000_000_000_000_4,
+            1e300,
+            -1e300,
+            9.3e18,
+            -9.3e18,
+            f64::MIN_POSITIVE,
+            -f64::MIN_POSITIVE,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        cases.extend((0..10_000).map(|_| rng.random_range(-300.0..300.0)));
+        cases.extend((0..1000).map(|_| f64::from(rng.random_range(-300i32..300))));
+        for x in cases {
+            assert_eq!(floor_i64(x), x.floor() as i64, "{x:e}");
+        }
+    }
+
     #[test]
     fn skipping_the_air_changes_no_range() {
         use crate::generators::TerrainSpec;
