@@ -93,6 +93,7 @@ impl Scanner {
             row_len: self.pattern.row_len(),
             ranging: self.ranging,
             max_range_in: self.max_range_in,
+            tracks: TrackCache::default(),
         }
     }
 
@@ -124,6 +125,43 @@ pub struct PreparedScan {
     row_len: usize,
     ranging: Ranging,
     max_range_in: f64,
+    /// The exact casters' per-beam constants for the cell size first ranged on.
+    tracks: TrackCache,
+}
+
+/// What the exact casters compute per beam from its direction and the map's
+/// cell size alone: the ground track's direction in grid units per inch of
+/// range, and the range between successive cell boundaries on each axis
+/// (infinite along an axis the track does not move on). Computed once per
+/// frame instead of once per beam and evaluation; the same divisions, so
+/// the same bits.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct TrackConsts {
+    dg: (f64, f64),
+    dt: (f64, f64),
+}
+
+impl TrackConsts {
+    fn of(direction: &Vector3<f64>, cell_in: f64) -> Self {
+        let dg = (direction.x / cell_in, -direction.y / cell_in);
+        let dt = (
+            if dg.0 == 0.0 { f64::INFINITY } else { 1.0 / dg.0.abs() },
+            if dg.1 == 0.0 { f64::INFINITY } else { 1.0 / dg.1.abs() },
+        );
+        TrackConsts { dg, dt }
+    }
+}
+
+/// [`TrackConsts`] of every beam for one cell size (its bits), filled on
+/// first use; a scan ranged on maps of another cell size computes them per
+/// beam. Not part of a scan's value: two scans are equal whatever their caches hold.
+#[derive(Debug, Clone, Default)]
+struct TrackCache(std::sync::OnceLock<(u64, Vec<TrackConsts>)>);
+
+impl PartialEq for TrackCache {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
 }
 
 impl PreparedScan {
@@ -236,7 +274,16 @@ impl PreparedScan {
             .collect();
         let rays = kept.iter().map(|&i| self.rays[i]).collect();
         let row_len = self.row_len.div_ceil(stride).max(1);
-        (PreparedScan { rays, row_len, ranging: self.ranging, max_range_in: self.max_range_in }, kept)
+        (
+            PreparedScan {
+                rays,
+                row_len,
+                ranging: self.ranging,
+                max_range_in: self.max_range_in,
+                tracks: TrackCache::default(),
+            },
+            kept,
+        )
     }
 
     /// Noise-free ranges from `position` of the `out.len()` beams from the
@@ -277,12 +324,18 @@ impl PreparedScan {
                 }
             }
             Ranging::Exact | Ranging::ExactBilinear => {
-                for (ray, slot) in rays.iter().zip(out.iter_mut()) {
+                let cell = terrain.cell_in();
+                let (bits, all) = self.tracks.0.get_or_init(|| {
+                    (cell.to_bits(), self.rays.iter().map(|r| TrackConsts::of(&r.direction, cell)).collect())
+                });
+                let tracks = (*bits == cell.to_bits()).then(|| &all[first..first + out.len()]);
+                for (i, (ray, slot)) in rays.iter().zip(out.iter_mut()).enumerate() {
                     let world = Ray { origin: ray.origin + position, direction: ray.direction };
+                    let track = tracks.map_or_else(|| TrackConsts::of(&ray.direction, cell), |t| t[i]);
                     *slot = if self.ranging == Ranging::Exact {
-                        exact_blocky_skipping(terrain, &world, self.max_range_in, true, steps)
+                        exact_blocky_skipping(terrain, &world, track, self.max_range_in, true, steps)
                     } else {
-                        exact_bilinear_skipping(terrain, &world, self.max_range_in, true, steps)
+                        exact_bilinear_skipping(terrain, &world, track, self.max_range_in, true, steps)
                     };
                 }
             }
@@ -520,7 +573,7 @@ fn clip(g0: (f64, f64), dg: (f64, f64), lo: (f64, f64), hi: (f64, f64), t_max: f
 /// the step-by-step walk would have reached.
 fn walk_cells<R>(
     g0: (f64, f64),
-    dg: (f64, f64),
+    TrackConsts { dg, dt: (dtx, dty) }: TrackConsts,
     (t0, t1): (f64, f64),
     (nx, ny): (usize, usize),
     skip_to: f64,
@@ -542,8 +595,6 @@ fn walk_cells<R>(
     };
     let mut tx = next_boundary(ix, step_x, g0.0, dg.0);
     let mut ty = next_boundary(iy, step_y, g0.1, dg.1);
-    let dtx = if dg.0 == 0.0 { f64::INFINITY } else { 1.0 / dg.0.abs() };
-    let dty = if dg.1 == 0.0 { f64::INFINITY } else { 1.0 / dg.1.abs() };
     let mut t = t0;
     if skip_to > t0 && skip_to <= t1 {
         // The step-by-step walk takes boundaries in increasing order (ties to
@@ -611,16 +662,15 @@ fn floor_i64(x: f64) -> i64 {
     }
 }
 
-/// The ray's ground track in grid coordinates: start and per-inch direction.
-fn grid_track(terrain: &Terrain, ray: &Ray) -> ((f64, f64), (f64, f64)) {
-    let c = terrain.cell_in();
-    let g0 = terrain.grid_coords(ray.origin.x, ray.origin.y);
-    (g0, (ray.direction.x / c, -ray.direction.y / c))
+/// The ray's ground track's start in grid coordinates.
+fn grid_start(terrain: &Terrain, ray: &Ray) -> (f64, f64) {
+    terrain.grid_coords(ray.origin.x, ray.origin.y)
 }
 
 /// First intersection of a ray with the blocky surface, `None` for a dropout.
 pub fn exact_blocky(terrain: &Terrain, ray: &Ray, max_range_in: f64) -> Option<f64> {
-    exact_blocky_skipping(terrain, ray, max_range_in, true, &mut ())
+    let track = TrackConsts::of(&ray.direction, terrain.cell_in());
+    exact_blocky_skipping(terrain, ray, track, max_range_in, true, &mut ())
 }
 
 /// [`exact_blocky`], with the cells under the air above the map skipped or
@@ -628,16 +678,17 @@ pub fn exact_blocky(terrain: &Terrain, ray: &Ray, max_range_in: f64) -> Option<f
 fn exact_blocky_skipping(
     terrain: &Terrain,
     ray: &Ray,
+    track: TrackConsts,
     max_range_in: f64,
     skip: bool,
     steps: &mut impl Steps,
 ) -> Option<f64> {
-    let (g0, dg) = grid_track(terrain, ray);
+    let (g0, dg) = (grid_start(terrain, ray), track.dg);
     let (nx, ny) = (terrain.cols(), terrain.rows());
     let span = clip(g0, dg, (0.0, 0.0), (nx as f64, ny as f64), max_range_in)?;
     let (a0, da) = (-ray.origin.z, -ray.direction.z);
     let skip_to = if skip { air_skip(terrain, a0, da, span)? } else { f64::NEG_INFINITY };
-    walk_cells(g0, dg, span, (nx, ny), skip_to, steps, |l, k, ta, tb| {
+    walk_cells(g0, track, span, (nx, ny), skip_to, steps, |l, k, ta, tb| {
         let h = terrain.cell_altitude_raw(k, l);
         if h.is_nan() {
             return Some(None);
@@ -660,7 +711,8 @@ fn exact_blocky_skipping(
 /// centres (clamped in the border half-cells, as
 /// [`Terrain::altitude_bilinear`]), `None` for a dropout.
 pub fn exact_bilinear(terrain: &Terrain, ray: &Ray, max_range_in: f64) -> Option<f64> {
-    exact_bilinear_skipping(terrain, ray, max_range_in, true, &mut ())
+    let track = TrackConsts::of(&ray.direction, terrain.cell_in());
+    exact_bilinear_skipping(terrain, ray, track, max_range_in, true, &mut ())
 }
 
 /// [`exact_bilinear`], with the patches under the air above the map skipped
@@ -668,18 +720,19 @@ pub fn exact_bilinear(terrain: &Terrain, ray: &Ray, max_range_in: f64) -> Option
 fn exact_bilinear_skipping(
     terrain: &Terrain,
     ray: &Ray,
+    track: TrackConsts,
     max_range_in: f64,
     skip: bool,
     steps: &mut impl Steps,
 ) -> Option<f64> {
-    let (g0, dg) = grid_track(terrain, ray);
+    let (g0, dg) = (grid_start(terrain, ray), track.dg);
     let (nx, ny) = (terrain.cols(), terrain.rows());
     let span = clip(g0, dg, (0.0, 0.0), (nx as f64, ny as f64), max_range_in)?;
     // Patch p spans centre coordinates [p - 1, p]: shift by half a cell.
     let p0 = (g0.0 + 0.5, g0.1 + 0.5);
     let (a0, da) = (-ray.origin.z, -ray.direction.z);
     let skip_to = if skip { air_skip(terrain, a0, da, span)? } else { f64::NEG_INFINITY };
-    walk_cells(p0, dg, span, (nx + 1, ny + 1), skip_to, steps, |p, q, ta, tb| {
+    walk_cells(p0, track, span, (nx + 1, ny + 1), skip_to, steps, |p, q, ta, tb| {
         let i0 = p.saturating_sub(1).min(nx - 1);
         let i1 = p.min(nx - 1);
         let j0 = q.saturating_sub(1).min(ny - 1);
@@ -794,6 +847,38 @@ mod tests {
     /// from inside and outside the maps, down, level and up, on terrains
     /// with and without holes, through the three casters (and the march
     /// both cold and warm-started).
+    /// A prepared scan keeps per-beam constants for the first cell size it
+    /// ranges at: the ranges are those of the single-ray casters bit for
+    /// bit, on that map and on others (another cell size, where it computes
+    /// them per beam; another altitude).
+    #[test]
+    fn cached_track_constants_change_no_range() {
+        use crate::generators::TerrainSpec;
+        use crate::pattern::ScanPattern;
+        let thesis = TerrainSpec::parse("thesis").unwrap().build().unwrap();
+        let fbm = TerrainSpec::parse("fbm:rows=96,cols=80,cell_in=4").unwrap().build().unwrap();
+        assert_ne!(thesis.cell_in(), fbm.cell_in());
+        for ranging in [Ranging::Exact, Ranging::ExactBilinear] {
+            let pose = Pose::reference();
+            let scan = Scanner::new(ScanPattern::thesis(), ranging).prepare(&pose);
+            for (terrain, z) in [(&thesis, -120.0), (&thesis, -150.0), (&fbm, -120.0), (&thesis, -120.0)] {
+                for (dx, dy) in [(0.0, 0.0), (3.7, -2.2), (-11.0, 6.5)] {
+                    let position = Vector3::new(pose.x_in + dx, pose.y_in + dy, z);
+                    let got = scan.ranges(terrain, position);
+                    for (i, r) in got.iter().enumerate() {
+                        let ray = scan.ray(i);
+                        let world = Ray { origin: ray.origin + position, direction: ray.direction };
+                        let want = match ranging {
+                            Ranging::Exact => exact_blocky(terrain, &world, scan.max_range_in()),
+                            _ => exact_bilinear(terrain, &world, scan.max_range_in()),
+                        };
+                        assert_eq!(r.map(f64::to_bits), want.map(f64::to_bits), "{ranging:?} beam {i} at {position:?}");
+                    }
+                }
+            }
+        }
+    }
+
     #[test]
     fn floor_i64_is_floor_as_i64() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
@@ -852,10 +937,46 @@ mod tests {
                 let ray = Ray { origin, direction };
                 let bits = |r: Option<f64>| r.map(f64::to_bits);
                 for max in [384.0, 1000.0] {
-                    let a = exact_blocky_skipping(terrain, &ray, max, true, &mut ());
-                    assert_eq!(bits(a), bits(exact_blocky_skipping(terrain, &ray, max, false, &mut ())), "{ray:?}");
-                    let b = exact_bilinear_skipping(terrain, &ray, max, true, &mut ());
-                    assert_eq!(bits(b), bits(exact_bilinear_skipping(terrain, &ray, max, false, &mut ())), "{ray:?}");
+                    let a = exact_blocky_skipping(
+                        terrain,
+                        &ray,
+                        TrackConsts::of(&ray.direction, terrain.cell_in()),
+                        max,
+                        true,
+                        &mut (),
+                    );
+                    assert_eq!(
+                        bits(a),
+                        bits(exact_blocky_skipping(
+                            terrain,
+                            &ray,
+                            TrackConsts::of(&ray.direction, terrain.cell_in()),
+                            max,
+                            false,
+                            &mut ()
+                        )),
+                        "{ray:?}"
+                    );
+                    let b = exact_bilinear_skipping(
+                        terrain,
+                        &ray,
+                        TrackConsts::of(&ray.direction, terrain.cell_in()),
+                        max,
+                        true,
+                        &mut (),
+                    );
+                    assert_eq!(
+                        bits(b),
+                        bits(exact_bilinear_skipping(
+                            terrain,
+                            &ray,
+                            TrackConsts::of(&ray.direction, terrain.cell_in()),
+                            max,
+                            false,
+                            &mut ()
+                        )),
+                        "{ray:?}"
+                    );
                     let cold = march_skipping(terrain, &ray, None, max, true, &mut ());
                     assert_eq!(cold, march_skipping(terrain, &ray, None, max, false, &mut ()), "{ray:?}");
                     let warm = Some(rng.random_range(1..200));
@@ -890,14 +1011,19 @@ mod tests {
         // Along a row: every cell from the one under the scanner to the
         // one under the hit.
         let (mut all, mut few) = ((0u64, 0u64), (0u64, 0u64));
-        let r = exact_blocky_skipping(&t, &ray, 384.0, false, &mut all).unwrap();
+        let r = exact_blocky_skipping(&t, &ray, TrackConsts::of(&ray.direction, t.cell_in()), 384.0, false, &mut all)
+            .unwrap();
         let (tip, origin) = (ray.at(r), ray.origin);
         let (row, first) = t.cell_at(origin.x, origin.y).unwrap();
         let (tip_row, last) = t.cell_at(tip.x - 1e-9, tip.y).unwrap();
         assert_eq!(row, tip_row);
         assert!(last > first + 20, "{first}..{last}");
         assert_eq!(all, ((last - first + 1) as u64, 0));
-        assert_eq!(exact_blocky_skipping(&t, &ray, 384.0, true, &mut few).map(f64::to_bits), Some(r.to_bits()));
+        assert_eq!(
+            exact_blocky_skipping(&t, &ray, TrackConsts::of(&ray.direction, t.cell_in()), 384.0, true, &mut few)
+                .map(f64::to_bits),
+            Some(r.to_bits())
+        );
         // Only the hit's cell is looked up; the walk crosses the others' boundaries.
         assert_eq!(few, (1, (last - first) as u64));
         let terrain = ThesisTerrain::default().generate().unwrap();
