@@ -552,6 +552,11 @@ fn clip(g0: (f64, f64), dg: (f64, f64), lo: (f64, f64), hi: (f64, f64), t_max: f
             if g < l || g >= h {
                 return None;
             }
+        } else if l + 1e-9 < g && g < h - 1e-9 && d.abs() < 1e200 {
+            // Starting inside on this axis, the entry parameter is negative
+            // (by far more than an underflow) and leaves t0 as it is: only the
+            // exit's division, the same one the general case takes.
+            t1 = t1.min(if d > 0.0 { (h - g) / d } else { (l - g) / d });
         } else {
             let (a, b) = ((l - g) / d, (h - g) / d);
             let (a, b) = if a < b { (a, b) } else { (b, a) };
@@ -876,6 +881,58 @@ mod tests {
                     }
                 }
             }
+        }
+    }
+
+    /// The general clip, with no shortcut for a start inside.
+    fn clip_reference(
+        g0: (f64, f64),
+        dg: (f64, f64),
+        lo: (f64, f64),
+        hi: (f64, f64),
+        t_max: f64,
+    ) -> Option<(f64, f64)> {
+        let (mut t0, mut t1) = (0.0f64, t_max);
+        for (g, d, l, h) in [(g0.0, dg.0, lo.0, hi.0), (g0.1, dg.1, lo.1, hi.1)] {
+            if d == 0.0 {
+                if g < l || g >= h {
+                    return None;
+                }
+            } else {
+                let (a, b) = ((l - g) / d, (h - g) / d);
+                let (a, b) = if a < b { (a, b) } else { (b, a) };
+                t0 = t0.max(a);
+                t1 = t1.min(b);
+            }
+        }
+        (t0 <= t1).then_some((t0, t1))
+    }
+
+    #[test]
+    fn clip_is_the_general_clip_bit_for_bit() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        let bits = |c: Option<(f64, f64)>| c.map(|(a, b)| (a.to_bits(), b.to_bits()));
+        let specials = [0.0, -0.0, 1e-12, -1e-12, 128.0, 127.999_999_999, 1e-300, f64::NAN, f64::INFINITY];
+        for k in 0..50_000 {
+            let pick = |rng: &mut rand_chacha::ChaCha8Rng| {
+                if rng.random_range(0..8) == 0 {
+                    specials[rng.random_range(0..specials.len())]
+                } else {
+                    rng.random_range(-20.0..150.0)
+                }
+            };
+            let g0 = (pick(&mut rng), pick(&mut rng));
+            let d = |rng: &mut rand_chacha::ChaCha8Rng| {
+                if rng.random_range(0..10) == 0 {
+                    0.0
+                } else {
+                    rng.random_range(-0.2..0.2)
+                }
+            };
+            let dg = (d(&mut rng), d(&mut rng));
+            let (lo, hi, t_max) = ((0.0, 0.0), (128.0, 96.0), if k % 7 == 0 { f64::INFINITY } else { 384.0 });
+            assert_eq!(bits(clip(g0, dg, lo, hi, t_max)), bits(clip_reference(g0, dg, lo, hi, t_max)), "{g0:?} {dg:?}");
         }
     }
 
