@@ -151,25 +151,14 @@ fn rate(locked: u64, n: u64) -> (f64, f64, f64) {
     (if n == 0 { f64::NAN } else { locked as f64 / n as f64 }, lo, hi)
 }
 
-/// Groups rows by (estimator, terrain, sigma), in first-appearance order
-/// within each estimator.
+/// Groups rows by (estimator, terrain, sigma), in that order.
 fn groups(rows: &[TrialRow]) -> Vec<Vec<&TrialRow>> {
-    let mut map: BTreeMap<(usize, usize, u64), Vec<&TrialRow>> = BTreeMap::new();
-    let mut terrains: Vec<&str> = Vec::new();
+    // Sigmas are positive, so their bits sort as the numbers do.
+    let mut map: BTreeMap<(usize, &str, u64), Vec<&TrialRow>> = BTreeMap::new();
     for r in rows {
-        let t = terrains.iter().position(|t| *t == r.terrain).unwrap_or_else(|| {
-            terrains.push(&r.terrain);
-            terrains.len() - 1
-        });
-        map.entry((r.estimator_index, t, r.sigma_in.to_bits())).or_default().push(r);
+        map.entry((r.estimator_index, &r.terrain, r.sigma_in.to_bits())).or_default().push(r);
     }
-    let mut out: Vec<Vec<&TrialRow>> = map.into_values().collect();
-    out.sort_by(|a, b| {
-        (a[0].estimator_index, &a[0].terrain, a[0].sigma_in)
-            .partial_cmp(&(b[0].estimator_index, &b[0].terrain, b[0].sigma_in))
-            .expect("finite sigmas")
-    });
-    out
+    map.into_values().collect()
 }
 
 /// The rate at each tolerance (0: zero error), per estimator, terrain and
@@ -301,10 +290,7 @@ impl Outputs {
         let mut bands = Vec::new();
         if c.xy_offsets() {
             if s.residues {
-                let mut terrains: Vec<&str> = rows.iter().map(|r| r.terrain.as_str()).collect();
-                terrains.dedup();
-                terrains.sort_unstable();
-                terrains.dedup();
+                let terrains: std::collections::BTreeSet<&str> = rows.iter().map(|r| r.terrain.as_str()).collect();
                 for t in terrains {
                     let mine: Vec<TrialRow> = rows.iter().filter(|r| r.terrain == t).cloned().collect();
                     residues.extend(residue_rows(&mine, cell_of(c, t)?, c.tolerance_in));

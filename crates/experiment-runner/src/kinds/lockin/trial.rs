@@ -218,12 +218,12 @@ pub fn track(
     let mut per_scan = Vec::with_capacity(frames.frames.len());
     let mut last = Uncertainty::default();
     let mut heading_error_deg = None;
-    // The map as fused so far (its filter state and its terrain), with
-    // `built:N:fusing`.
-    let mut fused: Option<(ElevationMap, Terrain)> = setup.fusing.map(|m| (m.clone(), setup.map.clone()));
+    // With `built:N:fusing`, the filter state fused so far, and its terrain
+    // once a scan has been fused (until then `setup.map` is it).
+    let mut fused: Option<(ElevationMap, Option<Terrain>)> = setup.fusing.map(|m| (m.clone(), None));
     for (k, measured) in frames.frames.iter().enumerate() {
         let z = setup.true_pose.z_in;
-        let map = fused.as_ref().map_or(setup.map, |(_, t)| t);
+        let map = fused.as_ref().and_then(|(_, t)| t.as_ref()).unwrap_or(setup.map);
         let criterion = if setup.heading_sigma_deg > 0.0 {
             let heading =
                 HeadingFrame { scanner: setup.scanner, attitude: frames.ins_pose, sigma_deg: setup.heading_sigma_deg };
@@ -250,7 +250,7 @@ pub fn track(
             state
                 .fuse_scan(setup.scanner, &believed, measured)
                 .expect("a trial's frame has one range per beam of its scanner");
-            *terrain = state.to_terrain(UnobservedCells::Zero);
+            *terrain = Some(state.to_terrain(UnobservedCells::Zero));
         }
         let error = [p[0] - truth[0], p[1] - truth[1]];
         last = Uncertainty::of(&est, error, frames.information.as_ref(), k + 1);
