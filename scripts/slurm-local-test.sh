@@ -258,7 +258,7 @@ for i in $(seq 1 600); do
     sleep 0.1
 done
 [ "$s" = CANCELLED ] || die "task 2 is $s after scancel"
-grep -q '"finished": ""' "$shard/manifest.json" || die "task 2 finished before it was killed"
+grep -q '"status": "running"' "$shard/manifest.json" || die "task 2 finished before it was killed"
 killed_at=$(($(wc -l < "$shard/trials.csv") - 1))
 # The other tasks complete; the merge waits for ever (its dependency failed).
 for i in $(seq 1 3000); do

@@ -1603,7 +1603,7 @@ fn fixed_cases() -> Vec<Case> {
         shards(case(
             "fixed/merge-cut-short",
             &["merge", "s1", "s2", "--out", "merged"],
-            &["s2/trials.csv", "1 of the 1", "--resume"],
+            &["s2/trials.csv", "1 of its 1", "--resume"],
         ))
         .prepare("s2/trials.csv cut to its header", cut_s2_trials),
         case("fixed/merge-one-shard-of-two", &["merge", "s1", "--out", "merged"], &["s1", "shard 2/2", "missing"])
@@ -1672,8 +1672,8 @@ fn fixed_cases() -> Vec<Case> {
 fn unfinish_s2(dir: &Path) {
     let p = dir.join("s2/manifest.json");
     let mut m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&p).unwrap()).unwrap();
-    assert!(m.get("finished").is_some(), "the fixture manifest has no `finished` field: {m}");
-    m["finished"] = serde_json::Value::String(String::new());
+    assert_eq!(m["status"], "finished", "the fixture manifest is not finished: {m}");
+    m["status"] = serde_json::Value::String("running".into());
     std::fs::write(&p, serde_json::to_string_pretty(&m).unwrap()).unwrap();
 }
 
@@ -1718,7 +1718,7 @@ fn results_cases() -> Vec<Case> {
         ))
         .copy(Fixture::Whole, "whole"),
         shards(case("merge/unfinished-shard", &["merge", "s1", "s2", "--out", "merged"], &["s2", "not finished"]))
-            .prepare("s2/manifest.json: `finished` emptied", unfinish_s2),
+            .prepare("s2/manifest.json: `status` set back to running", unfinish_s2),
         shards(case("merge/corrupt-manifest", &["merge", "s1", "s2", "--out", "merged"], &["s2", "manifest.json"]))
             .file("s2/manifest.json", "{"),
         shards(case("merge/foreign-trials-csv", &["merge", "s1", "s2", "--out", "merged"], &["s2", "trials.csv"]))

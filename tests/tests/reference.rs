@@ -16,9 +16,9 @@
 //! same hash. What is removed before hashing:
 //!
 //! - `trials.csv`: the `wall_ms` column (time a search took);
-//! - `manifest.json`: `started`, `finished`, `host`, `git_revision`,
-//!   `git_dirty`, `driftlock_version` and `threads` (when, where and by
-//!   which build it ran).
+//! - `provenance.json` (when, where and by which build it ran) and
+//!   `ledger.csv` (its lines follow the order units finished in, and its
+//!   digests cover `wall_ms`) are left out whole: neither is committed.
 //!
 //! A change that moves a result on purpose regenerates the references in the
 //! same commit and says why in its message:
@@ -36,9 +36,8 @@ use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-/// Manifest fields that say when, where and by which build a run happened.
-const VOLATILE_MANIFEST_KEYS: &[&str] =
-    &["started", "finished", "host", "git_revision", "git_dirty", "driftlock_version", "threads"];
+/// Files a run writes that change from run to run and are never committed.
+const VOLATILE_FILES: &[&str] = &["provenance.json", "ledger.csv"];
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf()
@@ -50,7 +49,7 @@ fn files_under(dir: &Path, out: &mut Vec<PathBuf>) {
     for p in entries {
         if p.is_dir() {
             files_under(&p, out);
-        } else {
+        } else if !VOLATILE_FILES.iter().any(|v| p.file_name().is_some_and(|n| n == *v)) {
             out.push(p);
         }
     }
@@ -61,13 +60,6 @@ fn normalised(path: &Path) -> Vec<u8> {
     let name = path.file_name().unwrap().to_string_lossy();
     if name == "trials.csv" {
         return csv_without(path, &["wall_ms"]).into_bytes();
-    }
-    if name == "manifest.json" {
-        let mut v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
-        for k in VOLATILE_MANIFEST_KEYS {
-            v.as_object_mut().unwrap().remove(*k);
-        }
-        return serde_json::to_string_pretty(&v).unwrap().into_bytes();
     }
     std::fs::read(path).unwrap()
 }

@@ -86,7 +86,8 @@ fn a_run_killed_writing_its_first_manifest_can_be_resumed() {
     // And without --resume the same directory is fine too.
     std::fs::write(d.join("out/small/.manifest.json.tmp-4243"), "").unwrap();
     std::fs::remove_file(d.join("out/small/manifest.json")).unwrap();
-    for f in ["trials.csv", "summary.csv", "scans.csv", "uncertainty.csv", "report.md"] {
+    for f in ["trials.csv", "summary.csv", "scans.csv", "uncertainty.csv", "report.md", "ledger.csv", "provenance.json"]
+    {
         std::fs::remove_file(d.join("out/small").join(f)).unwrap();
     }
     std::fs::remove_dir_all(d.join("out/small/plots")).unwrap();
@@ -131,7 +132,7 @@ fn threads_1_and_4000_and_shards_merged_in_any_order_give_one_result() {
     assert_eq!(std::fs::read(d.join("merged/summary.csv")).unwrap(), std::fs::read(whole.join("summary.csv")).unwrap());
     let m: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(d.join("merged/manifest.json")).unwrap()).unwrap();
-    assert_eq!(m["trials"], 16);
+    assert_eq!(m["units"], 16);
     assert!(m["shard"].is_null());
     // Two of three shards are refused, naming the missing one; nothing is created.
     fails(d, &["merge", "s1/small", "s2/small", "--out", "partial"], &["shard 3/3", "missing"]);

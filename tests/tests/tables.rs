@@ -10,6 +10,7 @@ use experiment_runner::kinds::lockin::{
 };
 use experiment_runner::kinds::mapping::{CellRow, RunRow};
 use experiment_runner::BeamCsvRow;
+use experiment_runner::LedgerRow;
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -92,12 +93,13 @@ fn every_table_reads_back_into_the_struct_that_wrote_it() {
             ("m", "scans.csv") => round_trip::<ScanCsvRow>(f),
             ("m", "map.csv") => round_trip::<MapErrorCsvRow>(f),
             ("m", "fused_tips.csv") => round_trip::<FusedTip>(f),
+            (_, "ledger.csv") => round_trip::<LedgerRow>(f),
             other => panic!("{}: a table this test does not know ({other:?}): add its struct", f.display()),
         };
         assert!(n > 0, "{} is empty", f.display());
         seen.push(format!("{kind_dir}/{name}"));
     }
-    assert_eq!(seen.len(), 18, "tables written: {seen:?}");
+    assert_eq!(seen.len(), 21, "tables written: {seen:?}");
     // `driftlock scan --format csv`, from stdout.
     let beams = ok(d, &["scan", "--noise", "gaussian"]);
     let p = d.join("beams.csv");

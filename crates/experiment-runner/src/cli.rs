@@ -14,7 +14,7 @@ use clap::{Parser, Subcommand};
 #[command(
     name = "driftlock",
     version,
-    about = "The driftlock command line: terrain, scan, estimate, map, run, list, plot, merge",
+    about = "The driftlock command line: terrain, scan, estimate, map, run, list, plot, merge, slurm",
     long_about = None
 )]
 pub(crate) struct Cli {
@@ -85,10 +85,19 @@ pub fn main(extensions: &[&dyn Checks]) -> ! {
         Some(Command::Slurm(a)) => commands::slurm::run(a, extensions),
     };
     if let Err(e) = result {
+        // A reader that closed the pipe (`driftlock scan ... | head -1`) has all it wanted.
+        if is_broken_pipe(&e) {
+            std::process::exit(0);
+        }
         eprintln!("driftlock: error: {}", one_line(&error_message(&e)));
         std::process::exit(if is_runtime(&e) { 1 } else { 2 });
     }
     std::process::exit(0)
+}
+
+/// Whether `e` is a write to a pipe whose reader has gone.
+fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| c.downcast_ref::<std::io::Error>().is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe))
 }
 
 /// clap's error with its content on one line: the message, the arguments
@@ -118,7 +127,7 @@ fn clap_message(e: &clap::Error) -> String {
         }
     }
     let parts: Vec<String> = parts.into_iter().map(|p| p.trim_end_matches(',').to_string()).collect();
-    let command = std::env::args().nth(1).filter(|a| !a.starts_with('-'));
+    let command = std::env::args_os().nth(1).map(|a| a.to_string_lossy().into_owned()).filter(|a| !a.starts_with('-'));
     let help = match command {
         Some(c) if Command::has(&c) => format!("see driftlock {c} --help"),
         _ => "see driftlock --help".to_string(),
@@ -189,9 +198,11 @@ fn one_line(msg: &str) -> String {
 }
 
 /// Whether a failure happened while running a valid command (exit 1)
-/// rather than on bad input (exit 2): errors marked [`crate::RuntimeFailure`].
+/// rather than on bad input (exit 2): by phase ([`crate::phase`]): once a
+/// command has started writing or computing results, every error is a
+/// failure while running.
 fn is_runtime(e: &anyhow::Error) -> bool {
-    e.downcast_ref::<crate::RuntimeFailure>().is_some() || e.chain().any(|c| c.is::<crate::RuntimeFailure>())
+    crate::phase::running() || e.chain().any(|c| c.is::<crate::RuntimeFailure>())
 }
 
 #[cfg(test)]
@@ -208,11 +219,10 @@ mod tests {
     }
 
     #[test]
-    fn runtime_failures_are_told_from_bad_input() {
-        let io = anyhow::anyhow!("disk full").context(crate::RuntimeFailure).context("results/x/trials.csv");
-        assert!(is_runtime(&io));
-        assert_eq!(error_message(&io), "results/x/trials.csv: disk full");
-        assert!(!is_runtime(&anyhow::anyhow!("`trials` = 0: must be at least 1")));
+    fn a_closed_pipe_is_told_from_other_failures() {
+        let pipe = anyhow::Error::new(std::io::Error::from(std::io::ErrorKind::BrokenPipe)).context("stdout");
+        assert!(is_broken_pipe(&pipe));
+        assert!(!is_broken_pipe(&anyhow::anyhow!("disk full")));
     }
 
     #[test]

@@ -156,10 +156,18 @@ struct WaypointRow {
     y_in: f64,
 }
 
+/// The most bytes a waypoints CSV may have (64 bytes a point).
+pub const MAX_WAYPOINTS_BYTES: u64 = 64 * MAX_WAYPOINTS as u64 + 4096;
+
 /// Reads waypoints from a CSV with the header `x_in,y_in` (inches).
+///
+/// The file may be at most [`MAX_WAYPOINTS_BYTES`] (refused from its size,
+/// or as soon as a pipe or device yields more), so `/dev/zero` is refused
+/// at once instead of read without end.
 pub fn read_waypoints(path: &Path) -> Result<Trajectory, NavigationError> {
-    let mut reader = csv::Reader::from_path(path)
-        .map_err(|e| NavigationError(format!("waypoints {}: cannot read: {e}", path.display())))?;
+    let bytes = terrain_sim::input::read_limited(path, MAX_WAYPOINTS_BYTES, "a waypoints CSV")
+        .map_err(|e| NavigationError(format!("waypoints {}: {e}", path.display())))?;
+    let mut reader = csv::Reader::from_reader(&bytes[..]);
     let headers = reader.headers().map_err(|e| NavigationError(format!("waypoints {}: {e}", path.display())))?.clone();
     if headers.iter().collect::<Vec<_>>() != ["x_in", "y_in"] {
         nav_bail!(
@@ -425,6 +433,8 @@ mod tests {
         assert!(e.contains("bad.csv line 3"), "{e}");
         std::fs::write(&bad, "x,y\n0,0\n1,1\n").unwrap();
         assert!(read_waypoints(&bad).unwrap_err().0.contains("header must be `x_in,y_in`"));
+        let e = read_waypoints(Path::new("/dev/zero")).unwrap_err().0;
+        assert!(e.contains("/dev/zero") && e.contains("limit of"), "{e}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

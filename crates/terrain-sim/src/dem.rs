@@ -106,23 +106,71 @@ pub struct AscHeader {
     pub nodata: Option<f64>,
 }
 
-/// Reads a DEM file into a terrain.
+/// The most bytes a DEM's header may take (it is read first, on its own).
+pub const MAX_HEADER_BYTES: u64 = 64 * 1024;
+
+/// The most bytes a DEM's body may spend on one cell (its value and the
+/// white space after it): a body larger than its header's cells allow is
+/// refused before it is read.
+pub const MAX_BYTES_PER_CELL: u64 = 64;
+
+/// Reads a DEM file into a terrain. The header is read and checked first
+/// (from at most [`MAX_HEADER_BYTES`]); the whole file may then be at most
+/// its header plus [`MAX_BYTES_PER_CELL`] per declared cell, refused from
+/// its size before the body is read (and enforced while reading a pipe or
+/// a device), so neither a huge file nor `/dev/zero` is read without end.
 pub fn read_dem(path: &Path, options: &DemOptions) -> Result<Terrain, DemError> {
-    let text = std::fs::read_to_string(path).map_err(|source| DemError::Io { path: path.to_path_buf(), source })?;
+    use std::io::Read;
+    let io = |source: std::io::Error| DemError::Io { path: path.to_path_buf(), source };
+    let mut head = Vec::new();
+    std::fs::File::open(path).map_err(io)?.take(MAX_HEADER_BYTES).read_to_end(&mut head).map_err(io)?;
+    // Only the complete lines of the prefix (a header line torn by the cut
+    // would be read as a bad value).
+    let cut = head.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+    if let Err(e) = std::str::from_utf8(&head) {
+        // A character torn by the prefix's end is not an error; any other is.
+        if e.error_len().is_some() {
+            let bad = std::io::Error::new(std::io::ErrorKind::InvalidData, format!("not UTF-8 text ({e})"));
+            return Err(io(bad));
+        }
+    }
+    let prefix = String::from_utf8_lossy(&head[..cut]);
+    let mut lines =
+        prefix.lines().enumerate().map(|(i, l)| (i + 1, l)).filter(|(_, l)| !l.trim().is_empty()).peekable();
+    let (header, _) = parse_header(&mut lines, path)?;
+    let cells = (header.ncols as u64) * (header.nrows as u64);
+    let limit = MAX_HEADER_BYTES + cells * MAX_BYTES_PER_CELL + 2 * header.nrows as u64;
+    let what = format!("a DEM of {} x {} cells", header.ncols, header.nrows);
+    let text = crate::input::read_text_limited(path, limit, &what).map_err(|e| match e {
+        crate::input::InputError::Io(source) => DemError::Io { path: path.to_path_buf(), source },
+        too_large => DemError::Header { path: path.to_path_buf(), line: 1, message: too_large.to_string() },
+    })?;
     parse_dem(&text, path, options)
 }
 
 /// Parses DEM text (`path` only names the source in errors).
 pub fn parse_dem(text: &str, path: &Path, options: &DemOptions) -> Result<Terrain, DemError> {
     let p = || path.to_path_buf();
-    if !(options.cell_in.is_finite() && options.cell_in > 0.0) {
-        return Err(DemError::BadOption { path: p(), option: "cell_in", rule: "must be a positive number of inches" });
+    if !(options.cell_in.is_finite() && options.cell_in >= 1e-3 && options.cell_in <= 1e5) {
+        return Err(DemError::BadOption {
+            path: p(),
+            option: "cell_in",
+            rule: "must be a positive number of inches, from 0.001 to 100000",
+        });
     }
     if !options.vertical_scale.is_finite() {
         return Err(DemError::BadOption { path: p(), option: "vertical_scale", rule: "must be finite" });
     }
     let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l)).filter(|(_, l)| !l.trim().is_empty()).peekable();
     let (header, mut last_line) = parse_header(&mut lines, path)?;
+    let extent = header.ncols.max(header.nrows) as f64 * options.cell_in;
+    if extent > crate::MAX_LENGTH_IN {
+        return Err(DemError::BadOption {
+            path: p(),
+            option: "cell_in",
+            rule: "makes the map wider than the limit of 1e7 inches (cell_in x the larger of ncols and nrows)",
+        });
+    }
     let mut values = Vec::with_capacity(header.ncols * header.nrows);
     let mut rows = 0;
     for (line, l) in lines.by_ref() {
@@ -320,6 +368,25 @@ mod tests {
         assert_eq!(t.cell_in(), 12.0);
         let e = parse_dem(GOOD, Path::new("t.asc"), &DemOptions { cell_in: 0.0, ..Default::default() }).unwrap_err();
         assert!(e.to_string().contains("cell_in"));
+    }
+
+    /// A valid 3 x 2 header on a 2 GB sparse file is refused from the
+    /// file's size, and `/dev/zero` from its first bytes: neither is read.
+    #[test]
+    fn a_body_larger_than_its_header_allows_is_refused_before_reading() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("big.asc");
+        std::fs::write(&p, GOOD).unwrap();
+        std::fs::OpenOptions::new().write(true).open(&p).unwrap().set_len(2 << 30).unwrap();
+        let e = read_dem(&p, &DemOptions::default()).unwrap_err().to_string();
+        assert!(e.contains("big.asc") && e.contains("a DEM of 3 x 2 cells") && e.contains("2147483648 bytes"), "{e}");
+        let e = read_dem(Path::new("/dev/zero"), &DemOptions::default()).unwrap_err().to_string();
+        assert!(e.contains("/dev/zero"), "{e}");
+        let small = dir.path().join("small.asc");
+        std::fs::write(&small, GOOD).unwrap();
+        assert_eq!(read_dem(&small, &DemOptions::default()).unwrap().cols(), 3);
+        let e = read_dem(&small, &DemOptions { cell_in: 1e300, ..Default::default() }).unwrap_err().to_string();
+        assert!(e.contains("cell_in"), "{e}");
     }
 
     #[test]

@@ -33,6 +33,7 @@ pub mod csv_float;
 pub mod dem;
 pub mod generators;
 pub mod geometry;
+pub mod input;
 pub mod named;
 pub mod noise;
 pub mod pattern;

@@ -23,6 +23,14 @@ pub struct Named {
 /// is wrong: an item that is not `key=value`, a key given twice.
 pub fn parse(text: &str, positional: bool) -> Result<Named, String> {
     let (name, rest) = text.split_once(':').unwrap_or((text, ""));
+    if text.contains(':') && rest.split(',').all(|s| s.trim().is_empty()) {
+        return Err(format!(
+            "`{}:` has nothing after its `:`; write `{}` alone or `{}:key=value,...`",
+            name.trim(),
+            name.trim(),
+            name.trim()
+        ));
+    }
     let mut items = rest.split(',').map(str::trim).filter(|s| !s.is_empty());
     let positional = if positional { items.next().map(String::from) } else { None };
     let mut options = toml::Table::new();
@@ -51,6 +59,13 @@ pub fn value_of(text: &str) -> toml::Value {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_colon_with_no_parameters_is_refused() {
+        assert!(parse("grid:", false).unwrap_err().contains("nothing after its `:`"));
+        assert!(parse("grid: , ", false).is_err());
+        assert!(parse("grid", false).is_ok());
+    }
 
     #[test]
     fn values_are_toml_values_numbers_or_strings() {

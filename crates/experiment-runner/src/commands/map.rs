@@ -2,7 +2,12 @@
 //! the Kalman altitude map, with its files, pictures and a short report.
 
 use super::world_args::{parse_pair, WorldArgs};
+use crate::exec::dir;
+use crate::exec::lock::DirLock;
+use crate::exec::manifest::{experiment_hash, Manifest, Status};
 use crate::exec::output::write_atomic;
+use crate::exec::provenance::Provenance;
+use crate::exec::RunHead;
 use crate::kinds::mapping::{mapping_report, write_walker_files, MappingSetup};
 use crate::spec::Syntax;
 use anyhow::{Context, Result};
@@ -39,10 +44,41 @@ pub struct MapArgs {
     #[arg(long, default_value = "0,0", allow_hyphen_values = true)]
     pub ins_offset: String,
     /// Output directory: cells.csv, summary.json, scans.csv, map.csv,
-    /// cells.png/svg, map_error.png/svg, map_std.png/svg, report.md.
+    /// cells.png/svg, map_error.png/svg, map_std.png/svg, report.md (and
+    /// manifest.json). It may be new, empty or hold an earlier `driftlock
+    /// map` output, which is replaced once the new one is complete.
     #[arg(long)]
     pub out: PathBuf,
+    /// Replace `--out` even if it holds an experiment's results or files
+    /// that are not driftlock's.
+    #[arg(long)]
+    pub force: bool,
 }
+
+/// What `--out` may hold for `driftlock map` to write there: nothing, an
+/// earlier `driftlock map` output, or (with `--force`) anything.
+fn check_out(out: &std::path::Path, force: bool) -> Result<()> {
+    use crate::exec::dir::{refuse_file_in_path, State};
+    refuse_file_in_path(out)?;
+    match State::of(out) {
+        State::Empty => Ok(()),
+        State::Ours(m) if m.kind == MAP_KIND => Ok(()),
+        _ if force => Ok(()),
+        State::Ours(m) => anyhow::bail!(
+            "--out {} holds the results of experiment `{}` ({}); `driftlock map` would replace them: give another --out (or --force)",
+            out.display(),
+            m.experiment,
+            m.kind
+        ),
+        State::Foreign(why) => anyhow::bail!(
+            "--out {} exists and is not a driftlock results directory ({why}); use another --out or --force",
+            out.display()
+        ),
+    }
+}
+
+/// The kind its manifest names.
+const MAP_KIND: &str = "map";
 
 /// Runs the command.
 pub fn run(args: MapArgs) -> Result<()> {
@@ -59,6 +95,9 @@ pub fn run(args: MapArgs) -> Result<()> {
         .map(|c| TrackedCell::parse_text(c).map_err(anyhow::Error::msg))
         .collect::<Result<Vec<_>>>()
         .context("--cells")?;
+    if cells.is_empty() {
+        anyhow::bail!("--cells {:?}: give at least one cell, beam:N or ROW:COL (comma-separated)", args.cells);
+    }
     let ins_offset = parse_pair(&args.ins_offset, "--ins-offset")?;
     for v in ins_offset {
         crate::exec::limits::check_length("--ins-offset", v)?;
@@ -85,11 +124,35 @@ pub fn run(args: MapArgs) -> Result<()> {
     )?;
     setup.walker.ins_offset_in = ins_offset;
     setup.check_first_scan()?;
+    check_out(&args.out, args.force)?;
+    crate::phase::start();
+    std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
+    let lock = DirLock::acquire(&args.out)?;
+    dir::recover(&args.out)?;
+    check_out(&args.out, args.force)?;
+    let old = match dir::State::of(&args.out) {
+        dir::State::Ours(m) => m.outputs,
+        _ => Vec::new(),
+    };
+    let work = dir::fresh_staging(&args.out)?;
     let result = setup.run()?;
-    write_walker_files(&args.out, &setup, &result)?;
+    write_walker_files(&work, &setup, &result)?;
     let title = format!("Stationary walker, {} scans", args.scans);
-    let report = mapping_report(&args.out, &setup.truth, &title, "Written by `driftlock map`.", None, None)?;
-    write_atomic(&args.out.join("report.md"), report.as_bytes())?;
+    let report = mapping_report(&work, &setup.truth, &title, "Written by `driftlock map`.", None, None)?;
+    write_atomic(&work.join("report.md"), report.as_bytes())?;
+    let text: Vec<String> = std::env::args_os().skip(1).map(|a| a.to_string_lossy().into_owned()).collect();
+    let text = text.join(" ");
+    let head = RunHead { name: "map", kind: MAP_KIND, source: "driftlock map", text: &text, seed: world.seed };
+    let mut manifest = Manifest::begin(&head, experiment_hash(&text, false), false, None, 1, 1);
+    let mut provenance = Provenance::begin(1);
+    provenance.finished = crate::exec::provenance::now_rfc3339();
+    provenance.write(&work)?;
+    manifest.status = Status::Finished;
+    manifest.outputs = dir::files_under(&work);
+    lock.check_held()?;
+    manifest.write(&work)?;
+    dir::swap_in(&args.out, &old)?;
+    drop(lock);
     for t in &result.tracked {
         println!(
             "{:>8}  row {:>3} col {:>3}  true {:>9.3}  filtered {:>9}  error {:>7}  sd {:>6}",

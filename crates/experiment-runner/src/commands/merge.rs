@@ -8,7 +8,7 @@
 
 use super::plot::loaded_from;
 use crate::exec::manifest::Manifest;
-use crate::exec::output::{is_bookkeeping, DirLock};
+use crate::exec::provenance::Provenance;
 use crate::exec::Shard;
 use crate::kinds::checks::Checks;
 use anyhow::{bail, Context, Result};
@@ -25,9 +25,13 @@ pub struct MergeArgs {
     /// Where to write the merged result.
     #[arg(long)]
     pub out: PathBuf,
-    /// Overwrite `--out` if it holds something else.
+    /// Replace `--out` if it holds another experiment's result or files
+    /// that are not driftlock's (the merge replaces it only when complete).
     #[arg(long)]
     pub force: bool,
+    /// Merge shards written by different driftlock builds (versions or git revisions).
+    #[arg(long)]
+    pub allow_mixed_builds: bool,
 }
 
 /// Checks that `manifests` (of `dirs`, one experiment) are one complete
@@ -101,7 +105,7 @@ pub fn run(args: MergeArgs, extensions: &[&dyn Checks]) -> Result<()> {
     let mut manifests = Vec::new();
     for d in &args.dirs {
         let (m, _) = loaded_from(d, extensions)?;
-        if m.finished.is_empty() {
+        if !m.is_finished() {
             bail!("{}: the run has not finished (resume it first)", d.display());
         }
         manifests.push(m);
@@ -113,56 +117,89 @@ pub fn run(args: MergeArgs, extensions: &[&dyn Checks]) -> Result<()> {
                 "{} holds experiment `{}` ({}…), {} holds `{}` ({}…): shards must come from one experiment",
                 args.dirs[0].display(),
                 first.experiment,
-                &first.experiment_sha256[..first.experiment_sha256.len().min(12)],
+                first.short_hash(),
                 d.display(),
                 m.experiment,
-                &m.experiment_sha256[..m.experiment_sha256.len().min(12)]
+                m.short_hash()
             );
         }
     }
     check_shard_set(&args.dirs, &manifests)?;
+    check_builds(&args.dirs, args.allow_mixed_builds)?;
+    refuse_input_as_output(&args.dirs, &args.out)?;
     let (_, loaded) = loaded_from(&args.dirs[0], extensions)?;
-    let created = !args.out.exists();
-    if !created && !args.force {
-        match Manifest::read(&args.out) {
-            Ok(Some(m)) if m.experiment_sha256 == first.experiment_sha256 => {}
-            Ok(Some(_)) | Err(_) => bail!("{} holds a different result; use --force", args.out.display()),
-            Ok(None) => {
-                let foreign = std::fs::read_dir(&args.out)
-                    .with_context(|| format!("{}: not a directory", args.out.display()))?
-                    .flatten()
-                    .any(|e| !is_bookkeeping(&e.file_name().to_string_lossy()));
-                if foreign {
-                    bail!(
-                        "{} exists and is not a driftlock results directory; use --force or another --out",
-                        args.out.display()
-                    );
+    loaded.merge(&args.dirs, &manifests, &args.out, args.force)?;
+    println!("{}", args.out.join("report.md").display());
+    Ok(())
+}
+
+/// Refuses shards written by different driftlock builds (version or git
+/// revision, from each shard's `provenance.json`), or by a build that
+/// cannot be told, unless `allow` (`--allow-mixed-builds`): their rows
+/// need not agree.
+fn check_builds(dirs: &[PathBuf], allow: bool) -> Result<()> {
+    if allow {
+        return Ok(());
+    }
+    let build = |d: &Path| -> Result<String> {
+        let p = Provenance::read(d).with_context(|| {
+            format!(
+                "{}: no readable provenance.json, so the build that wrote it cannot be told; --allow-mixed-builds merges it anyway",
+                d.display()
+            )
+        })?;
+        Ok(format!(
+            "driftlock {} at {}{}",
+            p.driftlock_version,
+            p.git_revision.as_deref().unwrap_or("an unknown revision"),
+            if p.git_dirty == Some(true) { " (with uncommitted changes)" } else { "" }
+        ))
+    };
+    let first = build(&dirs[0])?;
+    for d in &dirs[1..] {
+        let b = build(d)?;
+        if b != first {
+            bail!(
+                "{} was written by {first} and {} by {b}: shards of different builds may not agree; rerun them with one build, or give --allow-mixed-builds",
+                dirs[0].display(),
+                d.display()
+            );
+        }
+    }
+    Ok(())
+}
+
+/// Refuses an output directory that is one of the inputs, or inside one
+/// (or holds one): the merge would replace a shard it reads.
+fn refuse_input_as_output(dirs: &[PathBuf], out: &Path) -> Result<()> {
+    let canon = |p: &Path| -> PathBuf {
+        // `out` may not exist yet: canonicalise its nearest existing ancestor.
+        let mut base = p.to_path_buf();
+        let mut rest = Vec::new();
+        while !base.exists() {
+            match (base.file_name().map(|n| n.to_os_string()), base.parent()) {
+                (Some(n), Some(parent)) => {
+                    rest.push(n);
+                    base = parent.to_path_buf();
                 }
+                _ => break,
             }
         }
-    }
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("cannot create {}", args.out.display()))
-        .context(crate::RuntimeFailure)?;
-    let merged = (|| -> Result<u64> {
-        let lock = DirLock::acquire(&args.out)?;
-        let units = loaded.merge(&args.dirs, &args.out)?;
-        let mut m = first.clone();
-        m.shard = None;
-        m.merged_from = args.dirs.iter().map(|d| d.display().to_string()).collect();
-        m.trials = units;
-        m.started = manifests.iter().map(|m| m.started.clone()).min().unwrap_or_default();
-        m.finished = manifests.iter().map(|m| m.finished.clone()).max().unwrap_or_default();
-        m.write(&args.out)?;
-        drop(lock);
-        Ok(units)
-    })();
-    if let Err(e) = merged {
-        if created {
-            let _ = std::fs::remove_dir_all(&args.out);
+        let mut c =
+            std::fs::canonicalize(if base.as_os_str().is_empty() { Path::new(".") } else { &base }).unwrap_or(base);
+        c.extend(rest.iter().rev());
+        c
+    };
+    let o = canon(out);
+    for d in dirs {
+        let i = canon(d);
+        if o == i || o.starts_with(&i) || i.starts_with(&o) {
+            bail!(
+                "--out {} is (or holds, or lies inside) the shard directory {}: the merge would replace what it reads; give another --out",
+                out.display(),
+                d.display()
+            );
         }
-        return Err(e);
     }
-    println!("{}", args.out.join("report.md").display());
     Ok(())
 }

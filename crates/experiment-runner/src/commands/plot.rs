@@ -64,6 +64,10 @@ pub fn run(args: PlotArgs, extensions: &[&dyn Checks]) -> Result<()> {
         redraw(&args.dir.join(n), extensions)?;
     }
     let title = args.dir.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-    println!("{}", write_suite_report(&args.dir, &title, &names, extensions)?.display());
+    let lock = crate::exec::lock::DirLock::acquire(&args.dir)?;
+    let report = write_suite_report(&args.dir, &title, &names, extensions)?;
+    lock.check_held()?;
+    drop(lock);
+    println!("{}", report.display());
     Ok(())
 }

@@ -36,7 +36,9 @@ pub struct RunArgs {
     /// Complete an interrupted run without redoing finished trials.
     #[arg(long)]
     pub resume: bool,
-    /// Overwrite an output directory that holds a different experiment.
+    /// Replace an output directory that holds a different experiment, an
+    /// interrupted run or files that are not driftlock's (the new run is
+    /// written beside it and replaces it only when complete).
     #[arg(long)]
     pub force: bool,
     /// Shrink every experiment to a smoke run (see README).
@@ -66,21 +68,47 @@ pub fn load_all(args: &RunArgs, extensions: &[&dyn Checks]) -> Result<Vec<Loaded
         args.experiments
             .iter()
             .map(|p| {
-                let text = std::fs::read_to_string(p)
-                    .with_context(|| format!("experiment file {}: cannot read", p.display()))?;
+                let text = crate::exec::input::read_text_limited(
+                    p,
+                    crate::exec::input::MAX_EXPERIMENT_BYTES,
+                    "an experiment file",
+                )?;
                 Ok((p.display().to_string(), text))
             })
             .collect::<Result<_>>()?
     };
     let mut out = Vec::new();
     let mut dirs = BTreeSet::new();
+    let root = out_root(args);
     for (source, text) in sources {
         let loaded = Loaded::parse(&text, &source, extensions, args.quick)?;
-        let dir = loaded.output_dir(&out_root(args));
+        let dir = loaded.output_dir(&root);
         if !dirs.insert(dir.clone()) {
             bail!("{source}: another experiment also writes {}; give each a different `name`", dir.display());
         }
         out.push(loaded);
+    }
+    // A suite's report goes to OUT/SUITE/report.md: no experiment may write there.
+    for l in &out {
+        if let Some(suite) = &l.experiment.header().suite {
+            let suite_dir = root.join(suite);
+            if let Some(other) = out.iter().find(|o| o.output_dir(&root) == suite_dir) {
+                bail!(
+                    "{}: suite `{suite}` writes its report into {}, which experiment `{}` ({}) also writes; rename the suite or the experiment",
+                    l.source,
+                    suite_dir.display(),
+                    other.experiment.header().name,
+                    other.source
+                );
+            }
+            if suite_dir.join(crate::exec::manifest::MANIFEST_FILE).is_file() {
+                bail!(
+                    "{}: suite `{suite}` writes its report into {}, which holds an experiment's results; rename the suite or use another --out",
+                    l.source,
+                    suite_dir.display()
+                );
+            }
+        }
     }
     Ok(out)
 }
@@ -103,11 +131,12 @@ pub fn run(args: RunArgs, extensions: &[&dyn Checks]) -> Result<Vec<PathBuf>> {
     // Plan (build terrains, sample poses, check estimators and walkers) for every experiment before any output.
     let plans = loaded.iter().map(Loaded::plan).collect::<Result<Vec<_>>>()?;
     // Every destination is checked before the first experiment writes anything.
-    for l in &loaded {
-        crate::exec::refuse_other_experiment(
+    for (l, plan) in loaded.iter().zip(&plans) {
+        crate::exec::check_destination(
             &l.output_dir(&opts.out),
             &crate::exec::manifest::experiment_hash(&l.text, opts.quick),
             &opts,
+            plan.names().0,
         )
         .with_context(|| l.source.clone())?;
     }
@@ -121,7 +150,7 @@ pub fn run(args: RunArgs, extensions: &[&dyn Checks]) -> Result<Vec<PathBuf>> {
         eprintln!(
             "{}: {ran} {} in {:.1} s -> {}",
             h.name,
-            if l.experiment.kind() == "mapping" { "runs" } else { "trials" },
+            plan.names().1,
             started.elapsed().as_secs_f64(),
             dir.display()
         );
@@ -138,7 +167,10 @@ pub fn run(args: RunArgs, extensions: &[&dyn Checks]) -> Result<Vec<PathBuf>> {
                 all.push(n.clone());
             }
         }
+        let lock = crate::exec::lock::DirLock::acquire(&suite_dir)?;
         reports.push(write_suite_report(&suite_dir, suite, &all, extensions)?);
+        lock.check_held()?;
+        drop(lock);
     }
     for r in &reports {
         println!("{}", r.display());

@@ -70,6 +70,23 @@ fn check_option(flag: &str, v: &str, allowed: &str) -> Result<()> {
     Ok(())
 }
 
+/// Refuses a path that cannot be written into a job script as it is: one
+/// that is not UTF-8, or holds a control character (a newline would end
+/// the `#SBATCH` or comment line it is on and start a command).
+fn check_script_path(what: &str, path: &Path) -> Result<()> {
+    let Some(text) = path.to_str() else {
+        bail!("{what} {}: not UTF-8, so it cannot be written into a job script", path.display());
+    };
+    if let Some(c) = text.chars().find(|c| c.is_control()) {
+        bail!(
+            "{what} {:?}: holds the control character {:?}, which a job script cannot carry safely; rename it",
+            text,
+            c
+        );
+    }
+    Ok(())
+}
+
 /// `path` made absolute (from the current directory), lexically.
 fn absolute(path: &Path) -> Result<PathBuf> {
     if path.is_absolute() {
@@ -182,17 +199,15 @@ fn sbatch(args: &[String]) -> Result<String> {
         .arg("--parsable")
         .args(args)
         .output()
-        .context("cannot run sbatch (is SLURM installed, and SLURM_CONF set if it needs one?)")
-        .context(crate::RuntimeFailure)?;
+        .context("cannot run sbatch (is SLURM installed, and SLURM_CONF set if it needs one?)")?;
     if !out.status.success() {
         let err = String::from_utf8_lossy(&out.stderr);
-        return Err(anyhow::anyhow!("sbatch {} failed: {}", args.join(" "), err.trim()).context(crate::RuntimeFailure));
+        bail!("sbatch {} failed: {}", args.join(" "), err.trim());
     }
     let text = String::from_utf8_lossy(&out.stdout);
     let id = text.trim().split(';').next().unwrap_or("").trim().to_string();
     if id.is_empty() || !id.chars().all(|c| c.is_ascii_digit()) {
-        return Err(anyhow::anyhow!("sbatch {} printed {:?}, not a job id", args.join(" "), text.trim())
-            .context(crate::RuntimeFailure));
+        bail!("sbatch {} printed {:?}, not a job id", args.join(" "), text.trim());
     }
     Ok(id)
 }
@@ -227,7 +242,15 @@ pub fn run(args: SlurmArgs, extensions: &[&dyn Checks]) -> Result<()> {
         .collect::<BTreeSet<_>>()
         .into_iter()
         .collect();
-    let binary = std::env::current_exe().context("cannot find the driftlock binary").context(crate::RuntimeFailure)?;
+    let binary = std::env::current_exe().context("cannot find the driftlock binary")?;
+    check_script_path("the driftlock binary", &binary)?;
+    check_script_path("--out", &out)?;
+    for f in &files {
+        check_script_path("experiment file", f)?;
+    }
+    if let Some(file) = out.join("slurm").ancestors().find(|a| a.exists() && !a.is_dir()) {
+        bail!("cannot create {}: {} is a file, not a directory", out.join("slurm").display(), file.display());
+    }
     let name = format!("driftlock-{}", loaded[0].experiment.header().name);
     let text = scripts(&Sweep {
         binary: &binary,
@@ -239,13 +262,15 @@ pub fn run(args: SlurmArgs, extensions: &[&dyn Checks]) -> Result<()> {
         args: &args,
     });
     let dir = out.join("slurm");
-    std::fs::create_dir_all(dir.join("logs"))
-        .with_context(|| format!("cannot create {}", dir.display()))
-        .context(crate::RuntimeFailure)?;
+    crate::phase::start();
+    std::fs::create_dir_all(dir.join("logs")).with_context(|| format!("cannot create {}", dir.display()))?;
+    let lock = crate::exec::lock::DirLock::acquire(&dir)?;
     let array = dir.join(format!("{name}.sbatch"));
     let merge = dir.join(format!("{name}-merge.sbatch"));
     write_atomic(&array, text.array.as_bytes())?;
     write_atomic(&merge, text.merge.as_bytes())?;
+    lock.check_held()?;
+    drop(lock);
     println!("{}", array.display());
     println!("{}", merge.display());
     if !args.submit {
@@ -309,6 +334,16 @@ mod tests {
         ] {
             assert!(s.merge.contains(want), "{want:?} not in:\n{}", s.merge);
         }
+    }
+
+    #[test]
+    fn paths_with_control_characters_never_reach_a_script() {
+        assert!(check_script_path("--out", Path::new("/res/a b/'c'")).is_ok());
+        let e = check_script_path("--out", Path::new("x\ntouch PWNED\n#")).unwrap_err().to_string();
+        assert!(e.contains("control character"), "{e}");
+        use std::os::unix::ffi::OsStrExt;
+        let bad = Path::new(std::ffi::OsStr::from_bytes(b"o\xff"));
+        assert!(check_script_path("--out", bad).unwrap_err().to_string().contains("not UTF-8"));
     }
 
     #[test]

@@ -21,6 +21,35 @@ pub const MAX_LIST: usize = 10_000;
 /// The most scans (frames) a walker or a trial may fuse.
 pub const MAX_SCANS: u64 = 10_000;
 
+/// The most beams a plan may cast while it prepares its poses (each pose's
+/// footprint check and the scans of a map built at it), summed over
+/// terrains: checked before any pose is sampled.
+pub const MAX_PREPARED_BEAMS: u128 = 100_000_000;
+
+/// The most map cells a plan may hold for its poses (one stored map per
+/// pose and terrain, 8 bytes a cell): 1 GB.
+pub const MAX_PREPARED_CELLS: u128 = 125_000_000;
+
+/// Checks what preparing `poses` poses on a terrain of `cells` cells costs:
+/// `beams` beams cast per pose (its footprint and any map built there) and
+/// one stored map of `cells` cells per pose; `how` names the terrain. Sums
+/// over terrains are checked by calling it with the running totals.
+pub fn check_preparation(poses: u128, beams: u128, cells: u128, how: &str) -> Result<()> {
+    let cast = poses.saturating_mul(beams);
+    if cast > MAX_PREPARED_BEAMS {
+        bail!(
+            "preparing the poses casts {cast} beams ({poses} poses x {beams} beams{how}), more than the limit of {MAX_PREPARED_BEAMS}; sample fewer poses or use a smaller pattern"
+        );
+    }
+    let held = poses.saturating_mul(cells);
+    if held > MAX_PREPARED_CELLS {
+        bail!(
+            "the poses' stored maps hold {held} cells ({poses} poses x {cells} cells{how}), more than the limit of {MAX_PREPARED_CELLS}; sample fewer poses or use a smaller terrain"
+        );
+    }
+    Ok(())
+}
+
 /// Checks the size of a plan: `units` units of `rows_per_unit` rows each;
 /// `how` says where the count comes from (`1 terrain x 2 sigmas x ...`).
 pub fn check_units(units: u128, rows_per_unit: u128, how: &str) -> Result<()> {
@@ -104,6 +133,11 @@ mod tests {
         assert!(check_threads(4000).is_ok());
         assert!(check_threads(100_000).unwrap_err().to_string().contains("at most 4096"));
         assert!(check_threads(0).is_err());
+        assert!(check_preparation(16, 385 * 2, 1 << 16, "").is_ok());
+        let e = check_preparation(100_000, 16_384, 1, " on terrain t").unwrap_err().to_string();
+        assert!(e.contains("1638400000 beams") && e.contains("on terrain t"), "{e}");
+        let e = check_preparation(100_000, 385, 1 << 14, "").unwrap_err().to_string();
+        assert!(e.contains("stored maps") && e.contains("limit of 125000000"), "{e}");
         assert!(check_list("offsets_in", 1_000_000).unwrap_err().to_string().contains("limit of 10000"));
     }
 }

@@ -1,19 +1,38 @@
-//! `manifest.json`: what was run, by which build, where and when.
+//! `manifest.json`: what a results directory holds: the experiment (its
+//! text and hash), its seed and shard, whether the run finished, and the
+//! files driftlock wrote there. It holds nothing that differs between two
+//! runs of the same experiment (times, host, build and threads are in
+//! `provenance.json`), so a regenerated reference result has the same
+//! manifest to the byte.
 
-use super::{RunHead, RunOptions};
+use super::RunHead;
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use std::path::Path;
+
+/// The manifest's file name.
+pub const MANIFEST_FILE: &str = "manifest.json";
+
+/// Where a directory's run stands.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    /// Being written, or interrupted: its tables may lack units.
+    #[default]
+    Running,
+    /// Every unit is in every table, and everything derived from them is written.
+    Finished,
+}
 
 /// The manifest of one experiment's output directory.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct Manifest {
     /// Experiment name.
     pub experiment: String,
-    /// `lock-in` or `mapping`.
+    /// Its kind (`lock-in`, `mapping`, `walk`; `map` for `driftlock map`).
     pub kind: String,
-    /// Where the experiment file was read from (`<embedded>` for the default suite).
+    /// Where the experiment file was read from (`<embedded:...>` for the default suite).
     pub experiment_file: String,
     /// The experiment file's text.
     pub experiment_text: String,
@@ -23,28 +42,29 @@ pub struct Manifest {
     pub quick: bool,
     /// Experiment seed.
     pub seed: u64,
-    /// The git revision driftlock was built from (at build time), if known.
-    pub git_revision: Option<String>,
-    /// Whether that source tree had uncommitted changes when it was built.
-    #[serde(default)]
-    pub git_dirty: Option<bool>,
-    /// driftlock's version.
-    pub driftlock_version: String,
-    /// Worker threads.
-    pub threads: usize,
     /// `K/N` when sharded.
     pub shard: Option<String>,
     /// Shards merged into this directory, if it is a merge.
     #[serde(default)]
     pub merged_from: Vec<String>,
-    /// Start time, UTC, RFC 3339.
-    pub started: String,
-    /// End time, UTC, RFC 3339 (empty while running).
-    pub finished: String,
-    /// Host name.
-    pub host: String,
-    /// Trials in this directory (this shard's share when sharded).
-    pub trials: u64,
+    /// Units of work (trials, runs) in this directory: this shard's share when sharded.
+    #[serde(alias = "trials")]
+    pub units: u64,
+    /// Units of work of the whole experiment.
+    #[serde(default)]
+    pub units_total: u64,
+    /// Whether the run finished.
+    #[serde(default)]
+    pub status: Status,
+    /// Every file driftlock wrote in the directory (paths relative to it,
+    /// sorted), this manifest aside: the only files a rerun or `--force`
+    /// removes.
+    #[serde(default)]
+    pub outputs: Vec<String>,
+    /// An older driftlock's end time (read only, to tell an older finished
+    /// run from an interrupted one).
+    #[serde(default, skip_serializing)]
+    pub finished: Option<String>,
 }
 
 /// SHA-256 of an experiment text and its quick flag, hex.
@@ -52,76 +72,68 @@ pub fn experiment_hash(text: &str, quick: bool) -> String {
     let mut h = Sha256::new();
     h.update(text.as_bytes());
     h.update(if quick { &b"\nquick=true"[..] } else { &b"\nquick=false"[..] });
-    h.finalize().iter().map(|b| format!("{b:02x}")).collect()
+    hex(&h.finalize())
 }
 
-/// A value vergen recorded at build time, unless it is a placeholder
-/// (a build outside a git checkout).
-fn built(value: Option<&'static str>) -> Option<&'static str> {
-    value.filter(|v| !v.is_empty() && !v.starts_with("VERGEN_"))
-}
-
-/// The git revision driftlock was built from.
-pub fn git_revision() -> Option<String> {
-    built(option_env!("VERGEN_GIT_SHA")).map(String::from)
-}
-
-/// Whether the tree driftlock was built from had uncommitted changes.
-pub fn git_dirty() -> Option<bool> {
-    built(option_env!("VERGEN_GIT_DIRTY")).and_then(|v| v.parse().ok())
-}
-
-/// The host name.
-pub fn host() -> String {
-    gethostname::gethostname().to_string_lossy().trim().to_string()
-}
-
-/// Now, UTC, as RFC 3339 with seconds.
-pub fn now_rfc3339() -> String {
-    jiff::Timestamp::now().strftime("%Y-%m-%dT%H:%M:%SZ").to_string()
+/// Bytes as lower-case hex.
+pub fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
 }
 
 impl Manifest {
-    /// The manifest of a run starting now: the experiment `head`, identified
-    /// by `hash`, run with `opts` on `threads` threads, `units` units of work
-    /// in this directory.
-    pub fn begin(head: &RunHead<'_>, hash: String, opts: &RunOptions, threads: usize, units: u64) -> Manifest {
+    /// The manifest of a run of the experiment `head`, identified by
+    /// `hash`, `units` of its `units_total` units of work in this
+    /// directory, sharded as `shard` (`K/N`).
+    pub fn begin(
+        head: &RunHead<'_>,
+        hash: String,
+        quick: bool,
+        shard: Option<String>,
+        units: u64,
+        units_total: u64,
+    ) -> Manifest {
         Manifest {
             experiment: head.name.to_string(),
             kind: head.kind.to_string(),
             experiment_file: head.source.to_string(),
             experiment_text: head.text.to_string(),
             experiment_sha256: hash,
-            quick: opts.quick,
+            quick,
             seed: head.seed,
-            git_revision: git_revision(),
-            git_dirty: git_dirty(),
-            driftlock_version: env!("CARGO_PKG_VERSION").into(),
-            threads,
-            shard: opts.shard.map(|s| format!("{}/{}", s.k, s.n)),
+            shard,
             merged_from: Vec::new(),
-            started: now_rfc3339(),
-            finished: String::new(),
-            host: host(),
-            trials: units,
+            units,
+            units_total,
+            status: Status::Running,
+            outputs: Vec::new(),
+            finished: None,
         }
+    }
+
+    /// Whether the run finished (every unit in every table).
+    pub fn is_finished(&self) -> bool {
+        self.status == Status::Finished || self.finished.as_deref().is_some_and(|f| !f.is_empty())
+    }
+
+    /// The first 12 digits of the experiment's hash, for messages.
+    pub fn short_hash(&self) -> &str {
+        &self.experiment_sha256[..self.experiment_sha256.len().min(12)]
     }
 
     /// Reads `dir/manifest.json`, `None` when absent.
     pub fn read(dir: &Path) -> Result<Option<Manifest>> {
-        let p = dir.join("manifest.json");
-        match std::fs::read_to_string(&p) {
-            Ok(t) => Ok(Some(
-                serde_json::from_str(&t).with_context(|| format!("{}: not a driftlock manifest", p.display()))?,
+        let p = dir.join(MANIFEST_FILE);
+        match super::input::read_optional(&p, super::input::MAX_MANIFEST_BYTES, "a manifest")? {
+            None => Ok(None),
+            Some(bytes) => Ok(Some(
+                serde_json::from_slice(&bytes).with_context(|| format!("{}: not a driftlock manifest", p.display()))?,
             )),
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
-            Err(e) => Err(e).with_context(|| format!("cannot read {}", p.display())),
         }
     }
 
     /// Writes `dir/manifest.json` atomically.
     pub fn write(&self, dir: &Path) -> Result<()> {
-        super::output::write_atomic(&dir.join("manifest.json"), (serde_json::to_string_pretty(self)? + "\n").as_bytes())
+        super::output::write_atomic(&dir.join(MANIFEST_FILE), (serde_json::to_string_pretty(self)? + "\n").as_bytes())
     }
 }
 
@@ -130,16 +142,20 @@ mod tests {
     use super::*;
 
     #[test]
-    fn rfc3339_has_the_right_shape() {
-        let t = now_rfc3339();
-        assert_eq!(t.len(), 20, "{t}");
-        assert!(t.starts_with("20") && t.ends_with('Z'));
-    }
-
-    #[test]
     fn hash_depends_on_text_and_quick() {
         assert_ne!(experiment_hash("a", false), experiment_hash("a", true));
         assert_ne!(experiment_hash("a", false), experiment_hash("b", false));
         assert_eq!(experiment_hash("a", false).len(), 64);
+    }
+
+    #[test]
+    fn an_older_manifest_reads_with_its_end_time_as_the_status() {
+        let old = r#"{"experiment":"x","kind":"lock-in","experiment_file":"x.toml","experiment_text":"","experiment_sha256":"ab","quick":false,"seed":1,"shard":null,"trials":4,"started":"t0","finished":"t1","host":"h"}"#;
+        let m: Manifest = serde_json::from_str(old).unwrap();
+        assert!(m.is_finished());
+        assert_eq!(m.units, 4);
+        let running: Manifest = serde_json::from_str(&old.replace("\"t1\"", "\"\"")).unwrap();
+        assert!(!running.is_finished());
+        assert!(!serde_json::to_string(&m).unwrap().contains("finished\":\"t1"), "the old field is not written");
     }
 }

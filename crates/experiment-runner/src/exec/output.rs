@@ -2,11 +2,10 @@
 //! a temporary name in the same directory, then rename); so that no NaN or
 //! infinity reaches a result file ([`finite_only`], the one place that
 //! rule is enforced: every file the runner writes passes through
-//! [`write_atomic`] or the table appender); and so that one output
-//! directory has one writer at a time ([`DirLock`]).
+//! [`write_atomic`] or the table appender).
 
-use anyhow::{bail, Context, Result};
-use std::io::{Read, Seek, Write};
+use anyhow::{Context, Result};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// The temporary name used while `path` is being written.
@@ -15,19 +14,26 @@ pub fn temp_path(path: &Path) -> PathBuf {
     path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
 }
 
-/// Whether a directory entry named `name` is driftlock's own bookkeeping
-/// (the lock file, or a temporary file left by a write that was killed),
-/// not a result: a directory holding only these is as good as empty.
-pub fn is_bookkeeping(name: &str) -> bool {
-    name == LOCK_FILE || (name.starts_with('.') && name.contains(".tmp-"))
-}
-
-/// Writes `bytes` to `path` atomically, through [`finite_only`].
+/// Writes `bytes` to `path` atomically, through [`finite_only`]: into a
+/// temporary file created anew (never through a link or a file that is
+/// already there), then renamed over `path`. Writing starts the running
+/// phase ([`crate::phase`]).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    use std::os::unix::fs::OpenOptionsExt;
+    crate::phase::start();
     let bytes = finite_only(path, bytes)?;
     let tmp = temp_path(path);
+    if std::fs::symlink_metadata(&tmp).is_ok() {
+        // A temporary file of a killed write of this pid (pids are reused).
+        let _ = std::fs::remove_file(&tmp);
+    }
     let result = (|| -> Result<()> {
-        let mut f = std::fs::File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
+        let mut f = std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .custom_flags(libc::O_NOFOLLOW | libc::O_CLOEXEC)
+            .open(&tmp)
+            .with_context(|| format!("cannot create {}", tmp.display()))?;
         f.write_all(&bytes).with_context(|| format!("cannot write {}", tmp.display()))?;
         f.sync_all().ok();
         std::fs::rename(&tmp, path)
@@ -37,7 +43,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }
-    result.context(crate::RuntimeFailure)
+    result
 }
 
 /// How NaN and infinity look when Rust prints a float (`NaN`, `inf`,
@@ -96,8 +102,7 @@ pub fn finite_only<'a>(path: &Path, bytes: &'a [u8]) -> Result<std::borrow::Cow<
             Err(e) => Err(anyhow::anyhow!(
                 "internal error: {} would not be valid JSON (a NaN or infinity?): {e}",
                 path.display()
-            ))
-            .context(crate::RuntimeFailure),
+            )),
         },
         _ => Ok(Cow::Borrowed(bytes)),
     }
@@ -127,163 +132,9 @@ fn csv_blank_non_finite(bytes: &[u8]) -> Result<Vec<u8>> {
     w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))
 }
 
-/// The lock file of an output directory.
-pub const LOCK_FILE: &str = ".driftlock.lock";
-
-/// An exclusive lock on an output directory, held while a run, resume or
-/// merge writes into it: `flock(2)` on `DIR/.driftlock.lock`, which holds
-/// the owner's pid, host, start time and command line for the message a
-/// second writer gets. The kernel releases the lock when its process dies
-/// (even by `kill -9`), so a lock file left by a dead process is stale by
-/// construction: the next run takes it over and says so. Dropping the lock
-/// removes the file (while still holding the lock; a waiter that opened the
-/// removed file notices and retries on the new one).
-#[derive(Debug)]
-pub struct DirLock {
-    /// The locked file (`None` on a file system without locks).
-    file: Option<std::fs::File>,
-    path: PathBuf,
-    /// What the lock file said when it was taken over from a dead process.
-    pub stale: Option<String>,
-}
-
-/// Who holds a lock, as written into the lock file.
-fn owner_line() -> String {
-    let args: Vec<String> = std::env::args().collect();
-    format!(
-        "pid {} on {} since {}: {}",
-        std::process::id(),
-        super::manifest::host(),
-        super::manifest::now_rfc3339(),
-        args.join(" ")
-    )
-}
-
-/// `flock(fd, LOCK_EX | LOCK_NB)`: `Ok(true)` when taken, `Ok(false)` when
-/// another process holds it.
-fn try_flock(file: &std::fs::File) -> std::io::Result<bool> {
-    use std::os::unix::io::AsRawFd;
-    // SAFETY: flock only reads the descriptor, which `file` keeps open.
-    let rc = unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) };
-    if rc == 0 {
-        return Ok(true);
-    }
-    let e = std::io::Error::last_os_error();
-    if e.kind() == std::io::ErrorKind::WouldBlock {
-        Ok(false)
-    } else {
-        Err(e)
-    }
-}
-
-impl DirLock {
-    /// Takes the lock of `dir` (which must exist), or fails at once naming
-    /// the process that holds it.
-    pub fn acquire(dir: &Path) -> Result<DirLock> {
-        use std::os::unix::fs::MetadataExt;
-        let path = dir.join(LOCK_FILE);
-        for _ in 0..100 {
-            let mut file = std::fs::OpenOptions::new()
-                .read(true)
-                .write(true)
-                .create(true)
-                .truncate(false)
-                .open(&path)
-                .with_context(|| format!("cannot create the lock file {}", path.display()))
-                .context(crate::RuntimeFailure)?;
-            let mut previous = String::new();
-            let taken = match try_flock(&file) {
-                Ok(taken) => taken,
-                Err(e) => {
-                    // A file system without locks (some network mounts):
-                    // run unlocked rather than not at all, and say so.
-                    eprintln!(
-                        "driftlock: warning: cannot lock {} ({e}); make sure no other run writes {}",
-                        path.display(),
-                        dir.display()
-                    );
-                    drop(file);
-                    let _ = std::fs::remove_file(&path);
-                    return Ok(DirLock { file: None, path, stale: None });
-                }
-            };
-            if !taken {
-                let _ = file.read_to_string(&mut previous);
-                let owner = previous.trim();
-                bail!(
-                    "{} is in use by another driftlock ({}); two runs on one directory would lose trials: wait for it, or stop it and then --resume",
-                    dir.display(),
-                    if owner.is_empty() { "starting up" } else { owner }
-                );
-            }
-            // The holder we waited for may have removed the file we opened:
-            // the lock is only good on the file that is still there.
-            let same = std::fs::metadata(&path)
-                .ok()
-                .zip(file.metadata().ok())
-                .is_some_and(|(a, b)| a.dev() == b.dev() && a.ino() == b.ino());
-            if !same {
-                continue;
-            }
-            let _ = file.read_to_string(&mut previous);
-            let mut write = || -> std::io::Result<()> {
-                file.set_len(0)?;
-                file.rewind()?;
-                file.write_all((owner_line() + "\n").as_bytes())?;
-                file.flush()
-            };
-            write().with_context(|| format!("cannot write {}", path.display())).context(crate::RuntimeFailure)?;
-            let stale = Some(previous.trim().to_string()).filter(|p| !p.is_empty());
-            return Ok(DirLock { file: Some(file), path, stale });
-        }
-        bail!("cannot lock {}: the lock file keeps changing", path.display())
-    }
-}
-
-impl Drop for DirLock {
-    fn drop(&mut self) {
-        // Remove while holding the lock, then unlock by closing.
-        if self.file.is_some() {
-            let _ = std::fs::remove_file(&self.path);
-        }
-        self.file = None;
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn a_second_lock_is_refused_and_a_dropped_one_is_gone() {
-        let dir = tempfile::tempdir().unwrap();
-        let a = DirLock::acquire(dir.path()).unwrap();
-        assert!(a.stale.is_none());
-        let e = DirLock::acquire(dir.path()).unwrap_err().to_string();
-        assert!(e.contains("in use by another driftlock") && e.contains(&format!("pid {}", std::process::id())), "{e}");
-        drop(a);
-        assert!(!dir.path().join(LOCK_FILE).exists());
-        let b = DirLock::acquire(dir.path()).unwrap();
-        drop(b);
-    }
-
-    #[test]
-    fn a_lock_file_of_a_dead_process_is_taken_over() {
-        let dir = tempfile::tempdir().unwrap();
-        std::fs::write(dir.path().join(LOCK_FILE), "pid 999999 on elsewhere since then: driftlock run x\n").unwrap();
-        let l = DirLock::acquire(dir.path()).unwrap();
-        assert_eq!(l.stale.as_deref(), Some("pid 999999 on elsewhere since then: driftlock run x"));
-        let text = std::fs::read_to_string(dir.path().join(LOCK_FILE)).unwrap();
-        assert!(text.starts_with(&format!("pid {} on ", std::process::id())), "{text}");
-    }
-
-    #[test]
-    fn bookkeeping_names() {
-        assert!(is_bookkeeping(LOCK_FILE));
-        assert!(is_bookkeeping(".manifest.json.tmp-1234"));
-        assert!(!is_bookkeeping("manifest.json"));
-        assert!(!is_bookkeeping("notes.txt"));
-    }
 
     #[test]
     fn non_finite_numbers_never_reach_a_result_file() {

@@ -39,16 +39,18 @@ pub fn header_line(header: &[String]) -> Result<Vec<u8>> {
     w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))
 }
 
+/// The most bytes a row may take when a table is read back.
+pub const MAX_ROW_BYTES: u64 = 16 << 10;
+
 /// Reads the complete rows of a table whose header must be `header`: lines
 /// that end in a newline and deserialize as `R`. A missing or empty file
 /// gives no rows; a file with other columns (another driftlock version) is
-/// an error naming them, not an empty result.
-pub fn read_rows<R: DeserializeOwned>(path: &Path, header: &[String]) -> Result<Vec<R>> {
-    let bytes = match std::fs::read(path) {
-        Ok(b) => b,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
-        Err(e) => return Err(e).with_context(|| format!("cannot read {}", path.display())),
-    };
+/// an error naming them, not an empty result. The file may have at most
+/// `max_rows` rows of [`MAX_ROW_BYTES`] (refused from its size before
+/// reading).
+pub fn read_rows<R: DeserializeOwned>(path: &Path, header: &[String], max_rows: u64) -> Result<Vec<R>> {
+    let limit = (64 << 10) + max_rows.saturating_mul(MAX_ROW_BYTES);
+    let Some(bytes) = super::input::read_optional(path, limit, "a table")? else { return Ok(Vec::new()) };
     // A torn last line has no newline: cut it.
     let end = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
     if end == 0 {
@@ -98,7 +100,6 @@ impl Appender {
         let file = std::fs::OpenOptions::new()
             .append(true)
             .open(path)
-            .context(crate::RuntimeFailure)
             .with_context(|| format!("cannot append to {}", path.display()))?;
         Ok(Appender { file, path: path.to_path_buf() })
     }
@@ -108,8 +109,8 @@ impl Appender {
         let bytes = format_rows(rows)?;
         // The same rule as every file written: no NaN or infinity.
         let bytes = super::output::finite_only(&self.path, &bytes)?;
-        self.file.write_all(&bytes).context(crate::RuntimeFailure)?;
-        self.file.flush().context(crate::RuntimeFailure)?;
+        self.file.write_all(&bytes).with_context(|| format!("cannot append to {}", self.path.display()))?;
+        self.file.flush().with_context(|| format!("cannot append to {}", self.path.display()))?;
         Ok(())
     }
 }
@@ -144,7 +145,7 @@ mod tests {
         let mut bytes = std::fs::read(&p).unwrap();
         bytes.extend(b"2,r2\n3,r3,1.5\n4,r4,2");
         std::fs::write(&p, &bytes).unwrap();
-        let rows: Vec<Row> = read_rows(&p, &h).unwrap();
+        let rows: Vec<Row> = read_rows(&p, &h, 100).unwrap();
         assert_eq!(rows, vec![row(0), row(1), Row { trial: 3, name: "r3".into(), value: Some(1.5) }]);
     }
 
@@ -174,9 +175,12 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("t.csv");
         std::fs::write(&p, "trial,old_column\n0,1\n").unwrap();
-        let e = read_rows::<Row>(&p, &struct_header::<Row>()).unwrap_err().to_string();
+        let e = read_rows::<Row>(&p, &struct_header::<Row>(), 100).unwrap_err().to_string();
         assert!(e.contains("old_column") && e.contains("name") && e.contains("another version"), "{e}");
         std::fs::write(&p, "").unwrap();
-        assert!(read_rows::<Row>(&p, &struct_header::<Row>()).unwrap().is_empty(), "an empty file has no rows yet");
+        assert!(
+            read_rows::<Row>(&p, &struct_header::<Row>(), 100).unwrap().is_empty(),
+            "an empty file has no rows yet"
+        );
     }
 }

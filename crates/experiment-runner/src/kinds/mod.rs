@@ -11,6 +11,7 @@ pub mod lockin;
 pub mod mapping;
 pub mod walk;
 
+use crate::exec::manifest::Manifest;
 use crate::exec::{execute, output, ExperimentKind, RunHead, RunOptions};
 use crate::spec::{self, Header};
 use anyhow::{Context, Result};
@@ -80,18 +81,14 @@ macro_rules! kinds {
                 Ok(Plan { loaded: self, runner })
             }
 
-            /// Redraws an experiment directory from its files.
+            /// Redraws a finished experiment directory from its tables.
             pub fn redraw(&self, dir: &Path) -> Result<()> {
-                match &self.experiment {
-                    $( Experiment::$variant(s) => $module::redraw(s, &self.checks, dir), )+
-                }
+                self.plan()?.runner.redraw(dir)
             }
 
-            /// Merges shard directories into `out`; returns the units merged.
-            pub fn merge(&self, dirs: &[PathBuf], out: &Path) -> Result<u64> {
-                match &self.experiment {
-                    $( Experiment::$variant(s) => merge(&$module::$plan::new(s, &self.checks)?, dirs, out), )+
-                }
+            /// Merges shard directories (with their manifests) into `out`; returns the units merged.
+            pub fn merge(&self, dirs: &[PathBuf], manifests: &[Manifest], out: &Path, force: bool) -> Result<u64> {
+                self.plan()?.runner.merge(dirs, manifests, out, force)
             }
         }
     };
@@ -107,17 +104,33 @@ kinds! {
 trait PlanRunner {
     /// Runs it into `dir`; returns the units run now and the units in all.
     fn execute(&self, head: &RunHead<'_>, dir: &Path, opts: &RunOptions) -> Result<(u64, u64)>;
+
+    /// Redraws a finished directory ([`crate::exec::redraw`]).
+    fn redraw(&self, dir: &Path) -> Result<()>;
+
+    /// Merges shard directories into `out` ([`crate::exec::merge`]).
+    fn merge(&self, dirs: &[PathBuf], manifests: &[Manifest], out: &Path, force: bool) -> Result<u64>;
+
+    /// The name of its table (`trials.csv`) and of its units (`trials`).
+    fn names(&self) -> (&'static str, &'static str);
 }
 
 impl<K: ExperimentKind> PlanRunner for K {
     fn execute(&self, head: &RunHead<'_>, dir: &Path, opts: &RunOptions) -> Result<(u64, u64)> {
         Ok((execute(self, head, dir, opts)?, self.units()))
     }
-}
 
-/// Merges the tables of shard directories into `out` ([`crate::exec::merge`]).
-fn merge<K: ExperimentKind>(kind: &K, dirs: &[PathBuf], out: &Path) -> Result<u64> {
-    crate::exec::merge(kind, dirs, out)
+    fn redraw(&self, dir: &Path) -> Result<()> {
+        crate::exec::redraw(self, dir)
+    }
+
+    fn merge(&self, dirs: &[PathBuf], manifests: &[Manifest], out: &Path, force: bool) -> Result<u64> {
+        crate::exec::merge(self, dirs, manifests, out, force)
+    }
+
+    fn names(&self) -> (&'static str, &'static str) {
+        (self.table(), self.unit_name())
+    }
 }
 
 /// An experiment ready to run: checked, with its checks, its text and where it came from.
@@ -168,6 +181,11 @@ pub(crate) struct Plan<'a> {
 }
 
 impl Plan<'_> {
+    /// The name of its table (`trials.csv`) and of its units (`trials`).
+    pub fn names(&self) -> (&'static str, &'static str) {
+        self.runner.names()
+    }
+
     /// Runs the experiment into its directory under `opts.out`; returns the
     /// units run now and the units in all.
     pub fn run(&self, opts: &RunOptions) -> Result<(u64, u64)> {

@@ -152,6 +152,19 @@ pub fn positive(what: &str, v: f64) -> Result<()> {
     Ok(())
 }
 
+/// The smallest INS sigma an input may give, inches: below it the
+/// inverse variances the estimators form overflow.
+pub const MIN_SIGMA_IN: f64 = 1e-6;
+
+/// Checks an INS sigma `what` (inches): positive, finite and at least [`MIN_SIGMA_IN`].
+pub fn sigma(what: &str, v: f64) -> Result<()> {
+    positive(what, v)?;
+    if v < MIN_SIGMA_IN {
+        bail!("`{what}` = {v:e}: must be at least {MIN_SIGMA_IN:e} inches");
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -25,7 +25,7 @@ pub(crate) use trial::{track, TrialFrames, TrialOutcome, TrialSetup};
 pub use uncertainty::UncertaintyRow;
 
 use super::checks::CheckSet;
-use crate::exec::{table, ExperimentKind, UnitRows};
+use crate::exec::{limits, table, ExperimentKind, UnitRows};
 use crate::spec::StoredMap;
 use crate::world::built_map;
 use anyhow::{Context, Result};
@@ -58,6 +58,17 @@ impl<'a> LockInPlan<'a> {
         let scanner = spec.world.scanner();
         let noise = spec.world.noise();
         let terrains: Vec<Terrain> = spec.terrains.iter().map(|t| Ok(t.value.build()?)).collect::<Result<_>>()?;
+        // What preparing the poses costs, before any is sampled.
+        let poses_each = (spec.poses.len() + usize::from(spec.reference_trials > 0)) as u128;
+        let map_scans = match spec.map {
+            StoredMap::Truth => 0,
+            StoredMap::Built(n) | StoredMap::BuiltFusing(n) => u128::from(n),
+        };
+        let beams = scanner.pattern.len() as u128 * (1 + map_scans);
+        let poses = poses_each * terrains.len() as u128;
+        let cells: u128 = terrains.iter().map(|t| (t.rows() * t.cols()) as u128).max().unwrap_or(0);
+        limits::check_preparation(poses, beams, cells, &format!(" over {} terrains", terrains.len()))
+            .context("`poses`")?;
         let poses: Vec<Vec<Pose>> = terrains
             .iter()
             .enumerate()
@@ -206,22 +217,13 @@ impl ExperimentKind for LockInPlan<'_> {
         }
         report::write_outputs(dir, self.spec, self.checks, &rows)
     }
-}
 
-/// `trials.csv` and `scans.csv` of `dir`, each scan attached to its row.
-fn read_rows(dir: &Path) -> Result<Vec<TrialRow>> {
-    let mut rows: Vec<TrialRow> = table::read_rows(&dir.join("trials.csv"), &table::struct_header::<TrialRow>())?;
-    let scans: Vec<ScanRow> = table::read_rows(&dir.join("scans.csv"), &table::struct_header::<ScanRow>())?;
-    TrialRow::attach_scans(&mut rows, &scans);
-    Ok(rows)
-}
-
-/// Redraws summary, plots and report of a lock-in directory from its `trials.csv`.
-pub(crate) fn redraw(spec: &LockInSpec, checks: &[Box<dyn CheckSet>], dir: &Path) -> Result<()> {
-    let path = dir.join("trials.csv");
-    if !path.is_file() {
-        anyhow::bail!("{}: no trials.csv to plot", dir.display());
+    /// The figures and report from the tables; the posterior (a search of
+    /// its own) is only redrawn from its `posterior.csv`.
+    fn redraw(&self, dir: &Path, rows: &[TrialRow], details: &[ScanRow]) -> Result<()> {
+        let mut rows = rows.to_vec();
+        TrialRow::attach_scans(&mut rows, details);
+        posterior::draw(dir, self.spec)?;
+        report::write_outputs(dir, self.spec, self.checks, &rows)
     }
-    posterior::draw(dir, spec)?;
-    report::write_outputs(dir, spec, checks, &read_rows(dir)?)
 }

@@ -72,7 +72,7 @@ impl PosteriorFile {
             }
             crate::exec::limits::check_length("posterior.offset_in", v)?;
         }
-        crate::spec::positive("posterior.sigma_in", self.sigma_in)?;
+        crate::spec::sigma("posterior.sigma_in", self.sigma_in)?;
         crate::exec::limits::check_length("posterior.sigma_in", self.sigma_in)?;
         let estimator = EstimatorConfig::parse(&self.estimator).context("`posterior.estimator`")?;
         if !matches!(estimator, EstimatorConfig::PointMass(_)) {
@@ -203,7 +203,7 @@ pub(crate) fn draw(dir: &Path, spec: &LockInSpec) -> Result<()> {
         spec.world.ranging.name(),
         spec.world.noise.name()
     );
-    let rows: Vec<PosteriorRow> = table::read_rows(&path, &table::struct_header::<PosteriorRow>())?;
+    let rows: Vec<PosteriorRow> = table::read_rows(&path, &table::struct_header::<PosteriorRow>(), 1 << 24)?;
     let mut frames: Vec<u32> = rows.iter().map(|r| r.frame).collect();
     frames.dedup();
     let list: Vec<String> = frames.iter().map(u32::to_string).collect();

@@ -256,7 +256,7 @@ impl LockInFile {
         limits::check_list("offsets_in", self.offsets_in.len())?;
         limits::check_list("offsets_xy_in", self.offsets_xy_in.len())?;
         for s in &self.sigmas_in {
-            positive("sigmas_in", *s)?;
+            crate::spec::sigma("sigmas_in", *s)?;
             limits::check_length("sigmas_in", *s)?;
         }
         let ways = usize::from(self.offset_grid.is_some())
@@ -451,12 +451,22 @@ pub(crate) fn estimator_choices(e: &EstimatorsFile) -> Result<Vec<EstimatorChoic
         }
     };
     let mut seen = std::collections::BTreeSet::new();
+    // Figures are named after labels made file-safe: two labels that become
+    // one file name would draw one figure under two captions.
+    let mut files = std::collections::BTreeMap::new();
     for c in &out {
         if crate::exec::output::non_finite(&c.label) {
             bail!("`estimators`: label `{}` reads as a number that is not finite in a table; choose another", c.label);
         }
         if !seen.insert(c.label.clone()) {
             bail!("`estimators`: `{}` appears twice; give one a `label`", c.label);
+        }
+        if let Some(other) = files.insert(crate::sinks::file_safe(&c.label), c.label.clone()) {
+            bail!(
+                "`estimators`: labels `{other}` and `{}` name the same figure files (`{}`); use letters, digits, `-` and `_` to tell them apart",
+                c.label,
+                crate::sinks::file_safe(&c.label)
+            );
         }
     }
     Ok(out)

@@ -35,8 +35,35 @@ impl<'a> MappingPlan<'a> {
     pub(crate) fn new(spec: &'a MappingSpec, checks: &'a [Box<dyn CheckSet>]) -> Result<Self> {
         let setup = MappingSetup::from_spec(spec)?;
         let runs = mapping_runs(spec, &setup)?;
+        check_path_on_map(&setup, &runs)?;
         Ok(MappingPlan { spec, checks, setup, runs })
     }
+}
+
+/// Refuses, before any output, a walk whose true position leaves the map
+/// at some scan (`pose` + k `step_in`, k < `scans`): its scans would have no
+/// beam on the map and a correction would fail mid-run.
+fn check_path_on_map(setup: &MappingSetup, runs: &[MappingRun]) -> Result<()> {
+    let (x0, x1, y0, y1) = setup.truth.extent_in();
+    let w = &setup.walker;
+    for run in runs {
+        let p = run.pose.position();
+        for k in [0, w.scans.saturating_sub(1)] {
+            let (x, y) = (p.x + k as f64 * w.step_in[0], p.y + k as f64 * w.step_in[1]);
+            if !(x0..=x1).contains(&x) || !(y0..=y1).contains(&y) {
+                anyhow::bail!(
+                    "`step_in` = [{}, {}]: scan {} of the walk from ({}, {}) is at ({x}, {y}), off the map of terrain {} (x {x0}..{x1}, y {y0}..{y1} in)",
+                    w.step_in[0],
+                    w.step_in[1],
+                    k + 1,
+                    p.x,
+                    p.y,
+                    setup.truth.name()
+                );
+            }
+        }
+    }
+    Ok(())
 }
 
 impl ExperimentKind for MappingPlan<'_> {
@@ -86,6 +113,13 @@ impl ExperimentKind for MappingPlan<'_> {
         RunRow::attach_cells(&mut rows, details, self.spec.cells.len());
         write_outputs(dir, self.spec, self.checks, &self.setup, &rows)
     }
+
+    /// The report from the tables (the first run's walker files are not rewritten).
+    fn redraw(&self, dir: &Path, rows: &[RunRow], details: &[CellRow]) -> Result<()> {
+        let mut rows = rows.to_vec();
+        RunRow::attach_cells(&mut rows, details, self.spec.cells.len());
+        write_report(dir, self.spec, self.checks, &self.setup.truth, &rows)
+    }
 }
 
 /// Writes the first run's walker files, the checks' files and `report.md`.
@@ -121,13 +155,4 @@ fn write_report(
     let report =
         mapping_report(dir, truth, &spec.header.name, &spec.header.description, spec.expected.as_ref(), over_runs)?;
     write_atomic(&dir.join("report.md"), report.as_bytes())
-}
-
-/// Redraws the pictures and report of a mapping directory from its files.
-pub(crate) fn redraw(spec: &MappingSpec, checks: &[Box<dyn CheckSet>], dir: &Path) -> Result<()> {
-    let truth = spec.terrain.value.build()?;
-    let mut rows: Vec<RunRow> = table::read_rows(&dir.join("runs.csv"), &table::struct_header::<RunRow>())?;
-    let cells: Vec<CellRow> = table::read_rows(&dir.join("cell_errors.csv"), &table::struct_header::<CellRow>())?;
-    RunRow::attach_cells(&mut rows, &cells, spec.cells.len());
-    write_report(dir, spec, checks, &truth, &rows)
 }

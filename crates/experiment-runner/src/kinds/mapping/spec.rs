@@ -2,7 +2,7 @@
 //! checked ([`MappingSpec`]), and how `--quick` shrinks it.
 
 use crate::exec::limits;
-use crate::spec::{pose_from_vec, positive, Header, Parsed, PosesFile, PosesSpec, WorldSpec};
+use crate::spec::{pose_from_vec, Header, Parsed, PosesFile, PosesSpec, WorldSpec};
 use anyhow::{bail, Context, Result};
 use elevation_map::{TrackedCell, UnmodelledVariance, VarianceModel};
 use estimators::{CriterionKind, DropoutPolicy, EstimatorConfig};
@@ -251,7 +251,7 @@ impl MappingFile {
         let correction = match self.correction {
             None => None,
             Some(c) => {
-                positive("correction.sigma_in", c.sigma_in)?;
+                crate::spec::sigma("correction.sigma_in", c.sigma_in)?;
                 limits::check_length("correction.sigma_in", c.sigma_in)?;
                 limits::check_estimator_at("`correction.estimator`", &c.estimator.value, c.sigma_in)?;
                 Some(CorrectionSpec {

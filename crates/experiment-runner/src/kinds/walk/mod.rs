@@ -204,15 +204,3 @@ impl ExperimentKind for WalkPlan<'_> {
         report::write_outputs(dir, self.spec, &self.terrain, &self.walk, rows, details)
     }
 }
-
-/// Redraws the summary, plots and report of a walk directory from its tables.
-pub(crate) fn redraw(spec: &WalkSpec, _checks: &[Box<dyn CheckSet>], dir: &Path) -> Result<()> {
-    let path = dir.join("walks.csv");
-    if !path.is_file() {
-        bail!("{}: no walks.csv to plot", dir.display());
-    }
-    let rows: Vec<WalkRow> = table::read_rows(&path, &table::struct_header::<WalkRow>())?;
-    let frames: Vec<FrameRow> = table::read_rows(&dir.join("frames.csv"), &table::struct_header::<FrameRow>())?;
-    let terrain = spec.terrain.value.build().with_context(|| format!("`terrain` = {:?}", spec.terrain.text))?;
-    report::write_outputs(dir, spec, &terrain, &walk_of(spec)?, &rows, &frames)
-}

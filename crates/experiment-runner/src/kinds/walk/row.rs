@@ -258,8 +258,8 @@ mod tests {
         let (fp, wp) = (dir.path().join("frames.csv"), dir.path().join("walks.csv"));
         table::write_all(&fp, &table::struct_header::<FrameRow>(), std::slice::from_ref(&f)).unwrap();
         table::write_all(&wp, &table::struct_header::<WalkRow>(), std::slice::from_ref(&w)).unwrap();
-        let back: Vec<FrameRow> = table::read_rows(&fp, &table::struct_header::<FrameRow>()).unwrap();
-        let wback: Vec<WalkRow> = table::read_rows(&wp, &table::struct_header::<WalkRow>()).unwrap();
+        let back: Vec<FrameRow> = table::read_rows(&fp, &table::struct_header::<FrameRow>(), 1000).unwrap();
+        let wback: Vec<WalkRow> = table::read_rows(&wp, &table::struct_header::<WalkRow>(), 1000).unwrap();
         assert_eq!((back, wback), (vec![f], vec![w]));
     }
 

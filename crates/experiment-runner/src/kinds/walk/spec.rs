@@ -3,7 +3,7 @@
 
 use crate::exec::limits;
 use crate::kinds::lockin::{estimator_choices, EstimatorChoice, EstimatorsFile};
-use crate::spec::{positive, Header, Parsed, WorldSpec};
+use crate::spec::{Header, Parsed, WorldSpec};
 use anyhow::{bail, Context, Result};
 use estimators::{CriterionKind, DropoutPolicy};
 use navigation::{AttitudeMode, BuiltWeighting, InsModel, Trajectory, WalkMode, DEFAULT_SCAN_RATE_HZ};
@@ -236,7 +236,7 @@ impl WalkFile {
                 self.criterion.name()
             );
         }
-        positive("sigma_in", self.sigma_in)?;
+        crate::spec::sigma("sigma_in", self.sigma_in)?;
         limits::check_length("sigma_in", self.sigma_in)?;
         if !self.z_in.is_finite() {
             bail!("`z_in` = {}: must be a finite number of inches", self.z_in);
@@ -279,6 +279,9 @@ impl WalkFile {
         let estimators_file = match self.estimators {
             EstimatorsFile::One(s) if s == INS_ONLY => None,
             EstimatorsFile::List(l) => {
+                if l.iter().filter(|v| v.as_str() == Some(INS_ONLY)).count() > 1 {
+                    bail!("`estimators`: `{INS_ONLY}` appears twice (the INS-only baseline is run once anyway)");
+                }
                 let rest: Vec<toml::Value> = l.into_iter().filter(|v| v.as_str() != Some(INS_ONLY)).collect();
                 (!rest.is_empty()).then_some(EstimatorsFile::List(rest))
             }
