@@ -97,3 +97,43 @@ directions = 4
 trials = 4
 estimators = ["thesis-grid", "nelder-mead"]
 "#;
+
+/// splitmix64: a small seeded generator for the randomised tests (kills,
+/// chaos), so that a printed seed reruns one sequence exactly.
+pub struct Rng(pub u64);
+
+impl Rng {
+    /// The next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in `0..n`.
+    pub fn below(&mut self, n: u64) -> u64 {
+        self.next_u64() % n.max(1)
+    }
+}
+
+/// The seed of a randomised test: `$var`, or the clock.
+pub fn seed_from(var: &str) -> u64 {
+    std::env::var(var).ok().and_then(|s| s.parse().ok()).unwrap_or_else(|| {
+        std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_nanos() as u64).unwrap_or(1)
+    })
+}
+
+/// Copies the files git tracks in the repository at `root` to `to` (what a
+/// fresh clone holds).
+pub fn copy_tracked(root: &Path, to: &Path) {
+    let out = Command::new("git").current_dir(root).args(["ls-files", "-z"]).output().expect("git runs");
+    assert!(out.status.success(), "git ls-files failed");
+    for f in out.stdout.split(|b| *b == 0).filter(|f| !f.is_empty()) {
+        let rel = std::str::from_utf8(f).expect("UTF-8 path");
+        let dst = to.join(rel);
+        std::fs::create_dir_all(dst.parent().expect("a parent")).expect("create dir");
+        std::fs::copy(root.join(rel), &dst).unwrap_or_else(|e| panic!("{rel}: {e}"));
+    }
+}

@@ -30,6 +30,8 @@ use std::time::{Duration, Instant};
 
 const TINY: &str = "kind = \"lock-in\"\nname = \"tiny\"\nsigmas_in = [12]\noffsets_in = [6]\ndirections = 1\ntrials = 1\nestimators = [\"thesis-grid\"]\n";
 const WALK: &str = "kind = \"mapping\"\nname = \"walk\"\nscans = 1\n";
+/// A walk of the third kind, small enough to plan in milliseconds.
+const TINY_WALK: &str = "kind = \"walk\"\nname = \"tw\"\nterrain = \"fbm:rows=64,cols=64\"\ntrajectory = { kind = \"line\", start_in = [100.0, -200.0], heading_deg = 10.0, length_in = 60.0 }\nframes = 3\nestimators = [\"none\", \"thesis-grid\"]\nruns = 1\n[ins]\ninitial_offset_in = [2.0, -1.0]\n";
 const RICH: &str = r#"kind = "lock-in"
 name = "rich"
 suite = "s"
@@ -90,6 +92,9 @@ fn seeds() -> Vec<&'static str> {
         WALK,
         RICH,
         RICH_WALK,
+        TINY_WALK,
+        include_str!("../../experiments/walk/walk-fbm.toml"),
+        include_str!("../../experiments/walk/walk-dem-built.toml"),
         include_str!("../../experiments/default/lockin.toml"),
         include_str!("../../experiments/default/stationary.toml"),
         include_str!("../../experiments/thesis/thesis-3-grid.toml"),
@@ -110,6 +115,25 @@ const KEYS: &[&str] = &[
     "poses",
     "pose",
     "map",
+    "trajectory",
+    "trajectory.kind",
+    "trajectory.path",
+    "trajectory.start_in",
+    "trajectory.length_in",
+    "frames",
+    "runs",
+    "mode",
+    "speed_in_s",
+    "scan_rate_hz",
+    "frame_time_s",
+    "attitude",
+    "sigma_in",
+    "divergence_in",
+    "map_window_cells",
+    "min_observations",
+    "built_weighting",
+    "ins.initial_offset_in",
+    "ins.random_walk_in_per_sqrt_s",
     "criterion",
     "dropouts",
     "sigmas_in",
@@ -371,7 +395,7 @@ fn mutate(base: &str, edits: &[Edit], pool: &[&str]) -> String {
 /// Mutated experiment files: of every seed (`all`), or of the small ones
 /// only (that run in well under a second).
 fn experiment_strategy(pool: &'static [&'static str], all: bool) -> impl Strategy<Value = String> {
-    let bases = if all { seeds() } else { vec![TINY, WALK, RICH, RICH_WALK] };
+    let bases = if all { seeds() } else { vec![TINY, WALK, RICH, RICH_WALK, TINY_WALK] };
     (0..bases.len(), prop::collection::vec(edit_strategy(pool.len()), 0..5))
         .prop_map(move |(b, edits)| mutate(bases[b], &edits, pool))
 }
@@ -434,6 +458,33 @@ fn dem_strategy() -> impl Strategy<Value = (String, f64, f64, bool)> {
             (text, cell, scale, subtract)
         },
     )
+}
+
+/// A waypoints CSV: a header (the right one, a wrong one, none) and rows
+/// of numbers from extremes, garbage and ragged rows.
+fn waypoints_strategy() -> impl Strategy<Value = String> {
+    let header = prop_oneof![6 => Just("x_in,y_in"), 1 => Just("y_in,x_in"), 1 => Just("x_in"), 1 => Just(""), 1 => Just("x_in,y_in,z_in")];
+    let number = prop_oneof![
+        6 => (-5000.0f64..5000.0).prop_map(|v| format!("{v}")),
+        1 => Just("1e308".to_string()),
+        1 => Just("nan".to_string()),
+        1 => Just("inf".to_string()),
+        1 => Just("".to_string()),
+        1 => Just("x".to_string()),
+        1 => Just("\"1,2\"".to_string()),
+    ];
+    let rows = prop_oneof![
+        400 => prop::collection::vec(prop::collection::vec(number, 0..4), 0..12),
+        // One more point than the limit of 100000 (rare: it is long).
+        1 => Just(vec![vec!["1".to_string(), "1".to_string()]; 100_001]),
+    ];
+    (header, rows).prop_map(|(h, rows)| {
+        let mut text = format!("{h}\n");
+        for r in rows {
+            text += &(r.join(",") + "\n");
+        }
+        text
+    })
 }
 
 /// Command lines: a command, then flags from its options with values from extremes.
@@ -713,6 +764,15 @@ fn dem_reader(cases: u32) {
     });
 }
 
+fn waypoints_reader(cases: u32) {
+    fuzz("waypoint CSVs", cases, waypoints_strategy(), |text| {
+        if let Err(e) = experiment_runner::fuzzing::waypoints(&text) {
+            error_has_text(e)?;
+        }
+        Ok(())
+    });
+}
+
 fn cli_parser(cases: u32) {
     fuzz("command lines", cases, cli_strategy(CLI_VALUES), |args| {
         match experiment_runner::fuzzing::command_line(&args) {
@@ -842,6 +902,7 @@ fn fuzz_the_parsers_briefly() {
     let n = count("DRIFTLOCK_FUZZ_CASES", 3000).min(3000);
     experiment_parser(n);
     dem_reader(n);
+    waypoints_reader(n);
     cli_parser(n);
     experiment_planner(n / 30);
 }
@@ -860,6 +921,7 @@ fn fuzz_full() {
     let n = count("DRIFTLOCK_FUZZ_CASES", 100_000);
     experiment_parser(n);
     dem_reader(n);
+    waypoints_reader(n);
     cli_parser(n);
     experiment_planner((n / 100).max(1));
     whole_process(count("DRIFTLOCK_FUZZ_PROCESS_CASES", 200));

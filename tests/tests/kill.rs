@@ -7,29 +7,11 @@
 //! The seed is printed; `DRIFTLOCK_KILL_SEED=N` reruns one sequence and
 //! `DRIFTLOCK_KILLS=K` sets the number of kills (default 6).
 
-use driftlock_e2e::{command, ok, trials, write, SMALL};
+use driftlock_e2e::{command, ok, trials, write, Rng, SMALL};
 use std::io::Write;
 use std::path::Path;
 use std::process::Stdio;
 use std::time::{Duration, Instant};
-
-/// splitmix64: a small seeded generator (the tests have no rand).
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in `0..n`.
-    fn below(&mut self, n: u64) -> u64 {
-        self.next() % n.max(1)
-    }
-}
 
 fn append(path: &Path, bytes: &[u8]) {
     if let Ok(mut f) = std::fs::OpenOptions::new().append(true).open(path) {
@@ -53,9 +35,7 @@ enum Point {
 
 #[test]
 fn runs_killed_at_random_points_resume_to_the_uninterrupted_result() {
-    let seed: u64 = std::env::var("DRIFTLOCK_KILL_SEED").ok().and_then(|s| s.parse().ok()).unwrap_or_else(|| {
-        std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_nanos() as u64).unwrap_or(1)
-    });
+    let seed = driftlock_e2e::seed_from("DRIFTLOCK_KILL_SEED");
     let kills: usize = std::env::var("DRIFTLOCK_KILLS").ok().and_then(|s| s.parse().ok()).unwrap_or(6).max(5);
     println!("kill test: seed {seed}, {kills} kills (rerun with DRIFTLOCK_KILL_SEED={seed})");
     eprintln!("kill test: seed {seed}, {kills} kills (rerun with DRIFTLOCK_KILL_SEED={seed})");

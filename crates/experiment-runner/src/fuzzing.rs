@@ -103,3 +103,10 @@ pub fn dem(text: &str, options: &terrain_sim::DemOptions) -> Result<()> {
     terrain_sim::generators::check_altitudes("dem:fuzz.asc", &t, true)?;
     Ok(())
 }
+
+/// Parses the text of a waypoints CSV (as a walk's `trajectory = { kind =
+/// "csv", path = ... }` reads it) into a path whose vertices are checked.
+pub fn waypoints(text: &str) -> Result<()> {
+    navigation::parse_waypoints(text.as_bytes(), std::path::Path::new("fuzz.csv"))?;
+    Ok(())
+}

@@ -34,7 +34,7 @@ pub use correct::{
     DEFAULT_ESTIMATOR,
 };
 pub use ins::{DeadReckoning, InsModel};
-pub use trajectory::{read_waypoints, Trajectory, Walk, WalkMode, DEFAULT_SCAN_RATE_HZ};
+pub use trajectory::{parse_waypoints, read_waypoints, Trajectory, Walk, WalkMode, DEFAULT_SCAN_RATE_HZ};
 
 /// Why a walk cannot be set up: the one-line message says which value and what is allowed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -167,7 +167,13 @@ pub const MAX_WAYPOINTS_BYTES: u64 = 64 * MAX_WAYPOINTS as u64 + 4096;
 pub fn read_waypoints(path: &Path) -> Result<Trajectory, NavigationError> {
     let bytes = terrain_sim::input::read_limited(path, MAX_WAYPOINTS_BYTES, "a waypoints CSV")
         .map_err(|e| NavigationError(format!("waypoints {}: {e}", path.display())))?;
-    let mut reader = csv::Reader::from_reader(&bytes[..]);
+    parse_waypoints(&bytes, path)
+}
+
+/// Parses the bytes of a waypoints CSV (as [`read_waypoints`] reads them;
+/// `path` only names the source in errors).
+pub fn parse_waypoints(bytes: &[u8], path: &Path) -> Result<Trajectory, NavigationError> {
+    let mut reader = csv::Reader::from_reader(bytes);
     let headers = reader.headers().map_err(|e| NavigationError(format!("waypoints {}: {e}", path.display())))?.clone();
     if headers.iter().collect::<Vec<_>>() != ["x_in", "y_in"] {
         nav_bail!(
@@ -434,7 +440,7 @@ mod tests {
         std::fs::write(&bad, "x,y\n0,0\n1,1\n").unwrap();
         assert!(read_waypoints(&bad).unwrap_err().0.contains("header must be `x_in,y_in`"));
         let e = read_waypoints(Path::new("/dev/zero")).unwrap_err().0;
-        assert!(e.contains("/dev/zero") && e.contains("limit of"), "{e}");
+        assert!(e.contains("/dev/zero") && e.contains("the limit for a waypoints CSV"), "{e}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -110,8 +110,11 @@ pub fn run(args: EstimateArgs) -> Result<()> {
         seed: world.seed,
         tolerance_in: args.tolerance,
     };
+    let working = crate::exec::progress::Working::start(&format!("{} on {} scan(s)", config.name(), args.scans));
     let frames = TrialFrames::measure(&setup);
-    let outcome = match track(&setup, &frames, estimator.as_ref()) {
+    let tracked = track(&setup, &frames, estimator.as_ref());
+    drop(working);
+    let outcome = match tracked {
         Ok(o) => o,
         // A start with no usable beam is an input the search cannot take (exit 2).
         Err(e @ estimators::EstimatorError::NoData { .. }) => {
@@ -120,6 +123,7 @@ pub fn run(args: EstimateArgs) -> Result<()> {
         Err(e) => return Err(anyhow::Error::new(e).context(crate::RuntimeFailure).context("the search failed")),
     };
     if let Some(p) = &args.plot {
+        crate::phase::start();
         phi_landscape(&setup, &frames, &outcome, config.name(), p)?;
     }
     let text =

@@ -124,6 +124,7 @@ pub fn run(args: MapArgs) -> Result<()> {
     )?;
     setup.walker.ins_offset_in = ins_offset;
     setup.check_first_scan()?;
+    crate::exec::lock::refuse_if_busy(&args.out)?;
     check_out(&args.out, args.force)?;
     crate::phase::start();
     std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;

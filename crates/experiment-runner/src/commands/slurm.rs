@@ -262,6 +262,7 @@ pub fn run(args: SlurmArgs, extensions: &[&dyn Checks]) -> Result<()> {
         args: &args,
     });
     let dir = out.join("slurm");
+    crate::exec::lock::refuse_if_busy(&dir)?;
     crate::phase::start();
     std::fs::create_dir_all(dir.join("logs")).with_context(|| format!("cannot create {}", dir.display()))?;
     let lock = crate::exec::lock::DirLock::acquire(&dir)?;

@@ -39,6 +39,8 @@ pub fn run(args: TerrainArgs) -> Result<()> {
     let terrain = build_terrain(&args.terrain, args.seed)?;
     let text = if args.format == "text" { describe(&terrain) } else { grid_csv(&terrain) };
     if let Some(p) = &args.plot {
+        // Every check is made: what fails from here is a failure while running.
+        crate::phase::start();
         figures::terrain_map(&terrain, p)?;
         figures::terrain_oblique(&terrain, &figures::sibling(p, "-oblique"))?;
     }

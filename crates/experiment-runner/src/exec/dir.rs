@@ -32,10 +32,13 @@ pub const SWAP_JOURNAL: &str = ".driftlock-swap.json";
 /// file left by a write that was killed), not a result: a directory holding
 /// only these is as good as empty.
 pub fn is_bookkeeping(name: &str) -> bool {
-    name == LOCK_FILE
-        || name == STAGING_DIR
-        || name == SWAP_JOURNAL
-        || (name.starts_with('.') && name.contains(".tmp-"))
+    name == LOCK_FILE || name == STAGING_DIR || name == SWAP_JOURNAL || is_temporary(name)
+}
+
+/// Whether `name` is a temporary file of an atomic write: `.NAME.tmp-PID`
+/// (tables, reports, manifests) or `.NAME.PID-N.tmp.EXT` (figures).
+pub fn is_temporary(name: &str) -> bool {
+    name.starts_with('.') && (name.contains(".tmp-") || name.contains(".tmp."))
 }
 
 /// What a directory holds, as a writer finds it.
@@ -160,7 +163,7 @@ fn remove_temporaries(dir: &Path) {
         let Ok(t) = e.file_type() else { continue };
         if t.is_dir() && name != STAGING_DIR {
             remove_temporaries(&e.path());
-        } else if t.is_file() && name.starts_with('.') && name.contains(".tmp-") {
+        } else if t.is_file() && is_temporary(&name) {
             let _ = std::fs::remove_file(e.path());
         }
     }
@@ -235,6 +238,13 @@ mod tests {
         let mut m = Manifest::begin(&head, "ab".into(), false, None, 1, 1);
         m.outputs = outputs.iter().map(|s| s.to_string()).collect();
         m
+    }
+
+    #[test]
+    fn temporaries_of_tables_and_of_figures_are_bookkeeping() {
+        assert!(is_bookkeeping(".trials.csv.tmp-4242"));
+        assert!(is_bookkeeping(".error_vs_time.png.2574-0.tmp.png"));
+        assert!(!is_bookkeeping("trials.csv") && !is_bookkeeping(".hidden-notes"));
     }
 
     #[test]

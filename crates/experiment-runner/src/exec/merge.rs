@@ -56,6 +56,7 @@ pub fn merge<K: ExperimentKind>(
         }
         tables.details.extend(t.details);
     }
+    super::lock::refuse_if_busy(out)?;
     refuse_destination(out, &manifests[0], force)?;
     crate::phase::start();
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;

@@ -75,3 +75,52 @@ impl Progress {
         }
     }
 }
+
+/// A sign of life for one long step that has no count (`estimate`'s
+/// search): a spinner with the elapsed time on a terminal; otherwise a
+/// plain line on stderr every [`WORKING_EVERY`]. Stops when dropped.
+pub struct Working {
+    bar: Option<ProgressBar>,
+    stop: Option<std::sync::mpsc::Sender<()>>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+/// How often a [`Working`] off a terminal says it is still working.
+pub const WORKING_EVERY: Duration = Duration::from_secs(10);
+
+impl Working {
+    /// Starts saying that `label` is in progress.
+    pub fn start(label: &str) -> Working {
+        if std::io::stderr().is_terminal() {
+            let b = ProgressBar::new_spinner();
+            b.set_style(
+                ProgressStyle::with_template("{spinner} {msg} ({elapsed})")
+                    .unwrap_or_else(|_| ProgressStyle::default_spinner()),
+            );
+            b.set_message(label.to_string());
+            b.enable_steady_tick(Duration::from_millis(120));
+            return Working { bar: Some(b), stop: None, thread: None };
+        }
+        let (tx, rx) = std::sync::mpsc::channel::<()>();
+        let label = label.to_string();
+        let thread = std::thread::spawn(move || {
+            let started = Instant::now();
+            while let Err(std::sync::mpsc::RecvTimeoutError::Timeout) = rx.recv_timeout(WORKING_EVERY) {
+                eprintln!("driftlock: {label}: still working ({} s)", started.elapsed().as_secs());
+            }
+        });
+        Working { bar: None, stop: Some(tx), thread: Some(thread) }
+    }
+}
+
+impl Drop for Working {
+    fn drop(&mut self) {
+        if let Some(b) = self.bar.take() {
+            b.finish_and_clear();
+        }
+        drop(self.stop.take());
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
