@@ -184,28 +184,28 @@ noise = "gaussian"
     assert!(n >= 32, "only {n} trials");
 }
 
-/// The README's verdict table and summary line are the committed report's,
-/// with its links pointed into `results/thesis/report.md`: nobody edits
-/// them by hand, and a regenerated report that moves a verdict must carry
-/// the README along.
+/// The verdict table and summary line of `docs/thesis.md` are the committed
+/// report's, with its links pointed into `results/thesis/report.md` (from
+/// `docs/`): nobody edits them by hand, and a regenerated report that moves
+/// a verdict must carry the page along.
 #[test]
-fn the_readme_verdict_table_is_the_committed_report_s() {
+fn the_docs_verdict_table_is_the_committed_report_s() {
     let report = std::fs::read_to_string(root().join("results/thesis/report.md")).unwrap();
-    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+    let page = std::fs::read_to_string(root().join("docs/thesis.md")).unwrap();
     let table = |text: &str| -> Vec<String> {
         let lines: Vec<&str> = text.lines().collect();
         let start = lines.iter().position(|l| l.starts_with("| # | claim | thesis |")).expect("a verdict table");
         let mut out: Vec<String> = lines[start..]
             .iter()
             .take_while(|l| l.starts_with('|'))
-            .map(|l| l.replace("](#", "](results/thesis/report.md#"))
+            .map(|l| l.replace("](#", "](../results/thesis/report.md#"))
             .collect();
         out.push(lines[start..].iter().find(|l| l.contains(" thesis claims: ")).expect("a summary line").to_string());
         out
     };
-    let (want, got) = (table(&report), table(&readme));
+    let (want, got) = (table(&report), table(&page));
     for (w, g) in want.iter().zip(&got) {
-        assert_eq!(g, w, "README.md's verdict table differs from results/thesis/report.md's");
+        assert_eq!(g, w, "docs/thesis.md's verdict table differs from results/thesis/report.md's");
     }
-    assert_eq!(got.len(), want.len(), "README.md's verdict table has another number of rows");
+    assert_eq!(got.len(), want.len(), "docs/thesis.md's verdict table has another number of rows");
 }

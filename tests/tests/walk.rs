@@ -357,16 +357,16 @@ fn md_row(cells: &[String]) -> String {
     cells.iter().map(|c| if c.is_empty() { "| ".to_string() } else { format!("| {c} ") }).collect::<String>() + "|"
 }
 
-/// The README's walking tables and the figures its text quotes are the
+/// The walking tables of `docs/walking.md` and the figures its text quotes are the
 /// walks' summaries as committed to `results/gallery/` (copied from
 /// `results/walk/` after `driftlock run experiments/walk/*.toml`), and
 /// those summaries are in the format a walk writes today.
 #[test]
-fn the_readme_walking_tables_are_the_gallery_summaries() {
+fn the_docs_walking_tables_are_the_gallery_summaries() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf();
     // Whitespace collapsed: a quoted figure may wrap over lines.
-    let readme =
-        std::fs::read_to_string(root.join("README.md")).unwrap().split_whitespace().collect::<Vec<_>>().join(" ");
+    let page =
+        std::fs::read_to_string(root.join("docs/walking.md")).unwrap().split_whitespace().collect::<Vec<_>>().join(" ");
     let gallery = |name: &str| summary_fields(&root.join(format!("results/gallery/{name}_summary.csv")));
     // The format a walk writes now.
     let tmp = tempfile::tempdir().unwrap();
@@ -374,7 +374,7 @@ fn the_readme_walking_tables_are_the_gallery_summaries() {
     let (header_now, _) = summary_fields(&run_walk(tmp.path(), &text, "now", &[]).join("summary.csv"));
     let mut missing = Vec::new();
     let mut check = |row: String| {
-        if !readme.contains(&row) {
+        if !page.contains(&row) {
             missing.push(row);
         }
     };
@@ -458,5 +458,5 @@ fn the_readme_walking_tables_are_the_gallery_summaries() {
         }
     }
     assert_eq!(seen, 8 * 4);
-    assert!(missing.is_empty(), "the README does not quote these gallery figures:\n{}", missing.join("\n"));
+    assert!(missing.is_empty(), "docs/walking.md does not quote these gallery figures:\n{}", missing.join("\n"));
 }
