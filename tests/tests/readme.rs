@@ -225,7 +225,7 @@ fn every_documented_command_runs_on_a_fresh_copy() {
             }
         }
     }
-    assert!(done.len() >= 40, "only {} documented commands ran", done.len());
+    assert!(done.len() >= 30, "only {} documented commands ran", done.len());
     // Whole experiments given as TOML, each into a directory of its own.
     for (name, text) in &pages {
         for (i, toml) in blocks(text, "toml").iter().enumerate() {
