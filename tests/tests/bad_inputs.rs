@@ -1,5 +1,5 @@
 //! The bad-input contract over a broad table of bad inputs: every command
-//! and every experiment-file key. README: "Every command prints
+//! and every experiment-file key. `docs/commands.md`: "Every command prints
 //! `driftlock: error: ...` on one line and exits with code 2 on bad input,
 //! and writes nothing in that case."
 //!

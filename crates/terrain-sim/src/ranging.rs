@@ -214,7 +214,7 @@ impl PreparedScan {
     }
 
     /// [`ranges_into`](Self::ranges_into), counting the work it does: what
-    /// the cost model of the README's performance section counts. The
+    /// the cost model of `docs/performance.md` counts. The
     /// ranges are the same, bit for bit.
     pub fn ranges_counting(&self, terrain: &Terrain, position: Vector3<f64>, out: &mut [Option<f64>]) -> RangingWork {
         assert_eq!(out.len(), self.rays.len(), "output length must equal the number of beams");

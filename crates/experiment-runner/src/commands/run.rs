@@ -41,7 +41,7 @@ pub struct RunArgs {
     /// written beside it and replaces it only when complete).
     #[arg(long)]
     pub force: bool,
-    /// Shrink every experiment to a smoke run (see README).
+    /// Shrink every experiment to a smoke run (README.md, under `run`, says what it keeps).
     #[arg(long)]
     pub quick: bool,
 }
