@@ -14,7 +14,7 @@ use clap::{Parser, Subcommand};
 #[command(
     name = "driftlock",
     version,
-    about = "The driftlock command line: terrain, scan, estimate, map, run, list, plot, merge, slurm",
+    about = "The driftlock command line: terrain, scan, estimate, map, run, list, plot, merge, slurm, compare",
     long_about = None
 )]
 pub(crate) struct Cli {
@@ -42,6 +42,8 @@ pub(crate) enum Command {
     Merge(commands::merge::MergeArgs),
     /// Write (and with --submit, submit) a SLURM array job running a sweep's shards, and its merge job.
     Slurm(commands::slurm::SlurmArgs),
+    /// Compare two estimators on the same lock-in trials: paired counts, McNemar p, rate difference with its interval.
+    Compare(commands::compare::CompareArgs),
 }
 
 /// Runs `driftlock` with the process's arguments and exits: 0 on success;
@@ -83,6 +85,7 @@ pub fn main(extensions: &[&dyn Checks]) -> ! {
         Some(Command::Plot(a)) => commands::plot::run(a, extensions),
         Some(Command::Merge(a)) => commands::merge::run(a, extensions),
         Some(Command::Slurm(a)) => commands::slurm::run(a, extensions),
+        Some(Command::Compare(a)) => commands::compare::run(a),
     };
     if let Err(e) = result {
         // A reader that closed the pipe (`driftlock scan ... | head -1`) has all it wanted.

@@ -91,7 +91,7 @@ pub fn command_line(args: &[String]) -> Result<()> {
                 bail!("--tasks");
             }
         }
-        Command::List(_) | Command::Plot(_) | Command::Merge(_) => {}
+        Command::List(_) | Command::Plot(_) | Command::Merge(_) | Command::Compare(_) => {}
     }
     Ok(())
 }

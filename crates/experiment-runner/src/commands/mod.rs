@@ -1,5 +1,6 @@
 //! One module per `driftlock` subcommand.
 
+pub mod compare;
 pub mod estimate;
 pub mod list;
 pub mod map;
