@@ -12,8 +12,10 @@ import polars as pl
 
 FLOAT_SUFFIXES = ("_in", "_in2", "_deg", "_ms")
 FLOAT_NAMES = {"lock_rate", "wilson_lo", "wilson_hi", "median_evaluations", "nees", "mean_nees", "nees_band_lo",
-               "nees_band_hi", "efficiency", "false_fix_rate", "false_fix_lo", "false_fix_hi"}
-BOOL_NAMES = {"locked_in", "locked_in_first_scan", "hit", "tracked_beam", "suspect", "degenerate"}
+               "nees_band_hi", "efficiency", "false_fix_rate", "false_fix_lo", "false_fix_hi", "lock_rate_lo",
+               "lock_rate_hi"}
+BOOL_NAMES = {"locked_in", "locked_in_first_scan", "hit", "tracked_beam", "suspect", "degenerate", "best",
+              "cheapest_within_best"}
 
 def intended(col):
     if col in BOOL_NAMES:

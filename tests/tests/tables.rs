@@ -6,7 +6,7 @@
 use driftlock_e2e::{ok, write};
 use elevation_map::{FusedTip, MapErrorCsvRow, ScanCsvRow, TrackedSample};
 use experiment_runner::kinds::lockin::{
-    BandRow, PosteriorRow, ResidueRow, ScanRow, SummaryRow, ToleranceRow, TrialRow, UncertaintyRow,
+    BandRow, FindingRow, PosteriorRow, ResidueRow, ScanRow, SummaryRow, ToleranceRow, TrialRow, UncertaintyRow,
 };
 use experiment_runner::kinds::mapping::{CellRow, RunRow};
 use experiment_runner::BeamCsvRow;
@@ -94,12 +94,13 @@ fn every_table_reads_back_into_the_struct_that_wrote_it() {
             ("m", "map.csv") => round_trip::<MapErrorCsvRow>(f),
             ("m", "fused_tips.csv") => round_trip::<FusedTip>(f),
             (_, "ledger.csv") => round_trip::<LedgerRow>(f),
+            ("l" | "u", "findings.csv") => round_trip::<FindingRow>(f),
             other => panic!("{}: a table this test does not know ({other:?}): add its struct", f.display()),
         };
         assert!(n > 0, "{} is empty", f.display());
         seen.push(format!("{kind_dir}/{name}"));
     }
-    assert_eq!(seen.len(), 21, "tables written: {seen:?}");
+    assert_eq!(seen.len(), 23, "tables written: {seen:?}");
     // `driftlock scan --format csv`, from stdout.
     let beams = ok(d, &["scan", "--noise", "gaussian"]);
     let p = d.join("beams.csv");

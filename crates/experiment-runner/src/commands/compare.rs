@@ -16,8 +16,6 @@ use crate::exec::table;
 use crate::kinds::lockin::TrialRow;
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use std::collections::{BTreeMap, BTreeSet};
 use std::io::Write;
@@ -206,35 +204,11 @@ fn median(mut v: Vec<f64>) -> Option<f64> {
 }
 
 /// The paired bootstrap interval of the rate difference, resampling whole
-/// pose clusters with replacement (a fixed seed: the same data give the
-/// same interval).
+/// pose clusters ([`crate::sinks::stats::cluster_bootstrap`]).
 fn cluster_interval(pairs: &[Pair], resamples: u32) -> (f64, f64) {
-    let clusters: BTreeSet<usize> = pairs.iter().map(|p| p.cluster).collect();
-    let sums: Vec<(f64, f64)> = clusters
-        .iter()
-        .map(|c| {
-            let in_c = pairs.iter().filter(|p| p.cluster == *c);
-            in_c.fold((0.0, 0.0), |(d, n), p| (d + f64::from(u8::from(p.a)) - f64::from(u8::from(p.b)), n + 1.0))
-        })
-        .collect();
-    if sums.len() < 2 {
-        let (d, n) = sums.first().copied().unwrap_or((0.0, 1.0));
-        return (d / n, d / n);
-    }
-    let mut rng = ChaCha8Rng::seed_from_u64(0x00C0_3DA2);
-    let mut diffs: Vec<f64> = (0..resamples.max(1))
-        .map(|_| {
-            let (mut d, mut n) = (0.0, 0.0);
-            for _ in 0..sums.len() {
-                let (sd, sn) = sums[rng.random_range(0..sums.len())];
-                d += sd;
-                n += sn;
-            }
-            d / n
-        })
-        .collect();
-    diffs.sort_by(f64::total_cmp);
-    (crate::sinks::stats::quantile(&diffs, 0.025), crate::sinks::stats::quantile(&diffs, 0.975))
+    let values: Vec<(u64, f64)> =
+        pairs.iter().map(|p| (p.cluster as u64, f64::from(u8::from(p.a)) - f64::from(u8::from(p.b)))).collect();
+    crate::sinks::stats::cluster_bootstrap(&values, resamples)
 }
 
 fn compare_pairs(a: &str, b: &str, selection: String, pairs: &[Pair], resamples: u32) -> CompareRow {

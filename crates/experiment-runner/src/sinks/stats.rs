@@ -113,3 +113,39 @@ mod tests {
         assert!(mean_t(&[1.0]).1 .0.is_nan());
     }
 }
+
+/// A 95% interval for the mean of `values` when they come in clusters that
+/// are not independent (trials that share a pose): a bootstrap that
+/// resamples whole clusters with replacement, `resamples` times, the mean
+/// of each resample being its sum over its count; the 2.5% and 97.5%
+/// quantiles. `values` are `(cluster, value)`; the seed is fixed, so the
+/// same values give the same interval. With one cluster the interval is
+/// the mean itself (nothing to resample); NaN for no values.
+pub fn cluster_bootstrap(values: &[(u64, f64)], resamples: u32) -> (f64, f64) {
+    use rand::{Rng, SeedableRng};
+    let mut by: std::collections::BTreeMap<u64, (f64, f64)> = std::collections::BTreeMap::new();
+    for &(c, v) in values {
+        let e = by.entry(c).or_insert((0.0, 0.0));
+        e.0 += v;
+        e.1 += 1.0;
+    }
+    let sums: Vec<(f64, f64)> = by.into_values().collect();
+    match sums.len() {
+        0 => return (f64::NAN, f64::NAN),
+        1 => return (sums[0].0 / sums[0].1, sums[0].0 / sums[0].1),
+        _ => {}
+    }
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x00C0_3DA2);
+    let means: Vec<f64> = (0..resamples.max(1))
+        .map(|_| {
+            let (mut s, mut n) = (0.0, 0.0);
+            for _ in 0..sums.len() {
+                let (cs, cn) = sums[rng.random_range(0..sums.len())];
+                s += cs;
+                n += cn;
+            }
+            s / n
+        })
+        .collect();
+    (quantile(&means, 0.025), quantile(&means, 0.975))
+}

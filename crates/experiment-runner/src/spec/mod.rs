@@ -36,6 +36,10 @@ pub struct Header {
     /// Experiment seed; every trial's seed derives from it and the trial's index.
     #[serde(default = "one")]
     pub seed: u64,
+    /// Whether the experiment was shrunk to a smoke run (`--quick`): not a
+    /// key of the file; reports say so in a banner.
+    #[serde(skip)]
+    pub quick: bool,
 }
 
 fn one() -> u64 {

@@ -2,6 +2,7 @@
 //! starting offset; every estimator tracks the same measured frames of a
 //! trial, so comparisons are paired. Rows: [`TrialRow`] in `trials.csv`.
 
+mod findings;
 mod plots;
 mod posterior;
 mod report;
@@ -13,6 +14,7 @@ mod sweep;
 mod trial;
 mod uncertainty;
 
+pub use findings::FindingRow;
 pub use posterior::{PosteriorFile, PosteriorRow, PosteriorSpec};
 pub use row::{ScanRow, TrialRow};
 pub use sensitivity::{BandRow, ResidueRow, ToleranceRow};

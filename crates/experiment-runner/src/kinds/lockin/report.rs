@@ -108,6 +108,15 @@ pub fn write_outputs(dir: &Path, c: &LockInSpec, checks: &[Box<dyn CheckSet>], r
             c.trials, c.reference_trials, p.x_in, p.y_in, p.z_in
         );
     }
+    let found = super::findings::compute(rows);
+    super::findings::write(dir, &found)?;
+    let trials = rows.iter().map(|r| r.trial).collect::<BTreeSet<_>>().len();
+    let banner = if c.header.quick {
+        format!("Smoke run (--quick): the experiment shrunk to {trials} trials; its figures are not results to quote.")
+    } else {
+        String::new()
+    };
+    report += &super::findings::section(&found, &banner);
     report += &checked;
     report += &sections;
     write_atomic(&dir.join("report.md"), report.as_bytes())

@@ -501,6 +501,7 @@ impl LockInSpec {
     /// most `trials`), at most one reference trial per direction; an offset
     /// grid is kept whole with one trial per point.
     pub fn shrink(&mut self, keep_axes: bool) {
+        self.header.quick = true;
         if keep_axes {
             self.poses.truncate(4);
             let n_dir = match self.offsets {
