@@ -60,6 +60,42 @@ pub fn mean_t(values: &[f64]) -> (f64, (f64, f64)) {
     (mean, (mean - half, mean + half))
 }
 
+/// A 95% interval for the mean of `values` when they come in clusters that
+/// are not independent (trials that share a pose): a bootstrap that
+/// resamples whole clusters with replacement, `resamples` times, the mean
+/// of each resample being its sum over its count; the 2.5% and 97.5%
+/// quantiles. `values` are `(cluster, value)`; the seed is fixed, so the
+/// same values give the same interval. With one cluster the interval is
+/// the mean itself (nothing to resample); NaN for no values.
+pub fn cluster_bootstrap(values: &[(u64, f64)], resamples: u32) -> (f64, f64) {
+    use rand::{Rng, SeedableRng};
+    let mut by: std::collections::BTreeMap<u64, (f64, f64)> = std::collections::BTreeMap::new();
+    for &(c, v) in values {
+        let e = by.entry(c).or_insert((0.0, 0.0));
+        e.0 += v;
+        e.1 += 1.0;
+    }
+    let sums: Vec<(f64, f64)> = by.into_values().collect();
+    match sums.len() {
+        0 => return (f64::NAN, f64::NAN),
+        1 => return (sums[0].0 / sums[0].1, sums[0].0 / sums[0].1),
+        _ => {}
+    }
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x00C0_3DA2);
+    let means: Vec<f64> = (0..resamples.max(1))
+        .map(|_| {
+            let (mut s, mut n) = (0.0, 0.0);
+            for _ in 0..sums.len() {
+                let (cs, cn) = sums[rng.random_range(0..sums.len())];
+                s += cs;
+                n += cn;
+            }
+            s / n
+        })
+        .collect();
+    (quantile(&means, 0.025), quantile(&means, 0.975))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -112,40 +148,15 @@ mod tests {
         assert!((hi - 2.0 - 4.3027 / 3f64.sqrt()).abs() < 1e-3 && (2.0 - lo - (hi - 2.0)).abs() < 1e-12);
         assert!(mean_t(&[1.0]).1 .0.is_nan());
     }
-}
 
-/// A 95% interval for the mean of `values` when they come in clusters that
-/// are not independent (trials that share a pose): a bootstrap that
-/// resamples whole clusters with replacement, `resamples` times, the mean
-/// of each resample being its sum over its count; the 2.5% and 97.5%
-/// quantiles. `values` are `(cluster, value)`; the seed is fixed, so the
-/// same values give the same interval. With one cluster the interval is
-/// the mean itself (nothing to resample); NaN for no values.
-pub fn cluster_bootstrap(values: &[(u64, f64)], resamples: u32) -> (f64, f64) {
-    use rand::{Rng, SeedableRng};
-    let mut by: std::collections::BTreeMap<u64, (f64, f64)> = std::collections::BTreeMap::new();
-    for &(c, v) in values {
-        let e = by.entry(c).or_insert((0.0, 0.0));
-        e.0 += v;
-        e.1 += 1.0;
+    #[test]
+    fn the_cluster_bootstrap_is_fixed_and_brackets_the_mean() {
+        let v: Vec<(u64, f64)> = (0..40).map(|i| (i % 8, f64::from(u8::from(i % 3 == 0)))).collect();
+        let (lo, hi) = cluster_bootstrap(&v, 500);
+        let mean = v.iter().map(|x| x.1).sum::<f64>() / v.len() as f64;
+        assert!(lo <= mean && mean <= hi, "{lo} {mean} {hi}");
+        assert_eq!(cluster_bootstrap(&v, 500), (lo, hi), "the same values give the same interval");
+        assert_eq!(cluster_bootstrap(&[(1, 1.0), (1, 0.0)], 10), (0.5, 0.5));
+        assert!(cluster_bootstrap(&[], 10).0.is_nan());
     }
-    let sums: Vec<(f64, f64)> = by.into_values().collect();
-    match sums.len() {
-        0 => return (f64::NAN, f64::NAN),
-        1 => return (sums[0].0 / sums[0].1, sums[0].0 / sums[0].1),
-        _ => {}
-    }
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x00C0_3DA2);
-    let means: Vec<f64> = (0..resamples.max(1))
-        .map(|_| {
-            let (mut s, mut n) = (0.0, 0.0);
-            for _ in 0..sums.len() {
-                let (cs, cn) = sums[rng.random_range(0..sums.len())];
-                s += cs;
-                n += cn;
-            }
-            s / n
-        })
-        .collect();
-    (quantile(&means, 0.025), quantile(&means, 0.975))
 }
