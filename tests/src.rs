@@ -137,3 +137,34 @@ pub fn copy_tracked(root: &Path, to: &Path) {
         std::fs::copy(root.join(rel), &dst).unwrap_or_else(|e| panic!("{rel}: {e}"));
     }
 }
+
+/// [`SMALL`] with the exhaustive search and 6 trials: slow enough (seconds)
+/// to be caught running, killed or disturbed.
+pub fn slow() -> String {
+    SMALL
+        .replace("[\"thesis-grid\", \"nelder-mead\"]", "[\"thesis-grid\", \"exhaustive\"]")
+        .replace("trials = 4", "trials = 6")
+}
+
+/// Waits (at most two minutes: a hang, not a timing) until `cond` holds.
+pub fn wait_for(what: &str, mut cond: impl FnMut() -> bool) {
+    let start = std::time::Instant::now();
+    while !cond() {
+        assert!(start.elapsed() < std::time::Duration::from_secs(120), "gave up waiting for {what}");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+}
+
+/// The number of lines of `p` (0 when it cannot be read).
+pub fn lines(p: &Path) -> usize {
+    std::fs::read_to_string(p).map(|t| t.lines().count()).unwrap_or(0)
+}
+
+/// Starts `driftlock` with `args` in `dir`, output discarded.
+pub fn spawn(dir: &Path, args: &[&str]) -> std::process::Child {
+    command(dir, args)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("driftlock starts")
+}

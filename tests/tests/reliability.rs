@@ -5,34 +5,10 @@
 //! slurm`, and inputs at the limits that once hung or panicked.
 //! (Bad inputs are in `bad_inputs.rs`; random kills in `kill.rs`.)
 
-use driftlock_e2e::{command, fails, ok, run, trials, write, SMALL};
+use driftlock_e2e::{command, fails, lines, ok, run, slow, spawn, trials, wait_for, write, SMALL};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Stdio};
+use std::process::Stdio;
 use std::time::{Duration, Instant};
-
-/// SMALL with the exhaustive search: slow enough (seconds) to be caught running.
-fn slow() -> String {
-    SMALL
-        .replace("[\"thesis-grid\", \"nelder-mead\"]", "[\"thesis-grid\", \"exhaustive\"]")
-        .replace("trials = 4", "trials = 6")
-}
-
-/// Waits (at most two minutes: a hang, not a timing) until `cond` holds.
-fn wait_for(what: &str, mut cond: impl FnMut() -> bool) {
-    let start = Instant::now();
-    while !cond() {
-        assert!(start.elapsed() < Duration::from_secs(120), "gave up waiting for {what}");
-        std::thread::sleep(Duration::from_millis(10));
-    }
-}
-
-fn lines(p: &Path) -> usize {
-    std::fs::read_to_string(p).map(|t| t.lines().count()).unwrap_or(0)
-}
-
-fn spawn(dir: &Path, args: &[&str]) -> Child {
-    command(dir, args).stdout(Stdio::null()).stderr(Stdio::null()).spawn().expect("driftlock starts")
-}
 
 #[test]
 fn a_second_run_or_resume_is_refused_while_a_run_holds_the_directory_and_a_killed_runs_lock_is_taken_over() {
@@ -86,8 +62,16 @@ fn a_run_killed_writing_its_first_manifest_can_be_resumed() {
     // And without --resume the same directory is fine too.
     std::fs::write(d.join("out/small/.manifest.json.tmp-4243"), "").unwrap();
     std::fs::remove_file(d.join("out/small/manifest.json")).unwrap();
-    for f in ["trials.csv", "summary.csv", "scans.csv", "uncertainty.csv", "report.md", "ledger.csv", "provenance.json"]
-    {
+    for f in [
+        "trials.csv",
+        "summary.csv",
+        "findings.csv",
+        "scans.csv",
+        "uncertainty.csv",
+        "report.md",
+        "ledger.csv",
+        "provenance.json",
+    ] {
         std::fs::remove_file(d.join("out/small").join(f)).unwrap();
     }
     std::fs::remove_dir_all(d.join("out/small/plots")).unwrap();

@@ -6,35 +6,10 @@
 //! (Bad inputs that must be refused early are in `refused_early.rs`; the
 //! seeded chaos test is `chaos.rs`.)
 
-use driftlock_e2e::{command, fails, ok, run, trials, write, SMALL};
+use driftlock_e2e::{fails, lines, ok, run, slow, spawn, trials, wait_for, write, SMALL};
 use std::collections::BTreeMap;
 use std::path::Path;
-use std::process::{Child, Stdio};
-use std::time::{Duration, Instant};
-
-/// SMALL with the exhaustive search: slow enough (seconds) to be caught running.
-fn slow() -> String {
-    SMALL
-        .replace("[\"thesis-grid\", \"nelder-mead\"]", "[\"thesis-grid\", \"exhaustive\"]")
-        .replace("trials = 4", "trials = 6")
-}
-
-/// Waits (at most two minutes: a hang, not a timing) until `cond` holds.
-fn wait_for(what: &str, mut cond: impl FnMut() -> bool) {
-    let start = Instant::now();
-    while !cond() {
-        assert!(start.elapsed() < Duration::from_secs(120), "gave up waiting for {what}");
-        std::thread::sleep(Duration::from_millis(5));
-    }
-}
-
-fn lines(p: &Path) -> usize {
-    std::fs::read_to_string(p).map(|t| t.lines().count()).unwrap_or(0)
-}
-
-fn spawn(dir: &Path, args: &[&str]) -> Child {
-    command(dir, args).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().expect("driftlock starts")
-}
+use std::time::Duration;
 
 /// Every file under `dir` with its bytes (bookkeeping, provenance and the
 /// timing column of `trials.csv` aside), to tell whether results changed.
