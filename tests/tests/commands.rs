@@ -226,3 +226,41 @@ fn list_names_every_estimator() {
     let out = run(tmp.path(), &["list", "colours"]);
     assert_eq!(out.status.code(), Some(2));
 }
+
+#[test]
+fn a_long_estimate_says_it_is_still_working() {
+    use std::io::BufRead;
+    let tmp = tempfile::tempdir().unwrap();
+    // Issue 19: this ran past a minute with no sign of life.
+    let args = [
+        "estimate",
+        "--estimator",
+        "point-mass",
+        "--offset",
+        "6,0",
+        "--sigma",
+        "12",
+        "--pattern",
+        "erim",
+        "--scans",
+        "100",
+    ];
+    let mut child = driftlock_e2e::command(tmp.path(), &args)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let stderr = child.stderr.take().unwrap();
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        for line in std::io::BufReader::new(stderr).lines().map_while(Result::ok) {
+            let _ = tx.send(line);
+        }
+    });
+    // The first sign of life comes after ten seconds; a minute without one is a failure.
+    let line = rx.recv_timeout(std::time::Duration::from_secs(60));
+    let _ = child.kill();
+    let _ = child.wait();
+    let line = line.expect("no progress line within a minute");
+    assert!(line.contains("point-mass") && line.contains("still working"), "{line}");
+}

@@ -152,7 +152,17 @@ impl Loaded {
         let keys: Vec<&str> = extensions.iter().map(|e| e.key()).collect();
         let parts = spec::split(text, source, KIND_NAMES, &keys)?;
         let values = parts.extensions.clone();
-        let mut experiment = Experiment::from_parts(parts, source)?;
+        let mut experiment = Experiment::from_parts(parts, source).map_err(|e| {
+            // Say on which line an unknown key stands.
+            let m = e.to_string();
+            let path = m.split("key `").nth(1).and_then(|r| r.split('`').next());
+            match path.and_then(|p| spec::line_of_key(text, p)) {
+                Some(line) if m.contains("unknown field") && m.starts_with(&format!("{source}: ")) => {
+                    anyhow::anyhow!("{source} line {line}: {}", &m[source.len() + 2..])
+                }
+                _ => e,
+            }
+        })?;
         let mut checks = Vec::new();
         for (key, value) in &values {
             let ext = extensions.iter().find(|e| e.key() == key).expect("split only sets aside registered keys");

@@ -119,18 +119,51 @@ pub fn kind_table<T: serde::de::DeserializeOwned>(table: toml::Table, source: &s
         let top_level =
             m.split("key `").nth(1).and_then(|r| r.split('`').next()).is_some_and(|path| !path.contains('.'));
         if m.contains("unknown field") && top_level {
-            anyhow::anyhow!("{m} (and the header keys `name`, `suite`, `description`, `seed`, `kind`)")
+            let header = " (and the header keys `name`, `suite`, `description`, `seed`, `kind`)";
+            match m.split_once("; did you mean") {
+                Some((list, mean)) => anyhow::anyhow!("{list}{header}; did you mean{mean}"),
+                None => anyhow::anyhow!("{m}{header}"),
+            }
         } else {
             e
         }
     })
 }
 
+/// The allowed name closest to `unknown` in a serde "unknown field `X`,
+/// expected one of `a`, `b`" message, if one is close (a typo).
+pub fn did_you_mean(message: &str) -> Option<String> {
+    let rest = message.split("unknown field `").nth(1)?;
+    let (unknown, rest) = rest.split_once('`')?;
+    let allowed = rest.split("expected").nth(1)?;
+    let candidates = allowed.split('`').skip(1).step_by(2);
+    let (distance, best) =
+        candidates.map(|c| (strsim::damerau_levenshtein(unknown, c), c.to_string())).min_by_key(|(d, _)| *d)?;
+    (distance <= 2.max(unknown.len() / 4) && distance < unknown.len()).then_some(best)
+}
+
+/// The line of `text` on which the key path `path` (`world.patern`) is
+/// written: its last part as a key (`patern =`) or a table (`[world]`).
+pub fn line_of_key(text: &str, path: &str) -> Option<usize> {
+    let last = path.rsplit('.').next()?.trim_matches('`');
+    text.lines()
+        .position(|l| {
+            let l = l.trim_start();
+            let key = l.split(['=', '.']).next().unwrap_or("").trim().trim_matches('"');
+            (key == last && (l.contains('=') || l.contains('.')))
+                || l.trim_start_matches('[').trim_end_matches(']') == last
+        })
+        .map(|i| i + 1)
+}
+
 /// Deserializes `table` as `T`, naming the key's path in errors.
 fn from_table<T: serde::de::DeserializeOwned>(table: toml::Table, source: &str) -> Result<T> {
     serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
         let path = e.path().to_string();
-        let inner = one_line(&e.into_inner().to_string());
+        let mut inner = one_line(&e.into_inner().to_string());
+        if let Some(best) = did_you_mean(&inner) {
+            inner = format!("{inner}; did you mean `{best}`?");
+        }
         if path == "." || path.is_empty() {
             anyhow::anyhow!("{source}: {inner}")
         } else {
@@ -172,6 +205,16 @@ pub fn sigma(what: &str, v: f64) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_typo_gets_a_suggestion_and_its_line() {
+        let m = "unknown field `patern`, expected one of `pattern`, `ranging`, `noise`";
+        assert_eq!(did_you_mean(m).as_deref(), Some("pattern"));
+        assert_eq!(did_you_mean("unknown field `zzzzzz`, expected one of `pattern`, `ranging`"), None);
+        let text = "kind = \"lock-in\"\n[world]\npatern = \"erim\"\n";
+        assert_eq!(line_of_key(text, "world.patern"), Some(3));
+        assert_eq!(line_of_key(text, "world"), Some(2));
+    }
 
     #[test]
     fn syntax_errors_give_line_and_column() {
