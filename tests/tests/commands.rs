@@ -264,3 +264,15 @@ fn a_long_estimate_says_it_is_still_working() {
     let line = line.expect("no progress line within a minute");
     assert!(line.contains("point-mass") && line.contains("still working"), "{line}");
 }
+
+#[test]
+fn every_command_s_help_has_an_example() {
+    let tmp = tempfile::tempdir().unwrap();
+    for cmd in ["terrain", "scan", "estimate", "map", "run", "list", "plot", "merge", "slurm", "compare"] {
+        let help = ok(tmp.path(), &[cmd, "--help"]);
+        assert!(
+            help.contains("Example") && help.contains(&format!("driftlock {cmd}")),
+            "{cmd} --help has no example:\n{help}"
+        );
+    }
+}

@@ -11,6 +11,9 @@ use std::path::{Path, PathBuf};
 
 /// Arguments of `driftlock estimate`.
 #[derive(Debug, Clone, Args)]
+#[command(
+    after_help = "Example:\n  driftlock estimate --estimator thesis-grid --offset 18,-17 --sigma 12 --noise none --format json"
+)]
 pub struct EstimateArgs {
     /// Estimator and parameters: NAME[:key=value,...] (see `driftlock list estimators`).
     #[arg(long)]

@@ -7,6 +7,7 @@ use clap::Args;
 
 /// Arguments of `driftlock list`.
 #[derive(Debug, Clone, Args)]
+#[command(after_help = "Example:\n  driftlock list estimators")]
 pub struct ListArgs {
     /// What to list.
     #[arg(value_parser = clap::builder::PossibleValuesParser::new(["estimators", "terrains", "patterns", "experiments"]))]

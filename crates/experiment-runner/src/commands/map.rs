@@ -17,6 +17,7 @@ use std::path::PathBuf;
 
 /// Arguments of `driftlock map`.
 #[derive(Debug, Clone, Args)]
+#[command(after_help = "Example:\n  driftlock map --scans 8 --pose 150,-303.125,-120 --out results/map8")]
 pub struct MapArgs {
     #[command(flatten)]
     /// The simulated world.

@@ -18,6 +18,9 @@ use std::path::{Path, PathBuf};
 
 /// Arguments of `driftlock merge`.
 #[derive(Debug, Clone, Args)]
+#[command(
+    after_help = "Example:\n  driftlock merge results/shard1/default/lockin results/shard2/default/lockin --out results/merged"
+)]
 pub struct MergeArgs {
     /// Shard output directories of the same experiment.
     #[arg(required = true)]

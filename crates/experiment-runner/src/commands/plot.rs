@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 
 /// Arguments of `driftlock plot`.
 #[derive(Debug, Clone, Args)]
+#[command(after_help = "Example:\n  driftlock plot results/default")]
 pub struct PlotArgs {
     /// An experiment directory (with manifest.json) or a suite directory holding several.
     pub dir: PathBuf,

@@ -17,6 +17,9 @@ pub const DEFAULT_SUITE: &[(&str, &str)] = &[
 
 /// Arguments of `driftlock run`.
 #[derive(Debug, Clone, Args, Default)]
+#[command(
+    after_help = "Examples:\n  driftlock run                                  # the default suite into results/default/\n  driftlock run experiments/thesis/*.toml --quick  # a smoke run of the thesis suite"
+)]
 pub struct RunArgs {
     /// Experiment files (TOML). None: the embedded default suite.
     pub experiments: Vec<PathBuf>,

@@ -9,6 +9,7 @@ use terrain_sim::csv_float as fmt;
 
 /// Arguments of `driftlock scan`.
 #[derive(Debug, Clone, Args)]
+#[command(after_help = "Example:\n  driftlock scan --pose 150,-303.125,-120 --noise none")]
 pub struct ScanArgs {
     #[command(flatten)]
     /// The simulated world.

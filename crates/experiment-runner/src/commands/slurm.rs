@@ -27,6 +27,9 @@ pub const MAX_TASKS: u64 = 10_000;
 
 /// Arguments of `driftlock slurm`.
 #[derive(Debug, Clone, Args)]
+#[command(
+    after_help = "Example:\n  driftlock slurm experiments/default/lockin.toml --tasks 4 --cpus-per-task 2 --time 30:00 --out results/cluster"
+)]
 pub struct SlurmArgs {
     /// Experiment files (TOML).
     #[arg(required = true)]

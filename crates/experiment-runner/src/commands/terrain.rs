@@ -10,6 +10,7 @@ use terrain_sim::Terrain;
 
 /// Arguments of `driftlock terrain`.
 #[derive(Debug, Clone, Args)]
+#[command(after_help = "Example:\n  driftlock terrain --terrain ripples:count=8 --seed 3 --plot ripples.png")]
 pub struct TerrainArgs {
     /// Terrain: thesis, flat, plane, ridges, ripples, fbm or dem:PATH, with
     /// generator options as NAME:key=value,... (see `driftlock list terrains`).
