@@ -276,3 +276,23 @@ fn every_command_s_help_has_an_example() {
         );
     }
 }
+
+#[test]
+fn a_reader_that_closes_the_pipe_ends_the_output_quietly() {
+    let tmp = tempfile::tempdir().unwrap();
+    let bin = driftlock_e2e::binary();
+    for cmd in ["scan --noise none", "list estimators", "terrain --terrain fbm:rows=512,cols=512 --format csv"] {
+        let out = std::process::Command::new("bash")
+            .current_dir(tmp.path())
+            .args(["-c", &format!("set -o pipefail; '{}' {cmd} | head -c 1 >/dev/null", bin.display())])
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "`{cmd} | head` exited {:?}: {}",
+            out.status,
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(out.stderr.is_empty(), "`{cmd} | head` wrote to stderr: {}", String::from_utf8_lossy(&out.stderr));
+    }
+}

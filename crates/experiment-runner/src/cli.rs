@@ -100,7 +100,12 @@ pub fn main(extensions: &[&dyn Checks]) -> ! {
 
 /// Whether `e` is a write to a pipe whose reader has gone.
 fn is_broken_pipe(e: &anyhow::Error) -> bool {
-    e.chain().any(|c| c.downcast_ref::<std::io::Error>().is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe))
+    let pipe = |io: &std::io::Error| io.kind() == std::io::ErrorKind::BrokenPipe;
+    e.chain().any(|c| {
+        c.downcast_ref::<std::io::Error>().is_some_and(pipe)
+            // The csv writer wraps the write's error in its own.
+            || c.downcast_ref::<csv::Error>().is_some_and(|ce| matches!(ce.kind(), csv::ErrorKind::Io(io) if pipe(io)))
+    })
 }
 
 /// clap's error with its content on one line: the message, the arguments
@@ -135,7 +140,7 @@ fn clap_message(e: &clap::Error) -> String {
         Some(c) if Command::has(&c) => format!("see driftlock {c} --help"),
         _ => "see driftlock --help".to_string(),
     };
-    format!("{}; {help}", parts.join("; ").replace("Usage:", "usage:"))
+    format!("{}; {help}", users_words(&parts.join("; ").replace("Usage:", "usage:")))
 }
 
 impl Command {
@@ -151,7 +156,7 @@ impl Command {
 fn error_message(e: &anyhow::Error) -> String {
     let mut msg = String::new();
     for cause in e.chain() {
-        let c = cause.to_string();
+        let c = users_words(&cause.to_string());
         if c.is_empty() || msg.ends_with(&c) {
             continue;
         }
@@ -161,6 +166,28 @@ fn error_message(e: &anyhow::Error) -> String {
         msg += &c;
     }
     msg
+}
+
+/// Rust's type names in serde's and the parsers' messages, said as a user
+/// would (`expected usize` -> `expected a whole number >= 0`).
+fn users_words(msg: &str) -> String {
+    let mut m = msg.to_string();
+    for (rust, words) in [
+        ("expected usize", "expected a whole number >= 0"),
+        ("expected u64", "expected a whole number >= 0"),
+        ("expected u32", "expected a whole number >= 0"),
+        ("expected u16", "expected a whole number >= 0"),
+        ("expected u8", "expected a whole number from 0 to 255"),
+        ("expected i64", "expected a whole number"),
+        ("expected i32", "expected a whole number"),
+        ("expected f64", "expected a number"),
+        ("expected f32", "expected a number"),
+        ("invalid digit found in string", "not a whole number"),
+        ("invalid float literal", "not a number"),
+    ] {
+        m = m.replace(rust, words);
+    }
+    m
 }
 
 /// A message made safe for one terminal line: line breaks become spaces,
