@@ -296,3 +296,17 @@ fn a_reader_that_closes_the_pipe_ends_the_output_quietly() {
         assert!(out.stderr.is_empty(), "`{cmd} | head` wrote to stderr: {}", String::from_utf8_lossy(&out.stderr));
     }
 }
+
+#[test]
+fn messages_say_a_whole_number_not_rust_type_names() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = write(
+        tmp.path(),
+        "t.toml",
+        "kind = \"lock-in\"\nname = \"t\"\nsigmas_in = [6]\noffsets_in = [0]\ntrials = 1.5\n",
+    );
+    let line = fails(tmp.path(), &["run", &file, "--out", "o"], &["trials", "a whole number"]);
+    assert!(!line.contains("usize"), "{line}");
+    let line = fails(tmp.path(), &["map", "--scans", "x", "--out", "o"], &["--scans", "not a whole number"]);
+    assert!(!line.contains("digit"), "{line}");
+}
