@@ -168,3 +168,32 @@ pub fn spawn(dir: &Path, args: &[&str]) -> std::process::Child {
         .spawn()
         .expect("driftlock starts")
 }
+
+/// Waits for `child` and returns its output, reading its pipes as it runs
+/// (so that a full pipe cannot stall it); a child still running after
+/// `cap` is killed and the test fails: a hang, not a timing.
+pub fn output_within(mut child: std::process::Child, cap: std::time::Duration) -> Output {
+    use std::io::Read;
+    fn reader<R: Read + Send + 'static>(r: Option<R>) -> std::thread::JoinHandle<Vec<u8>> {
+        std::thread::spawn(move || {
+            let mut bytes = Vec::new();
+            if let Some(mut r) = r {
+                let _ = r.read_to_end(&mut bytes);
+            }
+            bytes
+        })
+    }
+    let (out, err) = (reader(child.stdout.take()), reader(child.stderr.take()));
+    let start = std::time::Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait().expect("wait for driftlock") {
+            break status;
+        }
+        if start.elapsed() > cap {
+            let _ = child.kill();
+            panic!("a driftlock process still runs after {} s: a hang", cap.as_secs());
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    };
+    Output { status, stdout: out.join().unwrap_or_default(), stderr: err.join().unwrap_or_default() }
+}

@@ -85,16 +85,8 @@ fn spawn(d: &Path, args: &[&str]) -> Child {
 
 /// Waits for `child` (at most five minutes: a hang) and returns its exit
 /// code (`None`: killed) and stderr.
-fn finish(mut child: Child) -> (Option<i32>, String) {
-    let start = Instant::now();
-    while child.try_wait().unwrap().is_none() {
-        if start.elapsed() > Duration::from_secs(300) {
-            let _ = child.kill();
-            panic!("a driftlock process still runs after five minutes: a hang");
-        }
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    let out = child.wait_with_output().unwrap();
+fn finish(child: Child) -> (Option<i32>, String) {
+    let out = driftlock_e2e::output_within(child, Duration::from_secs(300));
     (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
 }
 

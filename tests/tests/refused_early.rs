@@ -6,23 +6,15 @@
 use driftlock_e2e::{command, fails, write, SMALL};
 use std::path::Path;
 use std::process::Stdio;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// A small walk (the third kind).
 const WALK: &str = "kind = \"walk\"\nname = \"w\"\nterrain = \"fbm:rows=64,cols=64\"\ntrajectory = { kind = \"line\", start_in = [100.0, -200.0], heading_deg = 10.0, length_in = 60.0 }\nframes = 3\nestimators = [\"none\", \"thesis-grid\"]\nruns = 1\n";
 
 /// Runs with a cap of two minutes (a hang, not a timing) and returns the output.
 fn bounded(d: &Path, args: &[&str]) -> std::process::Output {
-    let mut child = command(d, args).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
-    let start = Instant::now();
-    while child.try_wait().unwrap().is_none() {
-        if start.elapsed() > Duration::from_secs(120) {
-            let _ = child.kill();
-            panic!("driftlock {args:?} still running after two minutes");
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
-    child.wait_with_output().unwrap()
+    let child = command(d, args).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
+    driftlock_e2e::output_within(child, Duration::from_secs(120))
 }
 
 /// `fails`, under a cap (an unbounded read would hang it).

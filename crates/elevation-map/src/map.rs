@@ -1,4 +1,8 @@
 //! [`ElevationMap`]: per-cell Kalman altitude estimates on a terrain's grid.
+//!
+//! Over 500 lines on purpose: almost all of it is `ElevationMap`'s one impl
+//! (fusion, the per-cell update, its reports and readers), which shares the
+//! cell arrays; the variance models are in `variance.rs`.
 
 use crate::beams::FusionBeams;
 use crate::cell::{kalman_update, Cell, UpdateOutcome, PRIOR_ALTITUDE_IN};

@@ -2,6 +2,7 @@
 //! starting offset; every estimator tracks the same measured frames of a
 //! trial, so comparisons are paired. Rows: [`TrialRow`] in `trials.csv`.
 
+mod choices;
 mod findings;
 mod plots;
 mod posterior;
